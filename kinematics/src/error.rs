@@ -1,0 +1,146 @@
+use std::path::PathBuf;
+
+/// Everything that can go wrong while building a chain or evaluating it.
+///
+/// Building validates the whole model, so on a built [`Chain`](crate::Chain) only the
+/// per-call checks remain: a joint vector of the wrong length or with a non-finite entry,
+/// an output buffer of the wrong shape, or an index that names no frame.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum KinematicsError {
+    /// The URDF text could not be parsed.
+    #[error("malformed URDF: {message}")]
+    Urdf {
+        /// The parser's description of the problem.
+        message: String,
+    },
+    /// A URDF file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file that was asked for.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// No link of the robot has this name.
+    #[error("the robot has no link named `{name}`")]
+    UnknownLink {
+        /// The name that was asked for.
+        name: String,
+    },
+    /// The tip link is not a descendant of the base link in the kinematic tree.
+    #[error("link `{tip}` is not below link `{base}` in the kinematic tree")]
+    TipNotBelowBase {
+        /// The requested base link.
+        base: String,
+        /// The requested tip link.
+        tip: String,
+    },
+    /// A link is the child of more than one joint, so the URDF is not a tree.
+    #[error("link `{link}` has more than one parent joint (`{first}` and `{second}`)")]
+    NotATree {
+        /// The link with two parents.
+        link: String,
+        /// One parent joint.
+        first: String,
+        /// Another parent joint.
+        second: String,
+    },
+    /// A joint type that a serial chain of one-axis joints cannot hold.
+    #[error("joint `{joint}` is {kind}, which a serial chain does not support")]
+    UnsupportedJoint {
+        /// The joint's name.
+        joint: String,
+        /// Its type, as written in the model (`floating`, `planar`, ...).
+        kind: String,
+    },
+    /// A mimic joint inside the chain (its motion is not an independent coordinate).
+    #[error("joint `{joint}` mimics `{mimicked}`; mimic joints inside a chain are not supported")]
+    MimicJoint {
+        /// The mimic joint's name.
+        joint: String,
+        /// The joint it follows.
+        mimicked: String,
+    },
+    /// A joint axis that is zero, not finite, or not of unit length.
+    #[error("joint `{joint}` has axis {axis:?}, which is not a unit vector")]
+    InvalidAxis {
+        /// The joint's name.
+        joint: String,
+        /// The axis as given.
+        axis: [f64; 3],
+    },
+    /// Position limits with `lower > upper`, a NaN bound, or a negative or NaN
+    /// velocity or acceleration limit.
+    #[error("joint `{joint}` has invalid limits: {reason}")]
+    InvalidLimits {
+        /// The joint's name.
+        joint: String,
+        /// Which limit is wrong and how.
+        reason: String,
+    },
+    /// A transform (joint origin, base, tool, DH parameter) with a non-finite entry.
+    #[error("{what} is not finite")]
+    NonFiniteTransform {
+        /// Which transform or parameter.
+        what: String,
+    },
+    /// A chain with no moving joint (an empty DH table, or base and tip joined only by fixed
+    /// joints).
+    #[error("the chain has no moving joint")]
+    EmptyChain,
+    /// A joint vector (or another per-joint slice) of the wrong length.
+    #[error("expected {expected} joint values, got {got}")]
+    WrongLength {
+        /// The chain's number of degrees of freedom.
+        expected: usize,
+        /// The length that was passed.
+        got: usize,
+    },
+    /// A joint value that is NaN or infinite.
+    #[error("joint value {index} is {value}, not a finite number")]
+    NonFiniteJoint {
+        /// Index of the offending joint.
+        index: usize,
+        /// The value that was passed.
+        value: f64,
+    },
+    /// A joint value outside its position limits (only reported by the checks that ask).
+    #[error("joint value {index} is {value}, outside its limits [{lower}, {upper}]")]
+    OutOfLimits {
+        /// Index of the offending joint.
+        index: usize,
+        /// The value that was passed.
+        value: f64,
+        /// The joint's lower limit.
+        lower: f64,
+        /// The joint's upper limit.
+        upper: f64,
+    },
+    /// A frame index beyond the chain's frames.
+    #[error("frame {index} does not exist: the chain has frames 0..={last}")]
+    UnknownFrame {
+        /// The index that was asked for.
+        index: usize,
+        /// The last valid frame index.
+        last: usize,
+    },
+    /// An output buffer whose shape does not match the chain.
+    #[error("output buffer has {got} columns, expected {expected}")]
+    WrongBufferShape {
+        /// Columns the chain needs.
+        expected: usize,
+        /// Columns the buffer has.
+        got: usize,
+    },
+    /// A `ChainData` made for a chain of another size.
+    #[error(
+        "the ChainData holds {got} frames, this chain needs {expected}: make it with `chain.new_data()`"
+    )]
+    MismatchedData {
+        /// Frames the chain needs.
+        expected: usize,
+        /// Frames the data holds.
+        got: usize,
+    },
+}

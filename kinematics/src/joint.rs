@@ -1,0 +1,218 @@
+use crate::KinematicsError;
+use crate::math::AxisKind;
+use nalgebra::{IsometryMatrix3, Matrix3, Unit, Vector3};
+
+/// How a joint moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JointKind {
+    /// Rotation about the axis, within position limits (rad).
+    Revolute,
+    /// Rotation about the axis without position limits.
+    Continuous,
+    /// Translation along the axis, within position limits (m).
+    Prismatic,
+}
+
+impl JointKind {
+    /// Whether the joint rotates (revolute or continuous).
+    ///
+    /// ```
+    /// use reach_kinematics::JointKind;
+    /// assert!(JointKind::Continuous.is_rotational());
+    /// assert!(!JointKind::Prismatic.is_rotational());
+    /// ```
+    pub fn is_rotational(self) -> bool {
+        !matches!(self, JointKind::Prismatic)
+    }
+}
+
+/// Position limits and optional velocity and acceleration limits of one joint, in SI units
+/// (rad or m, per second, per second squared).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    /// Lowest position.
+    pub lower: f64,
+    /// Highest position.
+    pub upper: f64,
+    /// Largest speed, if known.
+    pub velocity: Option<f64>,
+    /// Largest acceleration, if known.
+    pub acceleration: Option<f64>,
+}
+
+impl JointLimits {
+    /// Position limits only.
+    ///
+    /// ```
+    /// use reach_kinematics::JointLimits;
+    /// let l = JointLimits::new(-1.0, 2.0);
+    /// assert_eq!((l.lower, l.upper, l.velocity), (-1.0, 2.0, None));
+    /// ```
+    pub fn new(lower: f64, upper: f64) -> Self {
+        JointLimits {
+            lower,
+            upper,
+            velocity: None,
+            acceleration: None,
+        }
+    }
+
+    /// No position limits (what a continuous joint has).
+    ///
+    /// ```
+    /// use reach_kinematics::JointLimits;
+    /// assert!(JointLimits::unlimited().contains(1.0e9));
+    /// ```
+    pub fn unlimited() -> Self {
+        JointLimits::new(f64::NEG_INFINITY, f64::INFINITY)
+    }
+
+    /// The same limits with a velocity limit.
+    ///
+    /// ```
+    /// use reach_kinematics::JointLimits;
+    /// assert_eq!(JointLimits::new(-1.0, 1.0).with_velocity(2.0).velocity, Some(2.0));
+    /// ```
+    pub fn with_velocity(mut self, velocity: f64) -> Self {
+        self.velocity = Some(velocity);
+        self
+    }
+
+    /// The same limits with an acceleration limit.
+    ///
+    /// ```
+    /// use reach_kinematics::JointLimits;
+    /// assert_eq!(JointLimits::new(-1.0, 1.0).with_acceleration(9.0).acceleration, Some(9.0));
+    /// ```
+    pub fn with_acceleration(mut self, acceleration: f64) -> Self {
+        self.acceleration = Some(acceleration);
+        self
+    }
+
+    /// Whether `value` lies within the position limits (bounds included).
+    ///
+    /// ```
+    /// use reach_kinematics::JointLimits;
+    /// let l = JointLimits::new(-1.0, 1.0);
+    /// assert!(l.contains(1.0) && !l.contains(1.0 + 1e-12));
+    /// ```
+    pub fn contains(&self, value: f64) -> bool {
+        value >= self.lower && value <= self.upper
+    }
+
+    pub(crate) fn validate(&self, joint: &str) -> Result<(), KinematicsError> {
+        let bad = |reason: String| KinematicsError::InvalidLimits {
+            joint: joint.to_owned(),
+            reason,
+        };
+        if self.lower.is_nan() || self.upper.is_nan() {
+            return Err(bad(format!(
+                "bounds [{}, {}] contain NaN",
+                self.lower, self.upper
+            )));
+        }
+        if self.lower > self.upper {
+            return Err(bad(format!(
+                "lower bound {} is above upper bound {}",
+                self.lower, self.upper
+            )));
+        }
+        for (name, value) in [
+            ("velocity", self.velocity),
+            ("acceleration", self.acceleration),
+        ] {
+            if let Some(v) = value
+                && (v.is_nan() || v < 0.0)
+            {
+                return Err(bad(format!("{name} limit {v} is negative or NaN")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One moving joint of a [`Chain`](crate::Chain).
+///
+/// The joint's frame sits at `origin` in the previous joint's frame (or in the chain's base
+/// frame for the first joint) and then moves by `q + offset` about or along `axis`, which is
+/// expressed in the joint's own frame. Fixed joints never appear here: building a chain folds
+/// them into the next joint's origin or into the tool transform.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    pub(crate) name: String,
+    pub(crate) kind: JointKind,
+    pub(crate) axis: Unit<Vector3<f64>>,
+    pub(crate) axis_kind: AxisKind,
+    pub(crate) origin: IsometryMatrix3<f64>,
+    pub(crate) offset: f64,
+    pub(crate) limits: JointLimits,
+}
+
+impl Joint {
+    /// The joint's name (from the URDF, the builder, or `joint{i}` for DH rows).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// How the joint moves.
+    pub fn kind(&self) -> JointKind {
+        self.kind
+    }
+
+    /// The unit axis in the joint's own frame.
+    pub fn axis(&self) -> &Unit<Vector3<f64>> {
+        &self.axis
+    }
+
+    /// Pose of the joint frame at zero motion, in the previous joint's frame.
+    pub fn origin(&self) -> &IsometryMatrix3<f64> {
+        &self.origin
+    }
+
+    /// Constant added to the joint value before it moves the joint (a DH theta or d offset).
+    pub fn offset(&self) -> f64 {
+        self.offset
+    }
+
+    /// The joint's limits.
+    pub fn limits(&self) -> &JointLimits {
+        &self.limits
+    }
+
+    /// `pose <- pose * origin * motion(q)`: the joint's frame from its parent's.
+    #[inline]
+    pub(crate) fn apply(
+        &self,
+        parent: &IsometryMatrix3<f64>,
+        q: f64,
+        out: &mut IsometryMatrix3<f64>,
+    ) {
+        let r = parent.rotation.matrix();
+        let mut m: Matrix3<f64> = r * self.origin.rotation.matrix();
+        let mut t = parent.translation.vector + r * self.origin.translation.vector;
+        let value = q + self.offset;
+        if self.kind.is_rotational() {
+            crate::math::rotate_columns(&mut m, self.axis_kind, value);
+        } else {
+            t += m * (self.axis.into_inner() * value);
+        }
+        out.rotation = nalgebra::Rotation3::from_matrix_unchecked(m);
+        out.translation.vector = t;
+    }
+}
+
+/// Checks a joint axis and returns it as a unit vector. Axes within 1e-6 of unit length
+/// (what six printed digits give) are renormalised; anything else is an error.
+pub(crate) fn unit_axis(
+    joint: &str,
+    axis: Vector3<f64>,
+) -> Result<Unit<Vector3<f64>>, KinematicsError> {
+    let norm = axis.norm();
+    if !norm.is_finite() || (norm - 1.0).abs() > 1e-6 {
+        return Err(KinematicsError::InvalidAxis {
+            joint: joint.to_owned(),
+            axis: [axis.x, axis.y, axis.z],
+        });
+    }
+    Ok(Unit::new_normalize(axis))
+}
