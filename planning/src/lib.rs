@@ -1,1 +1,32 @@
-//! Generic sampling-based motion planning over joint spaces: interpolation, RRT, bidirectional RRT, RRT-Connect, potential fields, smoothing and time parameterisation
+#![doc = include_str!("../README.md")]
+
+mod error;
+pub mod panda;
+mod path;
+mod planner;
+mod planners;
+mod problem;
+mod simplify;
+mod space;
+mod termination;
+mod trajectory;
+mod tree;
+mod validity;
+
+pub use error::PlanError;
+pub use path::Path;
+pub use planner::Planner;
+pub use planners::apf::{PotentialField, PotentialFieldOptions};
+pub use planners::birrt::{BiRrt, BiRrtOptions};
+pub use planners::hybrid::{Hybrid, HybridOptions};
+pub use planners::linear::LinearPlanner;
+pub use planners::rrt::{Rrt, RrtOptions};
+pub use planners::rrt_connect::{RrtConnect, RrtConnectOptions};
+pub use problem::{GOAL_SAMPLE_ATTEMPTS, Goal, GoalRegion, GoalTolerance, Problem};
+pub use simplify::Simplifier;
+pub use space::JointSpace;
+pub use termination::Termination;
+pub use trajectory::{Trajectory, TrajectoryPoint};
+pub use validity::{
+    BisectionOrder, DiscreteMotionValidator, MotionValidator, StateValidityChecker,
+};

@@ -1,0 +1,329 @@
+//! RRT-Connect (Kuffner and LaValle, 2000), the fast default.
+
+use rand::Rng;
+
+use crate::planner::{check_positive, steer, straight};
+use crate::tree::Tree;
+use crate::{
+    DiscreteMotionValidator, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
+    Simplifier, StateValidityChecker, Termination,
+};
+
+/// Options of [`RrtConnect`].
+///
+/// ```
+/// let options = reach_planning::RrtConnectOptions { range: 0.5, ..Default::default() };
+/// assert!(options.try_direct && options.simplify);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RrtConnectOptions {
+    /// Longest edge of one extension step (weighted metric; default 1.0, in radians for an
+    /// arm). Longer steps cross open space in fewer nodes; shorter ones thread narrow
+    /// passages. For other spaces about a tenth of [`JointSpace::extent`] is a start.
+    pub range: f64,
+    /// Return `[start, goal]` when the straight line is valid, before growing any tree
+    /// (default `true`: most arm moves between nearby poses are straight lines).
+    pub try_direct: bool,
+    /// Greedily remove waypoints from the result with [`Simplifier::reduce_vertices`]
+    /// (default `true`; a handful of edge checks that usually halve the path's length).
+    pub simplify: bool,
+    /// Random shortcut attempts after the vertex reduction ([`Simplifier::shortcut`];
+    /// default 0).
+    pub shortcut_attempts: usize,
+}
+
+impl Default for RrtConnectOptions {
+    fn default() -> Self {
+        Self {
+            range: 1.0,
+            try_direct: true,
+            simplify: true,
+            shortcut_attempts: 0,
+        }
+    }
+}
+
+/// RRT-Connect: a tree from each end; each iteration extends one tree a step towards a
+/// random state, then greedily grows the other tree towards the new node until it is
+/// reached or blocked; the trees swap roles every iteration.
+///
+/// Trees live in flat arenas kept inside the planner and nearest neighbours are a linear
+/// scan, so after the first call on a problem size a solve allocates only its result.
+///
+/// ```
+/// use rand::SeedableRng;
+/// use reach_planning::{JointSpace, Planner, Problem, RrtConnect, Termination};
+///
+/// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?;
+/// let problem = Problem::new(space, vec![-0.8, 0.0], vec![0.8, 0.0])?;
+/// let mut wall = |q: &[f64]| q[0].abs() > 0.05 || q[1] > 0.6;
+/// let mut planner = RrtConnect::default();
+/// let mut solve = |seed| {
+///     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+///     planner.solve(&problem, &mut wall, &mut rng, &mut Termination::iterations(10_000))
+/// };
+/// let path = solve(3)?;
+/// assert!(path.len() >= 3);
+/// assert_eq!(solve(3)?, path); // same seed, same path
+/// # Ok::<(), reach_planning::PlanError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct RrtConnect<M = DiscreteMotionValidator> {
+    options: RrtConnectOptions,
+    motion: M,
+    trees: [Tree; 2],
+    goal: Vec<f64>,
+    q_rand: Vec<f64>,
+    q_new: Vec<f64>,
+    q_step: Vec<f64>,
+    simplifier: Simplifier,
+}
+
+impl Default for RrtConnect {
+    fn default() -> Self {
+        Self::from_parts(
+            RrtConnectOptions::default(),
+            DiscreteMotionValidator::default(),
+        )
+    }
+}
+
+impl RrtConnect {
+    /// An RRT-Connect with `options` and the default [`DiscreteMotionValidator`].
+    ///
+    /// # Errors
+    /// [`PlanError::InvalidParameter`] unless `range` is finite and positive.
+    ///
+    /// ```
+    /// use reach_planning::{RrtConnect, RrtConnectOptions};
+    /// assert!(RrtConnect::new(RrtConnectOptions { range: 0.0, ..Default::default() }).is_err());
+    /// ```
+    pub fn new(options: RrtConnectOptions) -> Result<Self, PlanError> {
+        check_positive("range", options.range)?;
+        Ok(Self::from_parts(
+            options,
+            DiscreteMotionValidator::default(),
+        ))
+    }
+}
+
+impl<M: MotionValidator> RrtConnect<M> {
+    pub(crate) fn from_parts(options: RrtConnectOptions, motion: M) -> Self {
+        Self {
+            options,
+            motion,
+            trees: Default::default(),
+            goal: Vec::new(),
+            q_rand: Vec::new(),
+            q_new: Vec::new(),
+            q_step: Vec::new(),
+            simplifier: Simplifier::new(),
+        }
+    }
+
+    /// The same planner checking edges with `motion`.
+    ///
+    /// ```
+    /// use reach_planning::{DiscreteMotionValidator, RrtConnect};
+    /// let p = RrtConnect::default().with_motion_validator(DiscreteMotionValidator::new(0.01)?);
+    /// assert_eq!(p.motion_validator().resolution(), 0.01);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn with_motion_validator<N: MotionValidator>(self, motion: N) -> RrtConnect<N> {
+        RrtConnect::from_parts(self.options, motion)
+    }
+
+    /// The options.
+    ///
+    /// ```
+    /// assert_eq!(reach_planning::RrtConnect::default().options().range, 1.0);
+    /// ```
+    pub fn options(&self) -> &RrtConnectOptions {
+        &self.options
+    }
+
+    /// The motion validator.
+    ///
+    /// ```
+    /// let p = reach_planning::RrtConnect::default();
+    /// assert_eq!(p.motion_validator().resolution(), 1.0 / 32.0);
+    /// ```
+    pub fn motion_validator(&self) -> &M {
+        &self.motion
+    }
+
+    /// Nodes in the start and goal trees after the last search (both 1 when the straight
+    /// line was taken), for statistics.
+    ///
+    /// ```
+    /// assert_eq!(reach_planning::RrtConnect::default().tree_sizes(), [0, 0]);
+    /// ```
+    pub fn tree_sizes(&self) -> [usize; 2] {
+        [self.trees[0].len(), self.trees[1].len()]
+    }
+
+    /// Mutable access to the motion validator (for planners built on this one).
+    pub(crate) fn motion_validator_mut(&mut self) -> &mut M {
+        &mut self.motion
+    }
+
+    /// Plans between a valid `start` and `goal` without restarting `stop`.
+    pub(crate) fn plan(
+        &mut self,
+        space: &JointSpace,
+        start: &[f64],
+        goal: &[f64],
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError> {
+        if self.options.try_direct && self.motion.is_motion_valid(space, validity, start, goal) {
+            self.trees[0].reset(start);
+            self.trees[1].reset(goal);
+            return Ok(straight(start, goal));
+        }
+        self.grow_trees(space, start, goal, validity, rng, stop)
+    }
+
+    /// The bidirectional search proper, without the straight-line test.
+    pub(crate) fn grow_trees(
+        &mut self,
+        space: &JointSpace,
+        start: &[f64],
+        goal: &[f64],
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError> {
+        let dof = space.dof();
+        for buf in [&mut self.q_rand, &mut self.q_new, &mut self.q_step] {
+            buf.resize(dof, 0.0);
+        }
+        self.trees[0].reset(start);
+        self.trees[1].reset(goal);
+        let mut a = 0;
+        while !stop.should_stop() {
+            space.sample(rng, &mut self.q_rand);
+            if let Some(new) = self.extend(a, space, validity)
+                && let Some(near) = self.connect(1 - a, space, validity)
+            {
+                let mut path = self.extract(a, new, near, space);
+                self.simplify(&mut path, space, validity, rng);
+                return Ok(path);
+            }
+            a = 1 - a;
+        }
+        Err(stop.timeout())
+    }
+
+    /// One step of tree `t` towards `q_rand`; the new node (its state left in `q_new`).
+    fn extend(
+        &mut self,
+        t: usize,
+        space: &JointSpace,
+        validity: &mut dyn StateValidityChecker,
+    ) -> Option<usize> {
+        let tree = &mut self.trees[t];
+        let near = tree.nearest(&self.q_rand, space.weights_squared());
+        steer(
+            space,
+            tree.state(near),
+            &self.q_rand,
+            self.options.range,
+            &mut self.q_new,
+        );
+        if self
+            .motion
+            .is_motion_valid(space, validity, tree.state(near), &self.q_new)
+        {
+            Some(tree.push(&self.q_new, near))
+        } else {
+            None
+        }
+    }
+
+    /// Grows tree `t` towards `q_new` in steps of `range` until it gets there (returns
+    /// the node joined to `q_new` by a valid edge) or is blocked.
+    fn connect(
+        &mut self,
+        t: usize,
+        space: &JointSpace,
+        validity: &mut dyn StateValidityChecker,
+    ) -> Option<usize> {
+        let tree = &mut self.trees[t];
+        // After the first step the newest node is the nearest: no further scans.
+        let mut near = tree.nearest(&self.q_new, space.weights_squared());
+        loop {
+            let reached = steer(
+                space,
+                tree.state(near),
+                &self.q_new,
+                self.options.range,
+                &mut self.q_step,
+            );
+            if !self
+                .motion
+                .is_motion_valid(space, validity, tree.state(near), &self.q_step)
+            {
+                return None;
+            }
+            if reached {
+                return Some(near);
+            }
+            near = tree.push(&self.q_step, near);
+        }
+    }
+
+    /// The path start -> goal through node `new` of tree `a` (state `q_new`) and node
+    /// `near` of the other tree, which is joined to `q_new`.
+    fn extract(&self, a: usize, new: usize, near: usize, space: &JointSpace) -> Path {
+        let mut path = Path::new(space.dof());
+        let (start_node, goal_node) = if a == 0 { (new, near) } else { (near, new) };
+        // `q_new` is the last state of the start branch (a == 0) or the first of the goal
+        // branch (a == 1), so it appears once.
+        self.trees[0].push_branch_reversed(start_node, &mut path);
+        self.trees[1].push_branch(goal_node, &mut path);
+        path
+    }
+
+    fn simplify(
+        &mut self,
+        path: &mut Path,
+        space: &JointSpace,
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+    ) {
+        if self.options.simplify {
+            self.simplifier
+                .reduce_vertices(path, space, validity, &mut self.motion);
+        }
+        if self.options.shortcut_attempts > 0 {
+            let attempts = self.options.shortcut_attempts;
+            self.simplifier
+                .shortcut(path, space, validity, &mut self.motion, rng, attempts);
+        }
+    }
+}
+
+impl<M: MotionValidator> Planner for RrtConnect<M> {
+    fn name(&self) -> &'static str {
+        "rrt-connect"
+    }
+
+    fn solve(
+        &mut self,
+        problem: &Problem,
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError> {
+        stop.start();
+        let mut goal = std::mem::take(&mut self.goal);
+        goal.resize(problem.space().dof(), 0.0);
+        let result = problem
+            .prepare(validity, rng, &mut goal)
+            .and_then(|()| self.plan(problem.space(), problem.start(), &goal, validity, rng, stop));
+        self.goal = goal;
+        result
+    }
+}
