@@ -60,7 +60,7 @@ pub trait StateValidityChecker {
     }
 }
 
-impl<F: FnMut(&[f64]) -> bool> StateValidityChecker for F {
+impl<F: FnMut(&[f64]) -> bool + ?Sized> StateValidityChecker for F {
     fn is_valid(&mut self, q: &[f64]) -> bool {
         self(q)
     }

@@ -36,11 +36,12 @@ pub struct PotentialFieldOptions {
     /// Within this joint distance of the goal the straight line to it is tried (default 0.5).
     pub connect_radius: f64,
     /// Iterations without progress towards the goal that count as a local minimum
-    /// (default 30).
+    /// (default 20).
     pub stall_iterations: usize,
-    /// Random steps taken to escape a local minimum (default 20).
+    /// Random steps taken on the first escape from a local minimum; the k-th escape
+    /// takes k times as many (default 100). Each random step counts as an iteration.
     pub random_walk_steps: usize,
-    /// Escapes tried before giving up with [`PlanError::NoPath`] (default 50).
+    /// Escapes tried before giving up with [`PlanError::NoPath`] (default 500).
     pub max_escapes: usize,
     /// Greedily remove waypoints from the result (default `true`: a descent leaves one
     /// waypoint per step).
@@ -56,16 +57,18 @@ impl Default for PotentialFieldOptions {
             influence: 0.1,
             gradient_delta: 1e-3,
             connect_radius: 0.5,
-            stall_iterations: 30,
-            random_walk_steps: 20,
-            max_escapes: 50,
+            stall_iterations: 20,
+            random_walk_steps: 100,
+            max_escapes: 500,
             simplify: true,
         }
     }
 }
 
-/// Gradient descent on an attractive plus repulsive potential, with random walks out of
-/// local minima: the classic potential field (Khatib 1986) the seed compared against.
+/// Gradient descent on an attractive plus repulsive potential, with random walks of
+/// growing length out of local minima: the classic potential field (Khatib 1986) the seed
+/// compared against, with the escape of randomized potential fields (Barraquand and
+/// Latombe 1991).
 ///
 /// Repulsion comes from a clearance callback `FnMut(&[f64]) -> f64` (distance from the
 /// robot at `q` to the nearest obstacle; any unit, matched by `influence`); its gradient is
@@ -221,7 +224,12 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> PotentialField<C, M> {
                 if escapes > self.options.max_escapes {
                     return Err(PlanError::NoPath);
                 }
-                self.random_walk(space, validity, rng, &mut path);
+                // Longer walks after each failed escape (as in randomized potential
+                // fields), to leave wider basins.
+                let steps = self.options.random_walk_steps.saturating_mul(escapes);
+                if !self.random_walk(space, validity, rng, steps, stop, &mut path) {
+                    break;
+                }
                 (best, stalled) = (l2(&self.q, &self.goal), 0);
                 continue;
             }
@@ -285,20 +293,27 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> PotentialField<C, M> {
         }
     }
 
-    /// Random valid steps of length `step`, to leave a local minimum.
+    /// Random valid steps of length `step`, to leave a local minimum; `false` if `stop`
+    /// fired on the way.
     fn random_walk(
         &mut self,
         space: &JointSpace,
         validity: &mut dyn StateValidityChecker,
         rng: &mut dyn Rng,
+        steps: usize,
+        stop: &mut Termination<'_>,
         path: &mut Path,
-    ) {
-        for _ in 0..self.options.random_walk_steps {
+    ) -> bool {
+        for _ in 0..steps {
+            if stop.should_stop() {
+                return false;
+            }
             for f in &mut self.force {
                 *f = rng.random::<f64>() * 2.0 - 1.0;
             }
             self.step_along_force(space, validity, path);
         }
+        true
     }
 }
 
