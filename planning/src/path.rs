@@ -148,7 +148,8 @@ impl Path {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn waypoint(&self, i: usize) -> Option<&[f64]> {
-        self.states.get(i * self.dof..(i + 1) * self.dof)
+        let start = i.checked_mul(self.dof)?;
+        self.states.get(start..start.checked_add(self.dof)?)
     }
 
     /// The first waypoint.
@@ -338,8 +339,9 @@ impl Path {
                 kept += 1;
             }
         }
-        // A final duplicate of the one before it is a zero-length segment: drop the earlier.
-        if kept >= 2 && l2(self.state(kept - 2), self.state(kept - 1)) == 0.0 {
+        // A last waypoint within `tolerance` of the one before it would leave a (nearly)
+        // zero-length segment: drop the earlier one, so the end point stays exact.
+        if kept >= 2 && l2(self.state(kept - 2), self.state(kept - 1)) <= tolerance {
             self.states
                 .copy_within((kept - 1) * dof..kept * dof, (kept - 2) * dof);
             kept -= 1;

@@ -304,7 +304,15 @@ fn segment_profile(a: &[f64], b: &[f64], vmax: &[f64], amax: &[f64]) -> Profile 
             acc = acc.min(aj / d);
         }
     }
-    // Segments have non-zero length after merging, so both limits are finite.
+    if !(v.is_finite() && acc.is_finite()) {
+        // No joint moves (merging leaves no such segment, but stay total).
+        return Profile {
+            duration: 0.0,
+            ramp: 0.0,
+            accel: 0.0,
+            peak: 0.0,
+        };
+    }
     Profile::fastest(v * SAFETY, acc * SAFETY)
 }
 

@@ -4,8 +4,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use reach_planning::{
-    BiRrt, Hybrid, JointSpace, LinearPlanner, Path, Planner, PotentialField,
-    PotentialFieldOptions, Problem, Rrt, RrtConnect, Termination,
+    BiRrt, Hybrid, JointSpace, LinearPlanner, Path, Planner, PotentialField, PotentialFieldOptions,
+    Problem, Rrt, RrtConnect, Termination,
 };
 
 /// The resolution of the independent re-check (radians).
@@ -33,7 +33,10 @@ pub const JOINT_PAD: f64 = PLANNER_RESOLUTION * 1.01;
 impl BoxWorld {
     pub fn blocked(&self, q: &[f64], pad: f64) -> bool {
         self.boxes.iter().any(|(lo, hi)| {
-            q.iter().zip(lo).zip(hi).all(|((&x, &l), &h)| x > l - pad && x < h + pad)
+            q.iter()
+                .zip(lo)
+                .zip(hi)
+                .all(|((&x, &l), &h)| x > l - pad && x < h + pad)
         })
     }
 
@@ -183,11 +186,18 @@ pub fn recheck(
         return Err(format!("path ends at {:?}, not {goal:?}", path.last()));
     }
     for (i, w) in path.waypoints().enumerate() {
-        space.check_state("waypoint", w).map_err(|e| format!("waypoint {i}: {e}"))?;
+        space
+            .check_state("waypoint", w)
+            .map_err(|e| format!("waypoint {i}: {e}"))?;
     }
     let mut q = vec![0.0; path.dof()];
     for (i, (a, b)) in path.segments().enumerate() {
-        let len: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+        let len: f64 = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt();
         let n = (len / RECHECK).ceil().max(1.0) as usize;
         for k in 0..=n {
             let t = k as f64 / n as f64;
@@ -219,7 +229,11 @@ pub fn all_planners<'a>(
     apf: PotentialFieldOptions,
 ) -> Vec<Box<dyn Planner + 'a>> {
     let mut planners: Vec<Box<dyn Planner + 'a>> = vec![Box::new(LinearPlanner::new())];
-    planners.extend(tree_planners().into_iter().map(|p| p as Box<dyn Planner + 'a>));
+    planners.extend(
+        tree_planners()
+            .into_iter()
+            .map(|p| p as Box<dyn Planner + 'a>),
+    );
     planners.push(Box::new(PotentialField::new(apf, clearance).unwrap()));
     planners
 }
