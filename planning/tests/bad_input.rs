@@ -147,7 +147,7 @@ fn options_are_checked_when_planners_are_built() {
     );
     assert!(
         RrtConnect::new(RrtConnectOptions {
-            range: -1.0,
+            range: Some(-1.0),
             ..Default::default()
         })
         .is_err()
@@ -160,7 +160,7 @@ fn options_are_checked_when_planners_are_built() {
         .is_err()
     );
     let connect = RrtConnectOptions {
-        range: f64::NAN,
+        range: Some(f64::NAN),
         ..Default::default()
     };
     assert!(

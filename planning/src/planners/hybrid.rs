@@ -3,7 +3,6 @@
 
 use rand::Rng;
 
-use crate::planner::check_positive;
 use crate::{
     DiscreteMotionValidator, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
     RrtConnect, RrtConnectOptions, StateValidityChecker, Termination,
@@ -96,7 +95,7 @@ impl Hybrid {
     /// assert!(Hybrid::new(explicit).is_ok());
     /// ```
     pub fn new(options: HybridOptions) -> Result<Self, PlanError> {
-        check_positive("range", options.connect.range)?;
+        crate::planners::rrt_connect::check_options(&options.connect)?;
         let f = options.end_fraction;
         if options.control_points.is_empty() && !(f > 0.0 && f < 0.5) {
             return Err(PlanError::InvalidParameter {

@@ -12,15 +12,17 @@ use crate::{
 /// Options of [`RrtConnect`].
 ///
 /// ```
-/// let options = reach_planning::RrtConnectOptions { range: 0.5, ..Default::default() };
+/// let options = reach_planning::RrtConnectOptions { range: Some(0.5), ..Default::default() };
 /// assert!(options.try_direct && options.simplify);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RrtConnectOptions {
-    /// Longest edge of one extension step (weighted metric; default 1.0, in radians for an
-    /// arm). Longer steps cross open space in fewer nodes; shorter ones thread narrow
-    /// passages. For other spaces about a tenth of [`JointSpace::extent`] is a start.
-    pub range: f64,
+    /// Longest edge of one extension step (weighted metric, radians for an arm). `None`
+    /// (the default) takes a fifth of the space's [`JointSpace::extent`], as OMPL does:
+    /// 2.6 rad for the Panda, where ranges of 2 to 3 needed the fewest collision checks on
+    /// the 7-joint test problems (a range of 1 needed twice as many). Longer steps cross
+    /// open space in fewer nodes; shorter ones thread narrow passages.
+    pub range: Option<f64>,
     /// Return `[start, goal]` when the straight line is valid, before growing any tree
     /// (default `true`: most arm moves between nearby poses are straight lines).
     pub try_direct: bool,
@@ -30,17 +32,73 @@ pub struct RrtConnectOptions {
     /// Random shortcut attempts after the vertex reduction ([`Simplifier::shortcut`];
     /// default 0).
     pub shortcut_attempts: usize,
+    /// Extend the smaller tree each iteration instead of strictly alternating (default
+    /// `true`), so a tree stuck in a cluttered corner gets the samples it needs.
+    pub balance: bool,
+    /// Dynamic-domain sampling (default on), see [`DynamicDomain`]; `None` samples the
+    /// whole space for every node.
+    pub dynamic_domain: Option<DynamicDomain>,
 }
 
 impl Default for RrtConnectOptions {
     fn default() -> Self {
         Self {
-            range: 1.0,
+            range: None,
             try_direct: true,
             simplify: true,
             shortcut_attempts: 0,
+            balance: true,
+            dynamic_domain: Some(DynamicDomain::default()),
         }
     }
+}
+
+/// Dynamic-domain sampling (Yershova, Jaillet, Simeon and LaValle 2005): a node whose
+/// extension was blocked gets a radius, and a later sample farther than that from it (when
+/// it is the nearest node) is dropped without any collision check. Boundary nodes next to
+/// obstacles thereby stop soaking up samples from the far side of the space.
+///
+/// ```
+/// let dd = reach_planning::DynamicDomain::default();
+/// assert_eq!((dd.radius, dd.min_radius), (4.0, 1.0));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicDomain {
+    /// Radius given to a node on its first blocked extension (weighted metric; default 4).
+    pub radius: f64,
+    /// Relative growth on a successful and shrink on a blocked extension (default 1e-4).
+    pub alpha: f64,
+    /// Smallest radius (default 1).
+    pub min_radius: f64,
+}
+
+impl Default for DynamicDomain {
+    fn default() -> Self {
+        Self {
+            radius: 4.0,
+            alpha: 1e-4,
+            min_radius: 1.0,
+        }
+    }
+}
+
+/// Checks the options' numbers.
+pub(crate) fn check_options(options: &RrtConnectOptions) -> Result<(), PlanError> {
+    if let Some(range) = options.range {
+        check_positive("range", range)?;
+    }
+    if let Some(dd) = options.dynamic_domain {
+        check_positive("dynamic_domain.radius", dd.radius)?;
+        check_positive("dynamic_domain.min_radius", dd.min_radius)?;
+        if !(0.0..1.0).contains(&dd.alpha) {
+            return Err(PlanError::InvalidParameter {
+                name: "dynamic_domain.alpha",
+                value: dd.alpha,
+                expected: "in [0, 1)",
+            });
+        }
+    }
+    Ok(())
 }
 
 /// RRT-Connect: a tree from each end; each iteration extends one tree a step towards a
@@ -72,6 +130,10 @@ pub struct RrtConnect<M = DiscreteMotionValidator> {
     options: RrtConnectOptions,
     motion: M,
     trees: [Tree; 2],
+    /// The step length in use (the option, or a fifth of the extent of the last space).
+    range: f64,
+    /// Dynamic-domain radius of each node, parallel to the trees (infinite until blocked).
+    radii: [Vec<f64>; 2],
     goal: Vec<f64>,
     q_rand: Vec<f64>,
     q_new: Vec<f64>,
@@ -96,10 +158,10 @@ impl RrtConnect {
     ///
     /// ```
     /// use reach_planning::{RrtConnect, RrtConnectOptions};
-    /// assert!(RrtConnect::new(RrtConnectOptions { range: 0.0, ..Default::default() }).is_err());
+    /// assert!(RrtConnect::new(RrtConnectOptions { range: Some(0.0), ..Default::default() }).is_err());
     /// ```
     pub fn new(options: RrtConnectOptions) -> Result<Self, PlanError> {
-        check_positive("range", options.range)?;
+        check_options(&options)?;
         Ok(Self::from_parts(
             options,
             DiscreteMotionValidator::default(),
@@ -113,6 +175,8 @@ impl<M: MotionValidator> RrtConnect<M> {
             options,
             motion,
             trees: Default::default(),
+            range: 1.0,
+            radii: Default::default(),
             goal: Vec::new(),
             q_rand: Vec::new(),
             q_new: Vec::new(),
@@ -136,7 +200,7 @@ impl<M: MotionValidator> RrtConnect<M> {
     /// The options.
     ///
     /// ```
-    /// assert_eq!(reach_planning::RrtConnect::default().options().range, 1.0);
+    /// assert_eq!(reach_planning::RrtConnect::default().options().range, None);
     /// ```
     pub fn options(&self) -> &RrtConnectOptions {
         &self.options
@@ -196,11 +260,18 @@ impl<M: MotionValidator> RrtConnect<M> {
         stop: &mut Termination<'_>,
     ) -> Result<Path, PlanError> {
         let dof = space.dof();
+        // A locked-joint-only space has zero extent; any positive step then works.
+        let auto = (space.extent() / 5.0).max(f64::MIN_POSITIVE);
+        self.range = self.options.range.unwrap_or(auto);
         for buf in [&mut self.q_rand, &mut self.q_new, &mut self.q_step] {
             buf.resize(dof, 0.0);
         }
         self.trees[0].reset(start);
         self.trees[1].reset(goal);
+        for radii in &mut self.radii {
+            radii.clear();
+            radii.push(f64::INFINITY);
+        }
         let mut a = 0;
         while !stop.should_stop() {
             space.sample(rng, &mut self.q_rand);
@@ -212,6 +283,9 @@ impl<M: MotionValidator> RrtConnect<M> {
                 return Ok(path);
             }
             a = 1 - a;
+            if self.options.balance && self.trees[a].len() > self.trees[1 - a].len() {
+                a = 1 - a;
+            }
         }
         Err(stop.timeout())
     }
@@ -224,22 +298,36 @@ impl<M: MotionValidator> RrtConnect<M> {
         validity: &mut dyn StateValidityChecker,
     ) -> Option<usize> {
         let tree = &mut self.trees[t];
+        let radii = &mut self.radii[t];
         let near = tree.nearest(&self.q_rand, space.weights_squared());
+        let dd = self.options.dynamic_domain;
+        if dd.is_some() && space.distance(tree.state(near), &self.q_rand) > radii[near] {
+            return None;
+        }
         steer(
             space,
             tree.state(near),
             &self.q_rand,
-            self.options.range,
+            self.range,
             &mut self.q_new,
         );
-        if self
+        let valid = self
             .motion
-            .is_motion_valid(space, validity, tree.state(near), &self.q_new)
-        {
-            Some(tree.push(&self.q_new, near))
-        } else {
-            None
+            .is_motion_valid(space, validity, tree.state(near), &self.q_new);
+        if let Some(dd) = dd {
+            let r = &mut radii[near];
+            *r = match (valid, r.is_finite()) {
+                (true, true) => *r * (1.0 + dd.alpha),
+                (true, false) => f64::INFINITY,
+                (false, true) => (*r * (1.0 - dd.alpha)).max(dd.min_radius),
+                (false, false) => dd.radius,
+            };
         }
+        if !valid {
+            return None;
+        }
+        radii.push(f64::INFINITY);
+        Some(tree.push(&self.q_new, near))
     }
 
     /// Grows tree `t` towards `q_new` in steps of `range` until it gets there (returns
@@ -258,7 +346,7 @@ impl<M: MotionValidator> RrtConnect<M> {
                 space,
                 tree.state(near),
                 &self.q_new,
-                self.options.range,
+                self.range,
                 &mut self.q_step,
             );
             if !self
@@ -270,6 +358,7 @@ impl<M: MotionValidator> RrtConnect<M> {
             if reached {
                 return Some(near);
             }
+            self.radii[t].push(f64::INFINITY);
             near = tree.push(&self.q_step, near);
         }
     }
