@@ -1,7 +1,7 @@
 use crate::KinematicsError;
 use crate::chain::{Chain, Link};
 use crate::joint::{Joint, JointKind, JointLimits, unit_axis};
-use crate::math::{AxisKind, to_matrix_isometry};
+use crate::math::{AxisKind, OriginRotation, to_matrix_isometry};
 use nalgebra::{Isometry3, IsometryMatrix3, Point3, Vector3};
 
 /// One joint as a user describes it: moving (revolute, continuous, prismatic) or fixed.
@@ -359,6 +359,8 @@ fn moving_joint(
         kind,
         axis_kind: AxisKind::classify(&axis),
         axis,
+        origin_rotation: OriginRotation::classify(&origin.rotation),
+        origin_translation: origin.translation.vector.into(),
         origin,
         offset: spec.offset,
         limits,

@@ -1,5 +1,5 @@
 use crate::joint::Joint;
-use crate::math::{AxisKind, to_isometry, to_matrix_isometry};
+use crate::math::{AxisKind, Frame, sin_cos_all, to_isometry, to_matrix_isometry};
 use crate::{ChainBuilder, KinematicsError};
 use nalgebra::{
     Dim, Isometry3, IsometryMatrix3, Matrix, Matrix6xX, Point3, StorageMut, U6, Vector3,
@@ -63,6 +63,7 @@ pub struct ChainData {
     frames: Vec<IsometryMatrix3<f64>>,
     tool: IsometryMatrix3<f64>,
     jacobian: Matrix6xX<f64>,
+    sin_cos: Vec<(f64, f64)>,
 }
 
 impl ChainData {
@@ -173,6 +174,7 @@ impl Chain {
             frames: vec![self.base; self.dof() + 1],
             tool: self.base * self.tool,
             jacobian: Matrix6xX::zeros(self.dof()),
+            sin_cos: vec![(0.0, 1.0); self.dof()],
         }
     }
 
@@ -239,10 +241,16 @@ impl Chain {
     }
 
     fn update_frames_unchecked(&self, q: &[f64], data: &mut ChainData) {
+        // All sines and cosines first: they are independent, so they pipeline, while the
+        // frame products below form one dependent chain.
+        sin_cos_all(q, |i| self.joints[i].offset, &mut data.sin_cos);
+        // The running pose stays in registers; each frame is stored as it is passed.
+        let mut frame = Frame::from_isometry(&self.base);
         data.frames[0] = self.base;
-        for (i, joint) in self.joints.iter().enumerate() {
-            let (done, rest) = data.frames.split_at_mut(i + 1);
-            joint.apply(&done[i], q[i], &mut rest[0]);
+        let steps = self.joints.iter().zip(q).zip(&data.sin_cos);
+        for (((joint, &v), &sc), out) in steps.zip(&mut data.frames[1..]) {
+            joint.apply(&mut frame, v + joint.offset, sc);
+            frame.write_to(out);
         }
         data.tool = data.frames[self.dof()] * self.tool;
     }
@@ -444,12 +452,12 @@ impl Chain {
 fn world_axis(frame: &IsometryMatrix3<f64>, joint: &Joint) -> Vector3<f64> {
     let r = frame.rotation.matrix();
     match joint.axis_kind {
-        AxisKind::X => r.column(0).into_owned(),
-        AxisKind::Y => r.column(1).into_owned(),
-        AxisKind::Z => r.column(2).into_owned(),
-        AxisKind::NegX => -r.column(0),
-        AxisKind::NegY => -r.column(1),
-        AxisKind::NegZ => -r.column(2),
+        // The axis is the column that the rotation leaves alone.
+        AxisKind::Principal {
+            first,
+            second,
+            sign,
+        } => r.column(3 - first - second) * sign,
         AxisKind::General(a) => r * a,
     }
 }

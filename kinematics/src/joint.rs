@@ -1,6 +1,6 @@
 use crate::KinematicsError;
-use crate::math::AxisKind;
-use nalgebra::{IsometryMatrix3, Matrix3, Unit, Vector3};
+use crate::math::{AxisKind, Frame, OriginRotation, rotate_columns};
+use nalgebra::{IsometryMatrix3, Unit, Vector3};
 
 /// How a joint moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -144,6 +144,8 @@ pub struct Joint {
     pub(crate) axis: Unit<Vector3<f64>>,
     pub(crate) axis_kind: AxisKind,
     pub(crate) origin: IsometryMatrix3<f64>,
+    pub(crate) origin_rotation: OriginRotation,
+    pub(crate) origin_translation: [f64; 3],
     pub(crate) offset: f64,
     pub(crate) limits: JointLimits,
 }
@@ -179,25 +181,17 @@ impl Joint {
         &self.limits
     }
 
-    /// `pose <- pose * origin * motion(q)`: the joint's frame from its parent's.
+    /// `frame <- frame * origin * motion(value)`: the joint's frame from its parent's, where
+    /// `value = q + offset` and `sin_cos` is its sine and cosine (unused for prismatic joints).
     #[inline]
-    pub(crate) fn apply(
-        &self,
-        parent: &IsometryMatrix3<f64>,
-        q: f64,
-        out: &mut IsometryMatrix3<f64>,
-    ) {
-        let r = parent.rotation.matrix();
-        let mut m: Matrix3<f64> = r * self.origin.rotation.matrix();
-        let mut t = parent.translation.vector + r * self.origin.translation.vector;
-        let value = q + self.offset;
+    pub(crate) fn apply(&self, frame: &mut Frame, value: f64, sin_cos: (f64, f64)) {
+        frame.translate_local(&self.origin_translation);
+        self.origin_rotation.apply(frame);
         if self.kind.is_rotational() {
-            crate::math::rotate_columns(&mut m, self.axis_kind, value);
+            rotate_columns(frame, self.axis_kind, sin_cos);
         } else {
-            t += m * (self.axis.into_inner() * value);
+            frame.translate_local(&self.axis.into_inner().map(|a| a * value).into());
         }
-        out.rotation = nalgebra::Rotation3::from_matrix_unchecked(m);
-        out.translation.vector = t;
     }
 }
 

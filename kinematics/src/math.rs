@@ -1,7 +1,10 @@
 //! Small numeric kernels on the forward-kinematics hot path.
 
-use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Unit, UnitQuaternion, Vector3, convert};
+use nalgebra::{
+    IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3, convert,
+};
 use std::f64::consts::FRAC_2_PI;
+use wide::f64x4;
 
 // pi/2 split into a 33-bit head and a tail, so that `x - k * pi/2` stays exact for the
 // quadrant counts that joint angles produce (|k| well below 2^20).
@@ -29,76 +32,229 @@ const C: [f64; 6] = [
 ];
 
 /// `(sin x, cos x)` in one pass: one range reduction and two short polynomials, several times
-/// cheaper than two libm calls and within a couple of ulps of them.
+/// cheaper than two libm calls and within a couple of ulps of them. Branch-free in the common
+/// range, so a loop over joints pipelines.
 #[inline]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() > REDUCTION_LIMIT || !x.is_finite() {
-        return x.sin_cos();
+    if x.abs() <= REDUCTION_LIMIT {
+        sin_cos_reduced(x)
+    } else {
+        x.sin_cos()
     }
-    let k = (x * FRAC_2_PI).round();
+}
+
+/// [`sin_cos`] for `|x| <= REDUCTION_LIMIT`, without a branch, so loops over it vectorise.
+#[inline]
+fn sin_cos_reduced(x: f64) -> (f64, f64) {
+    // Adding and subtracting 1.5 * 2^52 rounds to the nearest integer without a libm call
+    // (baseline x86-64 has no rounding instruction).
+    const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    let k = (x * FRAC_2_PI + ROUNDER) - ROUNDER;
     let r = (x - k * PIO2_HI) - k * PIO2_LO;
     let z = r * r;
     let sin_poly = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))));
     let s = r + r * z * sin_poly;
     let cos_poly = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))));
     let c = 1.0 - 0.5 * z + z * z * cos_poly;
-    match (k as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
+    // Quadrant k: odd quadrants swap sine and cosine, quadrants 2 and 3 negate the sine,
+    // quadrants 1 and 2 negate the cosine.
+    // Selected by arithmetic, not branches: random joint angles land in random quadrants, and
+    // mispredicted branches cost more than these exact multiplications by 0, 1 and -1.
+    let quadrant = k as i64;
+    let odd = (quadrant & 1) as f64;
+    let even = 1.0 - odd;
+    let sin_sign = 1.0 - 2.0 * ((quadrant >> 1) & 1) as f64;
+    let cos_sign = 1.0 - 2.0 * (((quadrant + 1) >> 1) & 1) as f64;
+    (
+        sin_sign * (s * even + c * odd),
+        cos_sign * (c * even + s * odd),
+    )
+}
+
+/// `out[i] = sin_cos(values[i] + offsets[i])`: the reduced kernel for the whole vector, with
+/// one range check at the end rather than a branch per value.
+#[inline]
+pub(crate) fn sin_cos_all(values: &[f64], offsets: impl Fn(usize) -> f64, out: &mut [(f64, f64)]) {
+    let mut in_range = true;
+    for (i, (o, v)) in out.iter_mut().zip(values).enumerate() {
+        let x = v + offsets(i);
+        in_range &= x.abs() <= REDUCTION_LIMIT;
+        *o = sin_cos_reduced(x);
+    }
+    if !in_range {
+        for (i, (o, v)) in out.iter_mut().zip(values).enumerate() {
+            *o = sin_cos(v + offsets(i));
+        }
     }
 }
 
-/// Which axis a joint turns about or slides along, resolved once at build time so the hot
-/// loop can use the three-column shortcut for the common principal axes.
+/// A pose as four SIMD columns (the rotation's three, then the translation; lane 3 unused)
+/// for the forward-kinematics loop: the three rows of every product advance together, and the
+/// running pose stays in registers instead of round-tripping through nalgebra temporaries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Frame {
+    pub(crate) c: [f64x4; 3],
+    pub(crate) t: f64x4,
+}
+
+fn lanes(v: &Vector3<f64>) -> f64x4 {
+    f64x4::new([v.x, v.y, v.z, 0.0])
+}
+
+impl Frame {
+    #[inline]
+    pub(crate) fn from_isometry(pose: &IsometryMatrix3<f64>) -> Self {
+        let m = pose.rotation.matrix();
+        Frame {
+            c: [
+                lanes(&m.column(0).into_owned()),
+                lanes(&m.column(1).into_owned()),
+                lanes(&m.column(2).into_owned()),
+            ],
+            t: lanes(&pose.translation.vector),
+        }
+    }
+
+    #[inline]
+    pub(crate) fn write_to(&self, pose: &mut IsometryMatrix3<f64>) {
+        let [a, b, c] = [
+            self.c[0].to_array(),
+            self.c[1].to_array(),
+            self.c[2].to_array(),
+        ];
+        let t = self.t.to_array();
+        *pose = IsometryMatrix3::from_parts(
+            Translation3::new(t[0], t[1], t[2]),
+            Rotation3::from_matrix_unchecked(Matrix3::new(
+                a[0], b[0], c[0], a[1], b[1], c[1], a[2], b[2], c[2],
+            )),
+        );
+    }
+
+    /// `t <- t + R v`.
+    #[inline]
+    pub(crate) fn translate_local(&mut self, v: &[f64; 3]) {
+        self.t += self.c[0] * v[0] + self.c[1] * v[1] + self.c[2] * v[2];
+    }
+}
+
+/// A joint origin's rotation, resolved once at build time: URDF and DH models mostly turn by
+/// multiples of 90 degrees, and right-multiplying by a signed permutation is free.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum OriginRotation {
+    Identity,
+    /// Column `j` of the rotation is `sign[j]` times the unit vector `e[index[j]]`.
+    SignedPermutation {
+        index: [usize; 3],
+        sign: [f64; 3],
+    },
+    /// Columns of the rotation.
+    General([[f64; 3]; 3]),
+}
+
+// Entries this close to 0 or 1 are the rounding of cos(pi/2) and friends, not a real tilt.
+const SNAP: f64 = 1e-14;
+
+impl OriginRotation {
+    pub(crate) fn classify(rotation: &Rotation3<f64>) -> Self {
+        let m = rotation.matrix();
+        if (m - Matrix3::identity()).abs().max() <= SNAP {
+            return OriginRotation::Identity;
+        }
+        let general = OriginRotation::General([0, 1, 2].map(|j| [m[(0, j)], m[(1, j)], m[(2, j)]]));
+        let mut index = [0; 3];
+        let mut sign = [0.0; 3];
+        for j in 0..3 {
+            let col = m.column(j);
+            let Some(i) = (0..3).find(|&i| (col[i].abs() - 1.0).abs() <= SNAP) else {
+                return general;
+            };
+            if (0..3).any(|k| k != i && col[k].abs() > SNAP) {
+                return general;
+            }
+            index[j] = i;
+            sign[j] = col[i].signum();
+        }
+        OriginRotation::SignedPermutation { index, sign }
+    }
+
+    /// `frame.c <- frame.c * self`.
+    #[inline]
+    pub(crate) fn apply(&self, frame: &mut Frame) {
+        match self {
+            OriginRotation::Identity => {}
+            OriginRotation::SignedPermutation { index, sign } => {
+                let c = frame.c;
+                frame.c = [
+                    c[index[0]] * sign[0],
+                    c[index[1]] * sign[1],
+                    c[index[2]] * sign[2],
+                ];
+            }
+            OriginRotation::General(o) => frame.c = mul_columns(&frame.c, o),
+        }
+    }
+}
+
+/// The product of two rotations given by their columns.
+#[inline]
+fn mul_columns(a: &[f64x4; 3], b: &[[f64; 3]; 3]) -> [f64x4; 3] {
+    let column = |col: &[f64; 3]| a[0] * col[0] + a[1] * col[1] + a[2] * col[2];
+    [column(&b[0]), column(&b[1]), column(&b[2])]
+}
+
+/// How a joint turns, resolved once at build time. About a principal axis, right-multiplying
+/// by the rotation mixes two columns `(u, v) <- (c u + s v, c v - s u)`, with `s` negated for
+/// a negative axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum AxisKind {
-    X,
-    Y,
-    Z,
-    NegX,
-    NegY,
-    NegZ,
+    Principal {
+        first: usize,
+        second: usize,
+        sign: f64,
+    },
     General(Vector3<f64>),
 }
 
 impl AxisKind {
     pub(crate) fn classify(axis: &Unit<Vector3<f64>>) -> Self {
         let a = axis.into_inner();
-        let exact = |v: Vector3<f64>| a == v;
-        match () {
-            _ if exact(Vector3::x()) => AxisKind::X,
-            _ if exact(Vector3::y()) => AxisKind::Y,
-            _ if exact(Vector3::z()) => AxisKind::Z,
-            _ if exact(-Vector3::x()) => AxisKind::NegX,
-            _ if exact(-Vector3::y()) => AxisKind::NegY,
-            _ if exact(-Vector3::z()) => AxisKind::NegZ,
-            _ => AxisKind::General(a),
+        for (i, (first, second)) in [(1, 2), (2, 0), (0, 1)].into_iter().enumerate() {
+            let mut e = Vector3::zeros();
+            e[i] = 1.0;
+            for sign in [1.0, -1.0] {
+                if a == e * sign {
+                    return AxisKind::Principal {
+                        first,
+                        second,
+                        sign,
+                    };
+                }
+            }
         }
+        AxisKind::General(a)
     }
 }
 
-/// `m <- m * Rot(axis, angle)`, touching only the columns the rotation mixes.
+/// `frame.c <- frame.c * Rot(axis, angle)` given `(sin angle, cos angle)`.
 #[inline]
-pub(crate) fn rotate_columns(m: &mut Matrix3<f64>, axis: AxisKind, angle: f64) {
-    let (s, c) = sin_cos(angle);
-    // Right-multiplying by a rotation about a principal axis mixes two columns:
-    // (u, v) <- (c u + s v, c v - s u), with (u, v) the pair that follows the axis cyclically.
-    let mut mix = |i: usize, j: usize, s: f64| {
-        let u = m.column(i).into_owned();
-        let v = m.column(j).into_owned();
-        m.set_column(i, &(u * c + v * s));
-        m.set_column(j, &(v * c - u * s));
-    };
+pub(crate) fn rotate_columns(frame: &mut Frame, axis: AxisKind, (s, c): (f64, f64)) {
     match axis {
-        AxisKind::X => mix(1, 2, s),
-        AxisKind::Y => mix(2, 0, s),
-        AxisKind::Z => mix(0, 1, s),
-        AxisKind::NegX => mix(1, 2, -s),
-        AxisKind::NegY => mix(2, 0, -s),
-        AxisKind::NegZ => mix(0, 1, -s),
-        AxisKind::General(a) => *m *= rodrigues(&a, s, c),
+        AxisKind::Principal {
+            first,
+            second,
+            sign,
+        } => {
+            let (u, v) = (frame.c[first], frame.c[second]);
+            let s = s * sign;
+            frame.c[first] = u * c + v * s;
+            frame.c[second] = v * c - u * s;
+        }
+        AxisKind::General(a) => {
+            let m = rodrigues(&a, s, c);
+            let cols = [0, 1, 2].map(|j| [m[(0, j)], m[(1, j)], m[(2, j)]]);
+            frame.c = mul_columns(&frame.c, &cols);
+        }
     }
 }
 
@@ -113,8 +269,40 @@ fn rodrigues(a: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
 pub(crate) fn to_isometry(pose: &IsometryMatrix3<f64>) -> nalgebra::Isometry3<f64> {
     nalgebra::Isometry3::from_parts(
         pose.translation,
-        UnitQuaternion::from_rotation_matrix(&pose.rotation),
+        quaternion_from_matrix(pose.rotation.matrix()),
     )
+}
+
+/// Shepperd's conversion without unpredictable branches. Row `i` of the symmetric matrix `k`
+/// below is `4 q_i (w, x, y, z)`; the row with the largest diagonal entry is the best
+/// conditioned, and scaling it by `1 / (2 sqrt(k_ii))` gives the unit quaternion.
+#[inline]
+fn quaternion_from_matrix(m: &Matrix3<f64>) -> UnitQuaternion<f64> {
+    let (m00, m11, m22) = (m[(0, 0)], m[(1, 1)], m[(2, 2)]);
+    let t = [
+        1.0 + m00 + m11 + m22,
+        1.0 + m00 - m11 - m22,
+        1.0 - m00 + m11 - m22,
+        1.0 - m00 - m11 + m22,
+    ];
+    let a = m[(2, 1)] - m[(1, 2)];
+    let b = m[(0, 2)] - m[(2, 0)];
+    let c = m[(1, 0)] - m[(0, 1)];
+    let d = m[(0, 1)] + m[(1, 0)];
+    let e = m[(0, 2)] + m[(2, 0)];
+    let f = m[(1, 2)] + m[(2, 1)];
+    let k = [
+        [t[0], a, b, c],
+        [a, t[1], d, e],
+        [b, d, t[2], f],
+        [c, e, f, t[3]],
+    ];
+    let i01 = usize::from(t[1] > t[0]);
+    let i23 = 2 + usize::from(t[3] > t[2]);
+    let i = if t[i23] > t[i01] { i23 } else { i01 };
+    let scale = 0.5 / t[i].sqrt();
+    let [w, x, y, z] = k[i].map(|v| v * scale);
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w, x, y, z))
 }
 
 /// The rotation-matrix form of a quaternion isometry.
@@ -152,24 +340,74 @@ mod tests {
     }
 
     #[test]
-    fn principal_axis_shortcuts_equal_rodrigues() {
-        let base = Rotation3::from_euler_angles(0.3, -1.1, 2.0).into_inner();
-        for (kind, axis) in [
-            (AxisKind::X, Vector3::x()),
-            (AxisKind::Y, Vector3::y()),
-            (AxisKind::Z, Vector3::z()),
-            (AxisKind::NegX, -Vector3::x()),
-            (AxisKind::NegY, -Vector3::y()),
-            (AxisKind::NegZ, -Vector3::z()),
+    fn matrix_to_quaternion_round_trips_in_every_branch() {
+        let angles = [
+            0.0,
+            1e-9,
+            0.3,
+            1.5,
+            3.0,
+            std::f64::consts::PI - 1e-9,
+            std::f64::consts::PI,
+        ];
+        for axis in [
+            Vector3::x(),
+            Vector3::y(),
+            Vector3::z(),
+            Vector3::new(1.0, -2.0, 0.5),
         ] {
-            let mut fast = base;
-            rotate_columns(&mut fast, kind, 0.77);
-            let mut general = base;
-            rotate_columns(&mut general, AxisKind::General(axis), 0.77);
-            let expected =
-                base * Rotation3::from_axis_angle(&Unit::new_normalize(axis), 0.77).into_inner();
-            assert!((fast - expected).abs().max() < 1e-15);
-            assert!((general - expected).abs().max() < 1e-15);
+            for &angle in &angles {
+                let r = Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle);
+                let q = quaternion_from_matrix(r.matrix());
+                assert!((q.norm() - 1.0).abs() < 1e-15);
+                assert!((q.to_rotation_matrix().matrix() - r.matrix()).abs().max() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn principal_axis_shortcuts_equal_rodrigues() {
+        let base = Rotation3::from_euler_angles(0.3, -1.1, 2.0);
+        let start = Frame::from_isometry(&IsometryMatrix3::from_parts(
+            nalgebra::Translation3::identity(),
+            base,
+        ));
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            for axis in [axis, -axis] {
+                let kind = AxisKind::classify(&Unit::new_normalize(axis));
+                assert!(matches!(kind, AxisKind::Principal { .. }));
+                let expected = base * Rotation3::from_axis_angle(&Unit::new_normalize(axis), 0.77);
+                for kind in [kind, AxisKind::General(axis)] {
+                    let mut frame = start;
+                    rotate_columns(&mut frame, kind, sin_cos(0.77));
+                    let mut pose = IsometryMatrix3::identity();
+                    frame.write_to(&mut pose);
+                    assert!((pose.rotation.matrix() - expected.matrix()).abs().max() < 1e-15);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn origin_rotations_classify_and_apply_exactly() {
+        let cases = [
+            Rotation3::identity(),
+            Rotation3::from_euler_angles(-std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+            Rotation3::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, std::f64::consts::PI),
+            Rotation3::from_euler_angles(0.1, 0.2, 0.3),
+        ];
+        let parent = Rotation3::from_euler_angles(0.5, 0.4, -0.9);
+        for (i, o) in cases.iter().enumerate() {
+            let kind = OriginRotation::classify(o);
+            assert_eq!(matches!(kind, OriginRotation::General(_)), i == 3);
+            let mut frame = Frame::from_isometry(&IsometryMatrix3::from_parts(
+                nalgebra::Translation3::identity(),
+                parent,
+            ));
+            kind.apply(&mut frame);
+            let mut pose = IsometryMatrix3::identity();
+            frame.write_to(&mut pose);
+            assert!((pose.rotation.matrix() - (parent * o).matrix()).abs().max() < 1e-15);
         }
     }
 }
