@@ -30,3 +30,8 @@ pub use trajectory::{Trajectory, TrajectoryPoint};
 pub use validity::{
     BisectionOrder, DiscreteMotionValidator, MotionValidator, StateValidityChecker,
 };
+
+/// The guide's examples, compiled and run as doc-tests so the guide stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/planning.md")]
+struct PlanningGuide;

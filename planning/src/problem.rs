@@ -31,6 +31,10 @@ pub trait GoalRegion: std::fmt::Debug {
 
 /// Tries of [`GoalRegion::sample_goal`] before a planner reports
 /// [`PlanError::InvalidGoal`].
+///
+/// ```
+/// assert!(reach_planning::GOAL_SAMPLE_ATTEMPTS >= 100);
+/// ```
 pub const GOAL_SAMPLE_ATTEMPTS: usize = 1000;
 
 /// The box of states within `tolerance` of a configuration in every joint.

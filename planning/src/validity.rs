@@ -87,6 +87,9 @@ impl<F: FnMut(&[f64]) -> bool + ?Sized> StateValidityChecker for F {
 pub struct BisectionOrder {
     n: usize,
     p: usize,
+    /// `log2(p)`: dividing by `p` is a shift (a 128-bit division would cost more than the
+    /// interpolation it serves).
+    shift: u32,
     stride: usize,
     v: usize,
     started: bool,
@@ -103,6 +106,7 @@ impl BisectionOrder {
         Self {
             n,
             p,
+            shift: p.trailing_zeros(),
             stride: p,
             v: p,
             started: false,
@@ -111,7 +115,7 @@ impl BisectionOrder {
 
     fn index(&self, v: usize) -> usize {
         // u128 keeps `v * n` exact for any edge length.
-        (v as u128 * self.n as u128 / self.p as u128) as usize
+        ((v as u128 * self.n as u128) >> self.shift) as usize
     }
 }
 

@@ -66,6 +66,22 @@ fn linear_planner_refuses_the_maze() {
 }
 
 #[test]
+fn linear_planner_takes_a_free_corridor_of_the_maze() {
+    let world = maze();
+    let (start, goal) = (vec![-2.5, -2.5], vec![-2.0, 2.8]);
+    let problem = Problem::new(world.space.clone(), start.clone(), goal.clone()).unwrap();
+    let mut valid = |q: &[f64]| !world.blocked(q, JOINT_PAD);
+    let path = LinearPlanner::new()
+        .solve(&problem, &mut valid, &mut rng(0), &mut budget())
+        .unwrap();
+    assert_eq!(path.len(), 2);
+    recheck(&path, &world.space, &start, &goal, |q| {
+        !world.blocked(q, 0.0)
+    })
+    .unwrap();
+}
+
+#[test]
 fn every_planner_solves_the_seven_dof_door() {
     let world = door7();
     let problem = world.problem();
