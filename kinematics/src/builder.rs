@@ -8,6 +8,18 @@ use nalgebra::{Isometry3, IsometryMatrix3, Point3, Vector3};
 ///
 /// Fixed joints fold into the next moving joint's origin, or into the tool transform when no
 /// moving joint follows; the links they carry keep their names.
+///
+/// ```
+/// use reach_kinematics::{ChainBuilder, JointSpec, nalgebra::{Isometry3, Vector3}};
+/// // A fixed flange folds into the tool transform.
+/// let chain = ChainBuilder::new()
+///     .joint(JointSpec::continuous("j", Isometry3::identity(), Vector3::z()))
+///     .joint(JointSpec::fixed("flange", Isometry3::translation(0.0, 0.0, 0.1)).with_child_link("flange"))
+///     .build()?;
+/// assert_eq!(chain.dof(), 1);
+/// assert_eq!(chain.tool().translation.z, 0.1);
+/// # Ok::<(), reach_kinematics::KinematicsError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointSpec {
     pub(crate) name: String,

@@ -9,6 +9,12 @@ use nalgebra::{
 ///
 /// URDF links that fixed joints join to a moving link (a flange, a hand, a TCP frame) keep
 /// their names here, so geometry and points can be attached to them.
+///
+/// ```
+/// let chain = reach_kinematics::robots::panda();
+/// let names: Vec<_> = chain.links().iter().map(|l| l.name()).collect();
+/// assert_eq!(names.last(), Some(&"panda_hand_tcp"));
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Link {
     pub(crate) name: String,
@@ -18,16 +24,33 @@ pub struct Link {
 
 impl Link {
     /// The link's name.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// assert_eq!(chain.link("panda_hand").unwrap().name(), "panda_hand");
+    /// ```
     pub fn name(&self) -> &str {
         &self.name
     }
 
     /// Index of the chain frame the link moves with: 0 is the base, `i` moves with joint `i`.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// assert_eq!(chain.link("panda_link0").unwrap().frame(), 0);
+    /// ```
     pub fn frame(&self) -> usize {
         self.frame
     }
 
     /// The link's pose in that frame.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// // The flange link sits 0.107 m along joint 7's axis.
+    /// let flange = chain.link("panda_link8").unwrap();
+    /// assert!((flange.frame_from_link().translation.z - 0.107).abs() < 1e-12);
+    /// ```
     pub fn frame_from_link(&self) -> &IsometryMatrix3<f64> {
         &self.frame_from_link
     }
@@ -42,6 +65,23 @@ impl Link {
 /// Frames are numbered `0..=dof`: frame 0 is the chain's base frame placed by the base
 /// transform, frame `i` moves with joint `i`, and the tool frame sits at the tool transform in
 /// frame `dof`. Every pose is expressed in the chain's base frame, in metres and radians.
+///
+/// ```
+/// use reach_kinematics::robots;
+/// use std::sync::Arc;
+/// // One model shared by threads, one ChainData each.
+/// let chain = Arc::new(robots::panda());
+/// let worker = {
+///     let chain = Arc::clone(&chain);
+///     std::thread::spawn(move || {
+///         let mut data = chain.new_data();
+///         chain.forward_kinematics(&robots::PANDA_NEUTRAL, &mut data).map(|t| t.translation.z)
+///     })
+/// };
+/// let z = worker.join().unwrap()?;
+/// assert!(z > 0.4);
+/// # Ok::<(), reach_kinematics::KinematicsError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Chain {
     pub(crate) name: String,
@@ -58,6 +98,17 @@ pub struct Chain {
 ///
 /// Made by [`Chain::new_data`]; reused across calls so forward kinematics and Jacobians
 /// allocate nothing. Its contents are those of the last call that updated the frames.
+///
+/// ```
+/// use reach_kinematics::robots;
+/// let chain = robots::panda();
+/// let mut data = chain.new_data();
+/// for q in [robots::PANDA_NEUTRAL, robots::PANDA_SEED_CONFIGURATION] {
+///     chain.update_frames(&q, &mut data)?; // reuses the same buffers
+/// }
+/// assert!((data.tool_pose().translation.z - 0.5215).abs() < 1e-9);
+/// # Ok::<(), reach_kinematics::KinematicsError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChainData {
     frames: Vec<IsometryMatrix3<f64>>,
@@ -68,16 +119,45 @@ pub struct ChainData {
 
 impl ChainData {
     /// Pose of every frame in the chain's base frame (`dof + 1` entries), as of the last update.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// assert_eq!(data.frames().len(), 8);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn frames(&self) -> &[IsometryMatrix3<f64>] {
         &self.frames
     }
 
     /// Pose of frame `index` in the chain's base frame, if the chain has that frame.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&[0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0], &mut data)?;
+    /// // Joint 1 sits 0.333 m above the base.
+    /// assert!((data.frame(1).unwrap().translation.z - 0.333).abs() < 1e-12);
+    /// assert!(data.frame(8).is_none());
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn frame(&self, index: usize) -> Option<&IsometryMatrix3<f64>> {
         self.frames.get(index)
     }
 
     /// The tool pose in the chain's base frame (`base_from_tool`), as of the last update.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// let tool = chain.forward_kinematics(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// assert!((data.tool_pose().translation.vector - tool.translation.vector).norm() < 1e-15);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn tool_pose(&self) -> &IsometryMatrix3<f64> {
         &self.tool
     }
@@ -85,61 +165,132 @@ impl ChainData {
 
 impl Chain {
     /// Starts a [`ChainBuilder`] for a chain described joint by joint.
+    ///
+    /// ```
+    /// use reach_kinematics::{Chain, JointSpec, nalgebra::{Isometry3, Vector3}};
+    /// let chain = Chain::builder()
+    ///     .joint(JointSpec::continuous("j", Isometry3::identity(), Vector3::z()))
+    ///     .build()?;
+    /// assert_eq!(chain.dof(), 1);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn builder() -> ChainBuilder {
         ChainBuilder::new()
     }
 
     /// The chain's name (the URDF robot name, or what the builder was given).
+    ///
+    /// ```
+    /// assert_eq!(reach_kinematics::robots::panda().name(), "panda");
+    /// ```
     pub fn name(&self) -> &str {
         &self.name
     }
 
     /// Number of moving joints.
+    ///
+    /// ```
+    /// assert_eq!(reach_kinematics::robots::panda().dof(), 7);
+    /// ```
     pub fn dof(&self) -> usize {
         self.joints.len()
     }
 
     /// The moving joints, base to tip.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// assert_eq!(chain.joints()[0].name(), "panda_joint1");
+    /// ```
     pub fn joints(&self) -> &[Joint] {
         &self.joints
     }
 
     /// Pose of the first joint's parent (the root link) in the chain's base frame.
+    ///
+    /// ```
+    /// use reach_kinematics::nalgebra::{Isometry3, IsometryMatrix3};
+    /// let chain = reach_kinematics::robots::panda().with_base(Isometry3::translation(0.0, 0.99, 0.0))?;
+    /// assert_eq!(chain.base().translation.y, 0.99);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn base(&self) -> &IsometryMatrix3<f64> {
         &self.base
     }
 
     /// Pose of the tool frame in the last joint's frame.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// // 0.107 m flange plus the 0.103 m tool point.
+    /// assert!((chain.tool().translation.z - 0.210).abs() < 1e-12);
+    /// ```
     pub fn tool(&self) -> &IsometryMatrix3<f64> {
         &self.tool
     }
 
     /// The named links, in chain order.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// assert_eq!(chain.links().first().unwrap().name(), "panda_link0");
+    /// ```
     pub fn links(&self) -> &[Link] {
         &self.links
     }
 
     /// The link of that name, if the chain has it.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// let hand = chain.link("panda_hand").unwrap();
+    /// assert_eq!(hand.frame(), 7); // moves with joint 7
+    /// assert!(chain.link("panda_leftfinger").is_none()); // another branch
+    /// ```
     pub fn link(&self, name: &str) -> Option<&Link> {
         self.links.iter().find(|l| l.name == name)
     }
 
     /// Lower position limit of every joint.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// assert_eq!(robots::panda().lower_limits(), robots::PANDA_LOWER);
+    /// ```
     pub fn lower_limits(&self) -> &[f64] {
         &self.lower
     }
 
     /// Upper position limit of every joint.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// assert_eq!(robots::panda().upper_limits(), robots::PANDA_UPPER);
+    /// ```
     pub fn upper_limits(&self) -> &[f64] {
         &self.upper
     }
 
     /// The joint-centre points, one per joint, each in its joint's frame (the seed's Eq. 4).
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda_dh();
+    /// assert_eq!(chain.joint_centre_points()[0].z, 0.141);
+    /// ```
     pub fn joint_centre_points(&self) -> &[Point3<f64>] {
         &self.joint_centres
     }
 
     /// The same chain placed at another base pose (`reference_from_root`).
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, nalgebra::Isometry3};
+    /// // The blue robot of the stacking world stands at y = +0.99.
+    /// let chain = robots::panda().with_base(Isometry3::translation(0.0, 0.99, 0.0))?;
+    /// let tool = chain.forward_kinematics(&robots::PANDA_SEED_CONFIGURATION, &mut chain.new_data())?;
+    /// assert!((tool.translation.y - 0.99).abs() < 1e-9);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn with_base(mut self, base: Isometry3<f64>) -> Result<Chain, KinematicsError> {
         crate::builder::check_finite("base transform", &base)?;
         self.base = to_matrix_isometry(&base);
@@ -147,6 +298,15 @@ impl Chain {
     }
 
     /// The same chain with another tool transform (`last_frame_from_tool`).
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, nalgebra::Isometry3};
+    /// // Move the tool point 2 cm further out along the flange axis.
+    /// let chain = robots::panda().with_tool(Isometry3::translation(0.0, 0.0, 0.23))?;
+    /// let tool = chain.forward_kinematics(&robots::PANDA_SEED_CONFIGURATION, &mut chain.new_data())?;
+    /// assert!((tool.translation.z - 0.5015).abs() < 1e-9);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn with_tool(mut self, tool: Isometry3<f64>) -> Result<Chain, KinematicsError> {
         crate::builder::check_finite("tool transform", &tool)?;
         self.tool = to_matrix_isometry(&tool);
@@ -154,6 +314,14 @@ impl Chain {
     }
 
     /// The same chain with other joint-centre points, one per joint in its joint's frame.
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, nalgebra::Point3};
+    /// let chain = robots::panda().with_joint_centres(&[Point3::origin(); 7])?;
+    /// let centres = chain.joint_centres(&robots::PANDA_NEUTRAL, &mut chain.new_data())?;
+    /// assert_eq!(centres[0], Point3::new(0.0, 0.0, 0.333)); // the frame origin
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn with_joint_centres(mut self, points: &[Point3<f64>]) -> Result<Chain, KinematicsError> {
         self.check_len(points.len())?;
         if points
@@ -169,6 +337,12 @@ impl Chain {
     }
 
     /// Fresh scratch buffers for this chain.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// let data = chain.new_data();
+    /// assert_eq!(data.frames().len(), chain.dof() + 1);
+    /// ```
     pub fn new_data(&self) -> ChainData {
         ChainData {
             frames: vec![self.base; self.dof() + 1],
@@ -179,6 +353,13 @@ impl Chain {
     }
 
     /// Checks that `q` has one finite value per joint.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// assert!(chain.check_joints(&[0.0; 7]).is_ok());
+    /// assert!(chain.check_joints(&[0.0; 6]).is_err());
+    /// assert!(chain.check_joints(&[f64::NAN; 7]).is_err());
+    /// ```
     pub fn check_joints(&self, q: &[f64]) -> Result<(), KinematicsError> {
         self.check_len(q.len())?;
         match q.iter().position(|v| !v.is_finite()) {
@@ -191,6 +372,15 @@ impl Chain {
     }
 
     /// Checks `q` as [`Chain::check_joints`] does, and that it lies within the position limits.
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, KinematicsError};
+    /// let chain = robots::panda();
+    /// assert!(chain.check_limits(&robots::PANDA_NEUTRAL).is_ok());
+    /// // Joint 4 must stay below -0.0698 rad.
+    /// let err = chain.check_limits(&[0.0; 7]).unwrap_err();
+    /// assert!(matches!(err, KinematicsError::OutOfLimits { index: 3, .. }));
+    /// ```
     pub fn check_limits(&self, q: &[f64]) -> Result<(), KinematicsError> {
         self.check_joints(q)?;
         for (index, &value) in q.iter().enumerate() {
@@ -208,11 +398,25 @@ impl Chain {
     }
 
     /// Whether `q` is the right length, finite and within the position limits.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// assert!(robots::panda().within_limits(&robots::PANDA_NEUTRAL));
+    /// assert!(!robots::panda().within_limits(&[0.0; 7]));
+    /// ```
     pub fn within_limits(&self, q: &[f64]) -> bool {
         self.check_limits(q).is_ok()
     }
 
     /// Clamps each value of `q` into its joint's position limits (NaN stays NaN).
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut q = [9.0; 7];
+    /// chain.clamp_to_limits(&mut q);
+    /// assert_eq!(q, robots::PANDA_UPPER);
+    /// ```
     pub fn clamp_to_limits(&self, q: &mut [f64]) {
         for ((v, lo), hi) in q.iter_mut().zip(&self.lower).zip(&self.upper) {
             *v = v.clamp(*lo, *hi);
@@ -220,6 +424,11 @@ impl Chain {
     }
 
     /// The middle of each joint's position range (0 for unlimited joints).
+    ///
+    /// ```
+    /// let mid = reach_kinematics::robots::panda().mid_limits();
+    /// assert!((mid[3] + 1.5708).abs() < 1e-12);
+    /// ```
     pub fn mid_limits(&self) -> Vec<f64> {
         self.lower
             .iter()
@@ -233,6 +442,15 @@ impl Chain {
 
     /// Computes every frame pose for `q` into `data`; the tool pose is then
     /// [`ChainData::tool_pose`].
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_SEED_CONFIGURATION, &mut data)?;
+    /// assert!((data.tool_pose().translation.x - 0.5545).abs() < 1e-9);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn update_frames(&self, q: &[f64], data: &mut ChainData) -> Result<(), KinematicsError> {
         self.check_joints(q)?;
         self.check_data(data)?;
@@ -257,6 +475,16 @@ impl Chain {
 
     /// Forward kinematics: the tool pose in the chain's base frame (`base_from_tool`) for `q`.
     /// Every frame pose is left in `data`.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let tool = chain.forward_kinematics(&robots::PANDA_SEED_CONFIGURATION, &mut chain.new_data())?;
+    /// // The gripper points straight down.
+    /// let approach = tool.rotation * reach_kinematics::nalgebra::Vector3::z();
+    /// assert!((approach.z + 1.0).abs() < 1e-9);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn forward_kinematics(
         &self,
         q: &[f64],
@@ -267,6 +495,17 @@ impl Chain {
     }
 
     /// Pose of a named link in the chain's base frame, from the frames in `data`.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_SEED_CONFIGURATION, &mut data)?;
+    /// let hand = chain.link_pose(chain.link("panda_hand").unwrap(), &data)?;
+    /// // The hand sits 0.103 m above the tool point, which is 0.5215 m high.
+    /// assert!((hand.translation.z - 0.6245).abs() < 1e-9);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn link_pose(
         &self,
         link: &Link,
@@ -278,6 +517,17 @@ impl Chain {
 
     /// Position in the chain's base frame of a point given in frame `frame`, from the frames in
     /// `data` ("any point on any link").
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, nalgebra::Point3};
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// // A point 0.1 m up joint 1's axis.
+    /// let p = chain.point_position(&data, 1, &Point3::new(0.0, 0.0, 0.1))?;
+    /// assert!((p.z - 0.433).abs() < 1e-12);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn point_position(
         &self,
         data: &ChainData,
@@ -289,6 +539,15 @@ impl Chain {
 
     /// The seed's joint positions (Eq. 3 and 4): each joint's centre point and then the tool
     /// origin, `dof + 1` points in the chain's base frame.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let centres = chain.joint_centres(&robots::PANDA_SEED_CONFIGURATION, &mut chain.new_data())?;
+    /// assert_eq!(centres.len(), 8);
+    /// assert!((centres[2].z - 0.528).abs() < 1e-9);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn joint_centres(
         &self,
         q: &[f64],
@@ -302,6 +561,17 @@ impl Chain {
 
     /// [`Chain::joint_centres`] from the frames already in `data`, written into `out`
     /// (`dof + 1` points).
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, nalgebra::Point3};
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// let mut out = [Point3::origin(); 8];
+    /// chain.update_frames(&robots::PANDA_SEED_CONFIGURATION, &mut data)?;
+    /// chain.joint_centres_into(&data, &mut out)?;
+    /// assert!((out[7].x - 0.5545).abs() < 1e-9);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn joint_centres_into(
         &self,
         data: &ChainData,
@@ -323,6 +593,15 @@ impl Chain {
 
     /// The geometric Jacobian (6 x dof; linear rows first, then angular) of the tool point in
     /// the chain's base frame at `q` (the seed's Eq. 10 to 13).
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let j = chain.jacobian(&robots::PANDA_SEED_CONFIGURATION, &mut chain.new_data())?;
+    /// // Joint 1 turns about the base z axis: its angular column is (0, 0, 1).
+    /// assert!((j[(5, 0)] - 1.0).abs() < 1e-12);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn jacobian(
         &self,
         q: &[f64],
@@ -336,6 +615,15 @@ impl Chain {
     /// [`Chain::jacobian`] without allocating: updates the frames in `data` and writes the
     /// Jacobian into `out`, any 6-row matrix or view with `dof` columns (`Matrix6xX`,
     /// `SMatrix<f64, 6, 7>`, ...).
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, nalgebra::SMatrix};
+    /// let chain = robots::panda();
+    /// let (mut data, mut j) = (chain.new_data(), SMatrix::<f64, 6, 7>::zeros());
+    /// chain.jacobian_into(&robots::PANDA_NEUTRAL, &mut data, &mut j)?;
+    /// assert!((j[(5, 0)] - 1.0).abs() < 1e-12);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn jacobian_into<C: Dim, S: StorageMut<f64, U6, C>>(
         &self,
         q: &[f64],
@@ -352,6 +640,18 @@ impl Chain {
     /// The geometric Jacobian of a point fixed in frame `frame` (given in that frame), from the
     /// frames already in `data`. Angular rows are the frame's angular velocity; columns of
     /// joints beyond the frame are zero.
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, nalgebra::{Matrix6xX, Point3}};
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// let mut j = Matrix6xX::zeros(7);
+    /// // The elbow (frame 4) does not move with joints 5 to 7.
+    /// chain.point_jacobian_into(&data, 4, &Point3::origin(), &mut j)?;
+    /// assert!(j.columns(4, 3).iter().all(|v| *v == 0.0));
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn point_jacobian_into<C: Dim, S: StorageMut<f64, U6, C>>(
         &self,
         data: &ChainData,
@@ -367,6 +667,16 @@ impl Chain {
 
     /// Yoshikawa's manipulability sqrt(det(J J^T)) at the tool for `q` (sqrt(det(J^T J)) for
     /// chains with fewer than six joints); zero at singularities.
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// let ready = chain.manipulability(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// let stretched = chain.manipulability(&[0.0; 7], &mut data)?; // singular
+    /// assert!(ready > 0.05 && stretched < 1e-6);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
     pub fn manipulability(&self, q: &[f64], data: &mut ChainData) -> Result<f64, KinematicsError> {
         let mut jacobian = std::mem::take(&mut data.jacobian);
         let result = self.jacobian_into(q, data, &mut jacobian);

@@ -4,6 +4,20 @@ use crate::{Chain, ChainBuilder, KinematicsError};
 use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
 
 /// Which Denavit-Hartenberg convention a table follows.
+///
+/// ```
+/// use reach_kinematics::{Chain, DhConvention, DhRow};
+/// // One link of length 1 with a twist: both conventions place its end at x = 1 ...
+/// let row = [DhRow::revolute(1.0, 0.5, 0.0, 0.0)];
+/// let standard = Chain::from_dh(&row, DhConvention::Standard)?;
+/// let tool = standard.forward_kinematics(&[0.0], &mut standard.new_data())?;
+/// assert!((tool.translation.x - 1.0).abs() < 1e-12);
+/// // ... but in modified DH the length comes before the joint, so it does not swing.
+/// let modified = Chain::from_dh(&row, DhConvention::Modified)?;
+/// let tool = modified.forward_kinematics(&[1.0], &mut modified.new_data())?;
+/// assert!((tool.translation.x - 1.0).abs() < 1e-12);
+/// # Ok::<(), reach_kinematics::KinematicsError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum DhConvention {
     /// Standard (distal) DH: `T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)`; joint `i` moves
@@ -19,6 +33,12 @@ pub enum DhConvention {
 ///
 /// For a revolute row, `theta = q + theta_offset` and `d` is constant; for a prismatic row,
 /// `d = q + d` and `theta_offset` is the constant theta.
+///
+/// ```
+/// use reach_kinematics::{DhRow, JointKind};
+/// let row = DhRow::revolute(0.0, -std::f64::consts::FRAC_PI_2, 0.333, 0.0);
+/// assert_eq!(row.kind, JointKind::Revolute);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DhRow {
     /// Link length `a`.

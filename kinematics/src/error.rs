@@ -5,6 +5,14 @@ use std::path::PathBuf;
 /// Building validates the whole model, so on a built [`Chain`](crate::Chain) only the
 /// per-call checks remain: a joint vector of the wrong length or with a non-finite entry,
 /// an output buffer of the wrong shape, or an index that names no frame.
+///
+/// ```
+/// use reach_kinematics::{robots, KinematicsError};
+/// let chain = robots::panda();
+/// let err = chain.forward_kinematics(&[0.0; 3], &mut chain.new_data()).unwrap_err();
+/// assert!(matches!(err, KinematicsError::WrongLength { expected: 7, got: 3 }));
+/// assert_eq!(err.to_string(), "expected 7 joint values, got 3");
+/// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum KinematicsError {

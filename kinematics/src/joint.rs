@@ -3,6 +3,11 @@ use crate::math::{AxisKind, Frame, OriginRotation, rotate_columns};
 use nalgebra::{IsometryMatrix3, Unit, Vector3};
 
 /// How a joint moves.
+///
+/// ```
+/// use reach_kinematics::{robots, JointKind};
+/// assert!(robots::panda().joints().iter().all(|j| j.kind() == JointKind::Revolute));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum JointKind {
     /// Rotation about the axis, within position limits (rad).
@@ -28,6 +33,12 @@ impl JointKind {
 
 /// Position limits and optional velocity and acceleration limits of one joint, in SI units
 /// (rad or m, per second, per second squared).
+///
+/// ```
+/// use reach_kinematics::{robots, JointLimits};
+/// let j2 = *robots::panda().joints()[1].limits();
+/// assert_eq!(j2, JointLimits::new(-1.7628, 1.7628).with_velocity(2.175).with_acceleration(7.5));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimits {
     /// Lowest position.
@@ -137,6 +148,12 @@ impl JointLimits {
 /// frame for the first joint) and then moves by `q + offset` about or along `axis`, which is
 /// expressed in the joint's own frame. Fixed joints never appear here: building a chain folds
 /// them into the next joint's origin or into the tool transform.
+///
+/// ```
+/// let chain = reach_kinematics::robots::panda();
+/// let j3 = &chain.joints()[2];
+/// assert_eq!((j3.name(), j3.origin().translation.y), ("panda_joint3", -0.316));
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
     pub(crate) name: String,
@@ -152,31 +169,61 @@ pub struct Joint {
 
 impl Joint {
     /// The joint's name (from the URDF, the builder, or `joint{i}` for DH rows).
+    ///
+    /// ```
+    /// assert_eq!(reach_kinematics::robots::panda().joints()[6].name(), "panda_joint7");
+    /// ```
     pub fn name(&self) -> &str {
         &self.name
     }
 
     /// How the joint moves.
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, JointKind};
+    /// assert_eq!(robots::panda().joints()[0].kind(), JointKind::Revolute);
+    /// ```
     pub fn kind(&self) -> JointKind {
         self.kind
     }
 
     /// The unit axis in the joint's own frame.
+    ///
+    /// ```
+    /// use reach_kinematics::{robots, nalgebra::Vector3};
+    /// assert_eq!(robots::panda().joints()[0].axis().into_inner(), Vector3::z());
+    /// ```
     pub fn axis(&self) -> &Unit<Vector3<f64>> {
         &self.axis
     }
 
     /// Pose of the joint frame at zero motion, in the previous joint's frame.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// assert_eq!(chain.joints()[0].origin().translation.z, 0.333);
+    /// ```
     pub fn origin(&self) -> &IsometryMatrix3<f64> {
         &self.origin
     }
 
     /// Constant added to the joint value before it moves the joint (a DH theta or d offset).
+    ///
+    /// ```
+    /// use reach_kinematics::robots;
+    /// // The seed's table turns joint 7 by -pi/4.
+    /// assert_eq!(robots::panda_dh().joints()[6].offset(), -std::f64::consts::FRAC_PI_4);
+    /// ```
     pub fn offset(&self) -> f64 {
         self.offset
     }
 
     /// The joint's limits.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// assert_eq!(chain.joints()[3].limits().upper, -0.0698);
+    /// ```
     pub fn limits(&self) -> &JointLimits {
         &self.limits
     }

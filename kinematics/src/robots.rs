@@ -3,6 +3,19 @@
 //! Both Panda chains end at the hand's tool point (0.103 m beyond the hand, between the
 //! fingertips), carry Franka's position, velocity and acceleration limits, and know the seed's
 //! joint-centre points, so [`Chain::joint_centres`] gives the seed's joint positions.
+//!
+//! ```
+//! use reach_kinematics::robots::*;
+//! assert_eq!(PANDA_LOWER.len(), 7);
+//! assert!(PANDA_LOWER.iter().zip(PANDA_UPPER).all(|(lo, hi)| *lo < hi));
+//! assert!(panda().within_limits(&PANDA_NEUTRAL) && panda().within_limits(&PANDA_SEED_CONFIGURATION));
+//! assert_eq!(PANDA_VELOCITY[6], 2.61);
+//! assert_eq!(PANDA_ACCELERATION[1], 7.5);
+//! assert_eq!(2.0 * PANDA_FINGER_TRAVEL, 0.08);
+//! assert_eq!(panda_dh().joint_centre_points()[5].z, PANDA_DH_JOINT_CENTRE_OFFSETS[5]);
+//! assert!(PANDA_URDF.contains("<robot name=\"panda\">"));
+//! assert!((panda().tool().translation.z - (0.107 + PANDA_TCP_OFFSET)).abs() < 1e-12);
+//! ```
 
 use crate::{Chain, DhConvention, DhRow, JointLimits};
 use nalgebra::Point3;
