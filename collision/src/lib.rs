@@ -1,1 +1,29 @@
-//! Pluggable collision checkers over link poses: 2-D gripper circles, segments against boxes, parry3d shapes and a fast SIMD sphere model
+#![doc = include_str!("../README.md")]
+
+mod checker;
+mod circles;
+mod convert;
+mod description;
+mod error;
+mod geometry;
+pub mod panda;
+mod parry_checker;
+mod scene;
+mod segments;
+mod shape;
+mod spheres;
+mod stacking;
+
+pub use checker::{Backend, Checker, RobotChecker};
+pub use circles::{BlockCircle, Circle, GripperCircles};
+pub use description::ObjectDescription;
+pub use error::CollisionError;
+pub use geometry::{Body, BodyDescription, BodyKind, GeometryDescription, RobotGeometry};
+pub use parry_checker::{ParryChecker, ParryOptions};
+pub use scene::{Scene, SceneDescription, SceneObject};
+pub use segments::{
+    AxisBox, SegmentChecker, SegmentOptions, load_map, load_map_file, segment_hits_box,
+};
+pub use shape::{Primitive, Shape};
+pub use spheres::{SphereChecker, SphereOptions};
+pub use stacking::{StackingFrame, StackingWorld, stacking_scene};

@@ -1,0 +1,308 @@
+//! The checker trait over link poses, the backend trait, and `RobotChecker`, which turns
+//! a joint configuration into an answer.
+
+use crate::error::CollisionError;
+use crate::geometry::{Body, RobotGeometry};
+use crate::scene::Scene;
+use crate::shape::Primitive;
+use crate::spheres::SphereChecker;
+use nalgebra::IsometryMatrix3;
+use reach_kinematics::{Chain, ChainData};
+use std::fmt::Debug;
+
+/// A collision checker over the poses of a chain's frames (what
+/// [`ChainData::frames`] holds after forward kinematics: frame 0 the base, frame `i`
+/// moving with joint `i`, all in the chain's base frame). Each backend keeps its geometry
+/// in these frames, so link poses cost nothing extra.
+///
+/// Object safe, so a caller can hold `Box<dyn Checker>` and swap backends. Queries take
+/// `&mut self` because backends keep scratch buffers; none of them allocates. Frames fewer
+/// than the geometry needs make every backend answer "in collision" (distance 0).
+///
+/// ```
+/// use reach_collision::{Checker, SegmentChecker, AxisBox};
+/// use reach_kinematics::robots;
+/// let chain = robots::panda();
+/// let table = AxisBox::new([-1.0, -1.0, -0.05], [1.0, 1.0, 0.0])?;
+/// let mut checker: Box<dyn Checker> = Box::new(SegmentChecker::new(&chain, vec![table], 0.0)?);
+/// let mut data = chain.new_data();
+/// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+/// assert!(!checker.in_collision(data.frames()));
+/// assert!(checker.in_collision(&data.frames()[..2]));
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
+pub trait Checker: Debug {
+    /// Whether the robot at these frame poses touches the scene or itself.
+    fn in_collision(&mut self, frames: &[IsometryMatrix3<f64>]) -> bool;
+
+    /// Smallest distance between the robot and the scene or between bodies that are
+    /// checked against each other (0 in contact), if the backend can measure it.
+    fn distance(&mut self, frames: &[IsometryMatrix3<f64>]) -> Option<f64> {
+        let _ = frames;
+        None
+    }
+}
+
+impl<C: Checker + ?Sized> Checker for Box<C> {
+    fn in_collision(&mut self, frames: &[IsometryMatrix3<f64>]) -> bool {
+        (**self).in_collision(frames)
+    }
+
+    fn distance(&mut self, frames: &[IsometryMatrix3<f64>]) -> Option<f64> {
+        (**self).distance(frames)
+    }
+}
+
+/// A checker that can be built from a chain, robot geometry and a scene, so that
+/// [`RobotChecker`] can rebuild it when an object is attached or the scene changes.
+pub trait Backend: Checker + Sized {
+    /// Build options (padding and the like).
+    type Options: Clone + Debug + Default;
+
+    /// Builds the checker; the scene is in the chain's base frame.
+    fn build(
+        chain: &Chain,
+        geometry: &RobotGeometry,
+        scene: &Scene,
+        options: &Self::Options,
+    ) -> Result<Self, CollisionError>;
+
+    /// Includes or leaves out the scene object at `index` (in `scene.objects()` order);
+    /// out-of-range indices are ignored.
+    fn set_object_enabled(&mut self, index: usize, enabled: bool);
+}
+
+/// A chain, its scratch data, the robot's geometry and a scene behind one backend: answers
+/// "is configuration `q` free?" and "how far from contact is it?".
+///
+/// Planners use it through a closure (`|q: &[f64]| checker.is_free(q)`), so they need
+/// nothing from this crate; with the sphere backend, [`RobotChecker::edge_is_free`] checks a
+/// whole edge in SIMD batches. After construction no query allocates.
+///
+/// ```
+/// use reach_collision::{panda, stacking_scene, ParryChecker, RobotChecker, SphereChecker};
+/// use reach_kinematics::robots;
+/// let geometry = panda::geometry(&Default::default())?;
+/// let mut spheres = RobotChecker::<SphereChecker>::new(robots::panda(), geometry.clone(), stacking_scene(), Default::default())?;
+/// let mut parry = RobotChecker::<ParryChecker>::new(robots::panda(), geometry, stacking_scene(), Default::default())?;
+/// let q = robots::PANDA_NEUTRAL;
+/// assert!(spheres.is_free(&q) && parry.is_free(&q));
+/// let clearance = parry.distance(&q)?.unwrap();
+/// assert!(clearance > 0.05 && clearance >= spheres.distance(&q)?.unwrap());
+/// let mut validity = |q: &[f64]| spheres.is_free(q);
+/// assert!(!validity(&[0.0, 1.7, 0.0, -0.3, 0.0, 2.0, 0.0])); // the hand in the table
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
+#[derive(Debug)]
+pub struct RobotChecker<B: Backend> {
+    chain: Chain,
+    data: ChainData,
+    geometry: RobotGeometry,
+    scene: Scene,
+    options: B::Options,
+    enabled: Vec<bool>,
+    backend: B,
+}
+
+impl<B: Backend> RobotChecker<B> {
+    /// Builds the backend for `geometry` on `chain` against `scene` (in the chain's base
+    /// frame).
+    pub fn new(
+        chain: Chain,
+        geometry: RobotGeometry,
+        scene: Scene,
+        options: B::Options,
+    ) -> Result<RobotChecker<B>, CollisionError> {
+        let backend = B::build(&chain, &geometry, &scene, &options)?;
+        let data = chain.new_data();
+        let enabled = vec![true; scene.objects().len()];
+        Ok(RobotChecker {
+            chain,
+            data,
+            geometry,
+            scene,
+            options,
+            enabled,
+            backend,
+        })
+    }
+
+    /// Whether `q` is collision free; a `q` the chain rejects (wrong length, NaN) is not.
+    pub fn is_free(&mut self, q: &[f64]) -> bool {
+        match self.chain.update_frames(q, &mut self.data) {
+            Ok(()) => !self.backend.in_collision(self.data.frames()),
+            Err(_) => false,
+        }
+    }
+
+    /// Whether `q` is in collision, or why `q` cannot be checked.
+    ///
+    /// ```
+    /// use reach_collision::{panda, RobotChecker, Scene, SphereChecker, CollisionError};
+    /// let g = panda::geometry(&Default::default())?;
+    /// let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, Scene::new(), Default::default())?;
+    /// assert!(matches!(c.in_collision(&[0.0; 3]), Err(CollisionError::Kinematics(_))));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn in_collision(&mut self, q: &[f64]) -> Result<bool, CollisionError> {
+        self.chain.update_frames(q, &mut self.data)?;
+        Ok(self.backend.in_collision(self.data.frames()))
+    }
+
+    /// The backend's distance from contact at `q` (`None` if it cannot measure distances).
+    pub fn distance(&mut self, q: &[f64]) -> Result<Option<f64>, CollisionError> {
+        self.chain.update_frames(q, &mut self.data)?;
+        Ok(self.backend.distance(self.data.frames()))
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// The chain data as of the last query (frames of the last `q`).
+    pub fn data(&self) -> &ChainData {
+        &self.data
+    }
+
+    /// The robot's geometry.
+    pub fn geometry(&self) -> &RobotGeometry {
+        &self.geometry
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The backend.
+    pub fn backend(&self) -> &B {
+        &self.backend
+    }
+
+    /// The backend, mutably (for backend-specific queries).
+    pub fn backend_mut(&mut self) -> &mut B {
+        &mut self.backend
+    }
+
+    /// Includes or leaves out a scene object by name (a block about to be grasped is not an
+    /// obstacle for the grasp). Cheap: nothing is rebuilt.
+    ///
+    /// ```
+    /// use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// let g = panda::geometry(&Default::default())?;
+    /// let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// c.set_object_enabled("block_0", false)?;
+    /// assert!(!c.object_enabled("block_0")? && c.object_enabled("block_1")?);
+    /// assert!(c.set_object_enabled("block_9", false).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn set_object_enabled(&mut self, name: &str, enabled: bool) -> Result<(), CollisionError> {
+        let index = self.object_index(name)?;
+        self.enabled[index] = enabled;
+        self.backend.set_object_enabled(index, enabled);
+        Ok(())
+    }
+
+    /// Whether the named scene object is checked.
+    pub fn object_enabled(&self, name: &str) -> Result<bool, CollisionError> {
+        Ok(self.enabled[self.object_index(name)?])
+    }
+
+    fn object_index(&self, name: &str) -> Result<usize, CollisionError> {
+        self.scene
+            .index_of(name)
+            .ok_or_else(|| CollisionError::UnknownObject {
+                name: name.to_owned(),
+            })
+    }
+
+    /// Attaches an object to a link (see [`RobotGeometry::attach`]) and rebuilds the backend.
+    pub fn attach(
+        &mut self,
+        name: &str,
+        link: &str,
+        primitives: Vec<Primitive>,
+        touches: &[&str],
+    ) -> Result<(), CollisionError> {
+        let mut geometry = self.geometry.clone();
+        geometry.attach(name, link, primitives, touches)?;
+        self.set_geometry(geometry)
+    }
+
+    /// Removes an attached object (or any body) and rebuilds the backend.
+    pub fn detach(&mut self, name: &str) -> Result<Body, CollisionError> {
+        let mut geometry = self.geometry.clone();
+        let body = geometry.detach(name)?;
+        self.set_geometry(geometry)?;
+        Ok(body)
+    }
+
+    /// Replaces the robot geometry (new finger width, say) and rebuilds the backend;
+    /// disabled objects stay disabled.
+    pub fn set_geometry(&mut self, geometry: RobotGeometry) -> Result<(), CollisionError> {
+        self.backend = self.rebuilt(&geometry, &self.scene)?;
+        self.geometry = geometry;
+        Ok(())
+    }
+
+    /// Replaces the scene and rebuilds the backend; every object of the new scene is enabled.
+    pub fn set_scene(&mut self, scene: Scene) -> Result<(), CollisionError> {
+        self.enabled = vec![true; scene.objects().len()];
+        self.backend = self.rebuilt(&self.geometry, &scene)?;
+        self.scene = scene;
+        Ok(())
+    }
+
+    fn rebuilt(&self, geometry: &RobotGeometry, scene: &Scene) -> Result<B, CollisionError> {
+        let mut backend = B::build(&self.chain, geometry, scene, &self.options)?;
+        for (i, on) in self.enabled.iter().enumerate() {
+            backend.set_object_enabled(i, *on);
+        }
+        Ok(backend)
+    }
+}
+
+impl RobotChecker<SphereChecker> {
+    /// Index of the first colliding configuration among `configs` (stride = dof), checked
+    /// four at a time in SIMD lanes; `None` if all are free. See
+    /// [`SphereChecker::first_collision`].
+    ///
+    /// ```
+    /// use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// use reach_kinematics::robots::PANDA_NEUTRAL;
+    /// let g = panda::geometry(&Default::default())?;
+    /// let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// let mut configs = PANDA_NEUTRAL.repeat(6);
+    /// configs[5 * 7 + 1] = 1.7; // the sixth one reaches into the table
+    /// configs[5 * 7 + 3] = -0.3;
+    /// assert_eq!(c.first_collision(&configs), Some(5));
+    /// assert_eq!(c.first_collision(&configs[..35]), None);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn first_collision(&mut self, configs: &[f64]) -> Option<usize> {
+        self.backend.first_collision(configs)
+    }
+
+    /// Whether the edge `from -> to` is free at `states` evenly spaced states after `from`
+    /// (`to` included); the hook for a planner's motion validator. See
+    /// [`SphereChecker::edge_is_free`].
+    ///
+    /// ```
+    /// use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// use reach_kinematics::robots::PANDA_NEUTRAL;
+    /// let g = panda::geometry(&Default::default())?;
+    /// let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// let mut low = PANDA_NEUTRAL;
+    /// low[1] = 1.7;
+    /// low[3] = -0.3;
+    /// let mut side = PANDA_NEUTRAL;
+    /// side[0] = 0.5;
+    /// assert!(c.edge_is_free(&PANDA_NEUTRAL, &side, 16));
+    /// assert!(!c.edge_is_free(&PANDA_NEUTRAL, &low, 16));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn edge_is_free(&mut self, from: &[f64], to: &[f64], states: usize) -> bool {
+        self.backend.edge_is_free(from, to, states)
+    }
+}

@@ -1,0 +1,299 @@
+//! The serde form of shapes placed in a frame, shared by scene files and robot geometry
+//! files (JSON or TOML).
+
+use crate::error::CollisionError;
+use crate::shape::{Primitive, Shape};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// One placed shape as written in a scene or geometry file.
+///
+/// `type` is `box`, `sphere`, `cylinder`, `capsule` or `convex_hull`; `center` places it
+/// (default the origin) and `euler_xyz` turns it (roll, pitch, yaw about the fixed x, y and z
+/// axes, in that order: `R = Rz(yaw) Ry(pitch) Rx(roll)`). Cylinders and capsules may give
+/// their `axis` instead of `euler_xyz`. Sizes: `half_extents` (box), `radius` (sphere,
+/// cylinder, capsule), `length` (the whole length of a cylinder, the core segment of a
+/// capsule), `points` (hull, in the shape's frame). A size field the type does not use is an
+/// error, so a slip does not go unnoticed; keys this format does not know (notes, a planner's
+/// own approximations) are ignored.
+///
+/// This is the object format of the shared planning queries' `scene.objects`:
+///
+/// ```
+/// use reach_collision::ObjectDescription;
+/// let text = r#"{"name": "disc", "type": "cylinder", "center": [0, -0.99, 0.195],
+///                "axis": [0, 0, 1], "radius": 0.3048, "length": 0.01, "role": "obstacle"}"#;
+/// let desc: ObjectDescription = serde_json::from_str(text).unwrap();
+/// let primitive = desc.to_primitive()?;
+/// assert_eq!(primitive.pose.translation.vector.z, 0.195);
+/// assert!(matches!(primitive.shape, reach_collision::Shape::Cylinder { half_length, .. } if half_length == 0.005));
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObjectDescription {
+    /// The object's name (unique within a scene or body).
+    #[serde(default)]
+    pub name: String,
+    /// The shape type: `box`, `sphere`, `cylinder`, `capsule` or `convex_hull`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Free-form role (`obstacle`, `block`, ...), kept so tools can select objects by it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub role: Option<String>,
+    /// Position of the shape's origin.
+    #[serde(default)]
+    pub center: [f64; 3],
+    /// Orientation as fixed-axis roll, pitch, yaw (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub euler_xyz: Option<[f64; 3]>,
+    /// Direction of a cylinder's or capsule's axis (instead of `euler_xyz`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis: Option<[f64; 3]>,
+    /// Half extents of a box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_extents: Option<[f64; 3]>,
+    /// Radius of a sphere, cylinder or capsule.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Whole length of a cylinder, or of a capsule's core segment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length: Option<f64>,
+    /// Points of a convex hull, in the shape's frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 3]>>,
+}
+
+impl ObjectDescription {
+    /// The validated shape and pose this description stands for.
+    pub fn to_primitive(&self) -> Result<Primitive, CollisionError> {
+        let label = self.label();
+        let shape = self.shape(&label)?;
+        let pose = Isometry3::from_parts(
+            Translation3::from(Vector3::from(self.center)),
+            self.rotation(&label)?,
+        );
+        let primitive = Primitive::new(shape, pose);
+        primitive.validate(&label)?;
+        Ok(primitive)
+    }
+
+    /// The description of `primitive` under `name` (orientation as `euler_xyz`).
+    ///
+    /// ```
+    /// use reach_collision::{ObjectDescription, Primitive, Shape};
+    /// let p = Primitive::at(Shape::cuboid([0.1, 0.2, 0.3])?, [1.0, 0.0, 0.0]);
+    /// let d = ObjectDescription::from_primitive("crate", &p);
+    /// assert_eq!((d.kind.as_str(), d.half_extents), ("box", Some([0.1, 0.2, 0.3])));
+    /// assert_eq!(d.to_primitive()?, p);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn from_primitive(name: &str, primitive: &Primitive) -> ObjectDescription {
+        let (roll, pitch, yaw) = primitive.pose.rotation.euler_angles();
+        let mut desc = ObjectDescription {
+            name: name.to_owned(),
+            kind: String::new(),
+            role: None,
+            center: primitive.pose.translation.vector.into(),
+            euler_xyz: Some([roll, pitch, yaw]),
+            axis: None,
+            half_extents: None,
+            radius: None,
+            length: None,
+            points: None,
+        };
+        match &primitive.shape {
+            Shape::Sphere { radius } => (desc.kind, desc.radius) = ("sphere".into(), Some(*radius)),
+            Shape::Cuboid { half_extents } => {
+                (desc.kind, desc.half_extents) = ("box".into(), Some((*half_extents).into()));
+            }
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => {
+                (desc.kind, desc.radius, desc.length) =
+                    ("cylinder".into(), Some(*radius), Some(2.0 * half_length));
+            }
+            Shape::Capsule {
+                radius,
+                half_length,
+            } => {
+                (desc.kind, desc.radius, desc.length) =
+                    ("capsule".into(), Some(*radius), Some(2.0 * half_length));
+            }
+            Shape::ConvexHull { points } => {
+                desc.kind = "convex_hull".into();
+                desc.points = Some(points.iter().map(|p| p.coords.into()).collect());
+            }
+        }
+        desc
+    }
+
+    fn label(&self) -> String {
+        if self.name.is_empty() {
+            format!("a {} shape", self.kind)
+        } else {
+            format!("`{}`", self.name)
+        }
+    }
+
+    fn shape(&self, label: &str) -> Result<Shape, CollisionError> {
+        let need = |field: &str, present: bool| -> Result<(), CollisionError> {
+            if present {
+                Ok(())
+            } else {
+                Err(invalid(format!("{label} ({}) needs `{field}`", self.kind)))
+            }
+        };
+        let unused = |field: &str, present: bool| -> Result<(), CollisionError> {
+            if present {
+                Err(invalid(format!(
+                    "{label} ({}) does not use `{field}`",
+                    self.kind
+                )))
+            } else {
+                Ok(())
+            }
+        };
+        let shape = match self.kind.as_str() {
+            "box" | "cuboid" => {
+                need("half_extents", self.half_extents.is_some())?;
+                unused("radius", self.radius.is_some())?;
+                unused("length", self.length.is_some())?;
+                unused("axis", self.axis.is_some())?;
+                Shape::Cuboid {
+                    half_extents: self.half_extents.unwrap_or_default().into(),
+                }
+            }
+            "sphere" => {
+                need("radius", self.radius.is_some())?;
+                unused("half_extents", self.half_extents.is_some())?;
+                unused("length", self.length.is_some())?;
+                Shape::Sphere {
+                    radius: self.radius.unwrap_or_default(),
+                }
+            }
+            "cylinder" | "capsule" => self.round_shape(label)?,
+            "convex_hull" => {
+                need("points", self.points.is_some())?;
+                unused("radius", self.radius.is_some())?;
+                let points = self
+                    .points
+                    .iter()
+                    .flatten()
+                    .map(|&p| Point3::from(p))
+                    .collect();
+                Shape::ConvexHull { points }
+            }
+            other => return Err(invalid(format!("{label} has unknown type `{other}`"))),
+        };
+        shape.validate(label)?;
+        Ok(shape)
+    }
+
+    fn round_shape(&self, label: &str) -> Result<Shape, CollisionError> {
+        let (Some(radius), Some(length)) = (self.radius, self.length) else {
+            return Err(invalid(format!(
+                "{label} ({}) needs `radius` and `length`",
+                self.kind
+            )));
+        };
+        if self.half_extents.is_some() {
+            return Err(invalid(format!(
+                "{label} ({}) does not use `half_extents`",
+                self.kind
+            )));
+        }
+        let half_length = 0.5 * length;
+        Ok(if self.kind == "cylinder" {
+            Shape::Cylinder {
+                radius,
+                half_length,
+            }
+        } else {
+            Shape::Capsule {
+                radius,
+                half_length,
+            }
+        })
+    }
+
+    fn rotation(&self, label: &str) -> Result<UnitQuaternion<f64>, CollisionError> {
+        let non_finite = |what: &str| CollisionError::NonFinitePose {
+            what: format!("the {what} of {label}"),
+        };
+        match (self.euler_xyz, self.axis) {
+            (Some(_), Some(_)) => Err(invalid(format!(
+                "{label} gives both `euler_xyz` and `axis`"
+            ))),
+            (Some([r, p, y]), None) => {
+                if ![r, p, y].iter().all(|v| v.is_finite()) {
+                    return Err(non_finite("orientation"));
+                }
+                Ok(UnitQuaternion::from_euler_angles(r, p, y))
+            }
+            (None, Some(axis)) => {
+                let axis = Vector3::from(axis);
+                let norm = axis.norm();
+                if !norm.is_finite() || norm == 0.0 {
+                    return Err(non_finite("axis"));
+                }
+                Ok(
+                    UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
+                        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+                    }),
+                )
+            }
+            (None, None) => Ok(UnitQuaternion::identity()),
+        }
+    }
+}
+
+pub(crate) fn invalid(message: String) -> CollisionError {
+    CollisionError::Description {
+        format: "shape",
+        message,
+    }
+}
+
+/// Parses `text` as JSON or TOML, tagging parse errors with the format.
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(
+    text: &str,
+    format: Format,
+) -> Result<T, CollisionError> {
+    match format {
+        Format::Json => serde_json::from_str(text).map_err(|e| CollisionError::Description {
+            format: "json",
+            message: e.to_string(),
+        }),
+        Format::Toml => toml::from_str(text).map_err(|e| CollisionError::Description {
+            format: "toml",
+            message: e.to_string(),
+        }),
+    }
+}
+
+/// The two text formats of scene and geometry files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Format {
+    Json,
+    Toml,
+}
+
+/// Reads a file and picks its format from the extension (`.json` or `.toml`).
+pub(crate) fn read(path: &std::path::Path) -> Result<(String, Format), CollisionError> {
+    let format = match path.extension().and_then(|e| e.to_str()) {
+        Some("json") => Format::Json,
+        Some("toml") => Format::Toml,
+        _ => {
+            return Err(CollisionError::Description {
+                format: "file",
+                message: format!("{} is neither .json nor .toml", path.display()),
+            });
+        }
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| CollisionError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    Ok((text, format))
+}

@@ -1,0 +1,409 @@
+//! The sphere model's obstacles (boxes, spheres, capsules, cylinders) and a 4-wide bounding
+//! box tree over them, so a query touches few obstacles however many there are.
+
+use super::lanes::{Lane, P3, dot3, splat3, sub3};
+use crate::scene::Scene;
+use crate::shape::Shape;
+use nalgebra::{Isometry3, Vector3};
+use wide::{CmpGe, CmpLe, f64x4};
+
+/// One obstacle, stored for the sphere tests.
+#[derive(Clone, Debug)]
+pub(crate) enum Obstacle {
+    Sphere {
+        c: [f64; 3],
+        r: f64,
+    },
+    /// A box whose axes are the frame's.
+    AlignedBox {
+        c: [f64; 3],
+        h: [f64; 3],
+    },
+    /// A turned box: `axes[i]` is its i-th axis in the scene frame.
+    Box {
+        c: [f64; 3],
+        axes: [[f64; 3]; 3],
+        h: [f64; 3],
+    },
+    /// Segment from `a` along `ab`; `inv_len2` is 1 / |ab|^2 (0 for a point).
+    Capsule {
+        a: [f64; 3],
+        ab: [f64; 3],
+        inv_len2: f64,
+        r: f64,
+    },
+    /// Centre, unit axis, radius, half length.
+    Cylinder {
+        c: [f64; 3],
+        u: [f64; 3],
+        r: f64,
+        h: f64,
+    },
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+impl Obstacle {
+    /// The obstacle for a scene shape; hulls become their bounding box (conservative).
+    pub(crate) fn from_shape(shape: &Shape, pose: &Isometry3<f64>) -> Obstacle {
+        let c = arr(&pose.translation.vector);
+        let axis = |i: usize| arr(&(pose.rotation * Vector3::ith(i, 1.0)));
+        match shape {
+            Shape::Sphere { radius } => Obstacle::Sphere { c, r: *radius },
+            Shape::Cuboid { half_extents } => boxed(pose, arr(half_extents)),
+            Shape::Capsule {
+                radius,
+                half_length,
+            } => {
+                let u = axis(2);
+                let a = [
+                    c[0] - u[0] * half_length,
+                    c[1] - u[1] * half_length,
+                    c[2] - u[2] * half_length,
+                ];
+                let ab = [
+                    2.0 * half_length * u[0],
+                    2.0 * half_length * u[1],
+                    2.0 * half_length * u[2],
+                ];
+                let len2 = dot3(ab, ab);
+                let inv_len2 = if len2 > 0.0 { 1.0 / len2 } else { 0.0 };
+                Obstacle::Capsule {
+                    a,
+                    ab,
+                    inv_len2,
+                    r: *radius,
+                }
+            }
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => Obstacle::Cylinder {
+                c,
+                u: axis(2),
+                r: *radius,
+                h: *half_length,
+            },
+            Shape::ConvexHull { .. } => {
+                let (lo, hi) = shape.local_aabb();
+                let centre = pose * nalgebra::center(&lo, &hi);
+                let shifted = Isometry3::from_parts(centre.into(), pose.rotation);
+                boxed(&shifted, arr(&(0.5 * (hi - lo))))
+            }
+        }
+    }
+
+    /// `dist(p, obstacle)^2 - r^2` or an equivalent whose sign is the same: at most zero
+    /// when the ball of radius `r` at `p` touches the obstacle.
+    #[inline(always)]
+    pub(crate) fn excess<T: Lane>(&self, p: P3<T>, r: T) -> T {
+        match self {
+            Obstacle::Sphere { c, r: rc } => {
+                let d = sub3(p, splat3(*c));
+                let reach = r + T::splat(*rc);
+                dot3(d, d) - reach * reach
+            }
+            Obstacle::AlignedBox { c, h } => {
+                let d = sub3(p, splat3(*c));
+                let out = |i: usize| (d[i].abs() - T::splat(h[i])).max(T::splat(0.0));
+                let (x, y, z) = (out(0), out(1), out(2));
+                x * x + y * y + z * z - r * r
+            }
+            Obstacle::Box { c, axes, h } => {
+                let d = sub3(p, splat3(*c));
+                let out =
+                    |i: usize| (dot3(d, splat3(axes[i])).abs() - T::splat(h[i])).max(T::splat(0.0));
+                let (x, y, z) = (out(0), out(1), out(2));
+                x * x + y * y + z * z - r * r
+            }
+            Obstacle::Capsule {
+                a,
+                ab,
+                inv_len2,
+                r: rc,
+            } => {
+                let (a, ab) = (splat3(*a), splat3(*ab));
+                let ap = sub3(p, a);
+                let t = (dot3(ap, ab) * T::splat(*inv_len2))
+                    .max(T::splat(0.0))
+                    .min(T::splat(1.0));
+                let d = [ap[0] - ab[0] * t, ap[1] - ab[1] * t, ap[2] - ab[2] * t];
+                let reach = r + T::splat(*rc);
+                dot3(d, d) - reach * reach
+            }
+            Obstacle::Cylinder { c, u, r: rc, h } => {
+                let d = sub3(p, splat3(*c));
+                let z = dot3(d, splat3(*u));
+                let radial = (dot3(d, d) - z * z).max(T::splat(0.0)).sqrt();
+                let dr = (radial - T::splat(*rc)).max(T::splat(0.0));
+                let dz = (z.abs() - T::splat(*h)).max(T::splat(0.0));
+                dr * dr + dz * dz - r * r
+            }
+        }
+    }
+
+    /// Distance from the point `p` to the obstacle (zero inside).
+    pub(crate) fn distance(&self, p: [f64; 3]) -> f64 {
+        // With a zero radius, excess is dist^2 for the boxes and cylinders, and
+        // |p - core|^2 - r^2 for the round shapes.
+        match self {
+            Obstacle::Sphere { r, .. } | Obstacle::Capsule { r, .. } => {
+                let core = (self.excess(p, 0.0) + r * r).max(0.0).sqrt();
+                (core - r).max(0.0)
+            }
+            _ => self.excess(p, 0.0).max(0.0).sqrt(),
+        }
+    }
+
+    /// Axis-aligned bounding box (min, max).
+    pub(crate) fn aabb(&self) -> ([f64; 3], [f64; 3]) {
+        let (c, half) = match self {
+            Obstacle::Sphere { c, r } => (*c, [*r; 3]),
+            Obstacle::AlignedBox { c, h } => (*c, *h),
+            Obstacle::Box { c, axes, h } => (
+                *c,
+                std::array::from_fn(|k| (0..3).map(|i| axes[i][k].abs() * h[i]).sum()),
+            ),
+            Obstacle::Capsule { a, ab, r, .. } => {
+                let c = std::array::from_fn(|k| a[k] + 0.5 * ab[k]);
+                (c, std::array::from_fn(|k| 0.5 * ab[k].abs() + r))
+            }
+            Obstacle::Cylinder { c, u, r, h } => {
+                // Extent along k: h |u_k| for the axis plus r sqrt(1 - u_k^2) for the disc.
+                (
+                    *c,
+                    std::array::from_fn(|k| {
+                        h * u[k].abs() + r * (1.0 - u[k] * u[k]).max(0.0).sqrt()
+                    }),
+                )
+            }
+        };
+        (
+            std::array::from_fn(|k| c[k] - half[k]),
+            std::array::from_fn(|k| c[k] + half[k]),
+        )
+    }
+}
+
+fn boxed(pose: &Isometry3<f64>, h: [f64; 3]) -> Obstacle {
+    let c = arr(&pose.translation.vector);
+    if pose.rotation.angle() == 0.0 {
+        return Obstacle::AlignedBox { c, h };
+    }
+    let axes = std::array::from_fn(|i| arr(&(pose.rotation * Vector3::ith(i, 1.0))));
+    Obstacle::Box { c, axes, h }
+}
+
+/// The obstacles of a scene, with a tree over their boxes.
+#[derive(Clone, Debug)]
+pub(crate) struct World {
+    pub(crate) obstacles: Vec<Obstacle>,
+    pub(crate) tree: Tree4,
+}
+
+impl World {
+    pub(crate) fn new(scene: &Scene) -> World {
+        let obstacles: Vec<Obstacle> = scene
+            .objects()
+            .iter()
+            .map(|o| Obstacle::from_shape(&o.primitive.shape, &o.primitive.pose))
+            .collect();
+        let boxes: Vec<_> = obstacles.iter().map(Obstacle::aabb).collect();
+        World {
+            tree: Tree4::new(&boxes),
+            obstacles,
+        }
+    }
+}
+
+const EMPTY: u32 = u32::MAX;
+const LEAF: u32 = 1 << 31;
+const STACK: usize = 64;
+
+/// One node: the boxes of up to four children, side by side for one SIMD test.
+#[derive(Clone, Debug)]
+struct Node {
+    lo: [[f64; 4]; 3],
+    hi: [[f64; 4]; 3],
+    /// A node index, `LEAF | obstacle`, or `EMPTY`.
+    child: [u32; 4],
+}
+
+/// A 4-ary bounding-box tree built top-down by median splits.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Tree4 {
+    nodes: Vec<Node>,
+}
+
+type Aabb = ([f64; 3], [f64; 3]);
+
+impl Tree4 {
+    pub(crate) fn new(boxes: &[Aabb]) -> Tree4 {
+        let mut tree = Tree4::default();
+        let mut items: Vec<usize> = (0..boxes.len()).collect();
+        if !items.is_empty() {
+            tree.build(boxes, &mut items);
+        }
+        tree
+    }
+
+    /// Builds the node for `items` and returns its index.
+    fn build(&mut self, boxes: &[Aabb], items: &mut [usize]) -> u32 {
+        let index = self.nodes.len();
+        self.nodes.push(Node {
+            lo: [[f64::INFINITY; 4]; 3],
+            hi: [[f64::NEG_INFINITY; 4]; 3],
+            child: [EMPTY; 4],
+        });
+        sort_along_widest_axis(boxes, items);
+        let chunk = items.len().div_ceil(4).max(1);
+        for (slot, group) in items.chunks_mut(chunk).enumerate() {
+            let (lo, hi) = union(boxes, group);
+            let child = if group.len() == 1 {
+                LEAF | group[0] as u32
+            } else {
+                self.build(boxes, group)
+            };
+            let node = &mut self.nodes[index];
+            node.child[slot] = child;
+            for k in 0..3 {
+                (node.lo[k][slot], node.hi[k][slot]) = (lo[k], hi[k]);
+            }
+        }
+        index as u32
+    }
+
+    /// Calls `visit` with every obstacle whose box meets the box `lo..hi`, until it returns
+    /// true; returns whether it did.
+    #[inline]
+    pub(crate) fn query(
+        &self,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        mut visit: impl FnMut(usize) -> bool,
+    ) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let (qlo, qhi) = (lo.map(f64x4::splat), hi.map(f64x4::splat));
+        let mut stack = [0u32; STACK];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = &self.nodes[stack[top] as usize];
+            let mut overlap = f64x4::splat(f64::from_bits(u64::MAX));
+            for k in 0..3 {
+                let (nlo, nhi) = (f64x4::new(node.lo[k]), f64x4::new(node.hi[k]));
+                overlap = overlap & nlo.cmp_le(qhi[k]) & nhi.cmp_ge(qlo[k]);
+            }
+            let mut bits = overlap.move_mask() as u32;
+            while bits != 0 {
+                let slot = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let child = node.child[slot];
+                if child & LEAF != 0 {
+                    if visit((child & !LEAF) as usize) {
+                        return true;
+                    }
+                } else if top < STACK {
+                    stack[top] = child;
+                    top += 1;
+                }
+            }
+        }
+        false
+    }
+}
+
+fn union(boxes: &[Aabb], items: &[usize]) -> Aabb {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for &i in items {
+        for k in 0..3 {
+            lo[k] = lo[k].min(boxes[i].0[k]);
+            hi[k] = hi[k].max(boxes[i].1[k]);
+        }
+    }
+    (lo, hi)
+}
+
+fn sort_along_widest_axis(boxes: &[Aabb], items: &mut [usize]) {
+    let centre = |i: usize, k: usize| 0.5 * (boxes[i].0[k] + boxes[i].1[k]);
+    let spread = |k: usize| {
+        let (lo, hi) = items
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+                (lo.min(centre(i, k)), hi.max(centre(i, k)))
+            });
+        hi - lo
+    };
+    let axis = (0..3)
+        .max_by(|&a, &b| spread(a).total_cmp(&spread(b)))
+        .unwrap_or(0);
+    items.sort_by(|&a, &b| centre(a, axis).total_cmp(&centre(b, axis)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tree_finds_exactly_the_overlapping_boxes() {
+        let boxes: Vec<Aabb> = (0..37)
+            .map(|i| {
+                let x = f64::from(i) * 0.1;
+                ([x, 0.0, 0.0], [x + 0.05, 0.05, 0.05])
+            })
+            .collect();
+        let tree = Tree4::new(&boxes);
+        for (lo, hi) in [
+            ([0.32, 0.0, 0.0], [0.71, 1.0, 1.0]),
+            ([-1.0, -1.0, -1.0], [-0.5, 0.0, 0.0]),
+        ] {
+            let mut found = Vec::new();
+            tree.query(lo, hi, |i| {
+                found.push(i);
+                false
+            });
+            found.sort();
+            let expected: Vec<usize> = (0..boxes.len())
+                .filter(|&i| (0..3).all(|k| boxes[i].0[k] <= hi[k] && boxes[i].1[k] >= lo[k]))
+                .collect();
+            assert_eq!(found, expected);
+        }
+    }
+
+    #[test]
+    fn excess_signs_match_distances() {
+        let obstacles = [
+            Obstacle::Sphere {
+                c: [0.0; 3],
+                r: 0.5,
+            },
+            Obstacle::AlignedBox {
+                c: [0.0; 3],
+                h: [0.5; 3],
+            },
+            Obstacle::Cylinder {
+                c: [0.0; 3],
+                u: [0.0, 0.0, 1.0],
+                r: 0.5,
+                h: 0.5,
+            },
+            Obstacle::Capsule {
+                a: [0.0, 0.0, -0.5],
+                ab: [0.0, 0.0, 1.0],
+                inv_len2: 1.0,
+                r: 0.5,
+            },
+        ];
+        for o in &obstacles {
+            // Along x every one of them ends at 0.5.
+            assert!((o.distance([0.8, 0.0, 0.0]) - 0.3).abs() < 1e-12, "{o:?}");
+            assert!(o.excess([0.8, 0.0, 0.0], 0.31) < 0.0 && o.excess([0.8, 0.0, 0.0], 0.29) > 0.0);
+            assert_eq!(o.distance([0.1, 0.1, 0.1]), 0.0);
+        }
+    }
+}
