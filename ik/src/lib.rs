@@ -1,1 +1,28 @@
-//! Inverse kinematics for serial chains: velocity and null-space IK, damped least squares, restarts and a closed-form Panda solver
+//! Inverse kinematics for serial chains: velocity and null-space IK, damped least squares,
+//! restarts and a closed-form Panda solver.
+
+mod error;
+mod gradient;
+mod hybrid;
+mod linalg;
+mod lm;
+mod orientation;
+mod panda;
+mod restarts;
+mod solver;
+mod tasks;
+mod velocity;
+
+pub use error::IkError;
+pub use gradient::{GradientDescent, GradientDescentOptions};
+pub use hybrid::{PandaSolver, PandaSolverOptions, default_solver};
+pub use lm::{LevenbergMarquardt, LmOptions};
+pub use orientation::{
+    Pose, displacement_and_axis, distance_and_angle, pose_error, rotation_angle, rotation_error,
+    rotation_vector, skew_axis,
+};
+pub use panda::{MAX_PANDA_SOLUTIONS, PandaIk, PandaIkOptions, PandaSolutions};
+pub use restarts::{RestartOptions, Restarts};
+pub use solver::{IkReport, IkSolver, Tolerance, target_from_matrix};
+pub use tasks::{JointCentring, ManipulabilityGradient, ReferenceConfiguration, SecondaryTask};
+pub use velocity::{VelocityIk, VelocityMethod, VelocityTarget};
