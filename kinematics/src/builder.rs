@@ -333,6 +333,7 @@ impl ChainBuilder {
             name: self.name,
             lower: joints.iter().map(|j: &Joint| j.limits.lower).collect(),
             upper: joints.iter().map(|j| j.limits.upper).collect(),
+            offsets: joints.iter().map(|j| j.offset).collect(),
             joints,
             base: to_matrix_isometry(&base),
             tool: pending * to_matrix_isometry(&tool),

@@ -92,6 +92,8 @@ pub struct Chain {
     pub(crate) joint_centres: Vec<Point3<f64>>,
     pub(crate) lower: Vec<f64>,
     pub(crate) upper: Vec<f64>,
+    /// Each joint's offset, gathered for the vectorised sine and cosine pass.
+    pub(crate) offsets: Vec<f64>,
 }
 
 /// The scratch buffers of one [`Chain`]'s evaluations: every frame's pose and the tool pose.
@@ -114,7 +116,8 @@ pub struct ChainData {
     frames: Vec<IsometryMatrix3<f64>>,
     tool: IsometryMatrix3<f64>,
     jacobian: Matrix6xX<f64>,
-    sin_cos: Vec<(f64, f64)>,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
 }
 
 impl ChainData {
@@ -348,7 +351,8 @@ impl Chain {
             frames: vec![self.base; self.dof() + 1],
             tool: self.base * self.tool,
             jacobian: Matrix6xX::zeros(self.dof()),
-            sin_cos: vec![(0.0, 1.0); self.dof()],
+            sin: vec![0.0; self.dof()],
+            cos: vec![1.0; self.dof()],
         }
     }
 
@@ -461,14 +465,17 @@ impl Chain {
     fn update_frames_unchecked(&self, q: &[f64], data: &mut ChainData) {
         // All sines and cosines first: they are independent, so they pipeline, while the
         // frame products below form one dependent chain.
-        sin_cos_all(q, |i| self.joints[i].offset, &mut data.sin_cos);
+        sin_cos_all(q, &self.offsets, &mut data.sin, &mut data.cos);
         // The running pose stays in registers; each frame is stored as it is passed.
         let mut frame = Frame::from_isometry(&self.base);
         data.frames[0] = self.base;
-        let steps = self.joints.iter().zip(q).zip(&data.sin_cos);
-        for (((joint, &v), &sc), out) in steps.zip(&mut data.frames[1..]) {
-            joint.apply(&mut frame, v + joint.offset, sc);
-            frame.write_to(out);
+        let n = self.dof();
+        // Equal-length slices let the compiler drop the bounds checks in the loop.
+        let (q, sin, cos) = (&q[..n], &data.sin[..n], &data.cos[..n]);
+        let frames = &mut data.frames[1..=n];
+        for (i, joint) in self.joints.iter().enumerate() {
+            joint.apply(&mut frame, q[i] + joint.offset, (sin[i], cos[i]));
+            frame.write_to(&mut frames[i]);
         }
         data.tool = data.frames[self.dof()] * self.tool;
     }
@@ -763,11 +770,7 @@ fn world_axis(frame: &IsometryMatrix3<f64>, joint: &Joint) -> Vector3<f64> {
     let r = frame.rotation.matrix();
     match joint.axis_kind {
         // The axis is the column that the rotation leaves alone.
-        AxisKind::Principal {
-            first,
-            second,
-            sign,
-        } => r.column(3 - first - second) * sign,
+        AxisKind::Principal { axis, sign } => r.column(axis.index()) * sign,
         AxisKind::General(a) => r * a,
     }
 }

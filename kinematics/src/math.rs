@@ -1,8 +1,6 @@
 //! Small numeric kernels on the forward-kinematics hot path.
 
-use nalgebra::{
-    IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3, convert,
-};
+use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Unit, UnitQuaternion, Vector3, convert};
 use std::f64::consts::FRAC_2_PI;
 use wide::f64x4;
 
@@ -10,6 +8,9 @@ use wide::f64x4;
 // quadrant counts that joint angles produce (|k| well below 2^20).
 const PIO2_HI: f64 = 1.570_796_326_734_125_6;
 const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
+// Adding and subtracting 1.5 * 2^52 rounds to the nearest integer without a libm call
+// (baseline x86-64 has no rounding instruction).
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
 // Beyond this the two-term reduction loses bits; such angles are rare enough for libm.
 const REDUCTION_LIMIT: f64 = 1.0e5;
 
@@ -46,9 +47,6 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 /// [`sin_cos`] for `|x| <= REDUCTION_LIMIT`, without a branch, so loops over it vectorise.
 #[inline]
 fn sin_cos_reduced(x: f64) -> (f64, f64) {
-    // Adding and subtracting 1.5 * 2^52 rounds to the nearest integer without a libm call
-    // (baseline x86-64 has no rounding instruction).
-    const ROUNDER: f64 = 6_755_399_441_055_744.0;
     let k = (x * FRAC_2_PI + ROUNDER) - ROUNDER;
     let r = (x - k * PIO2_HI) - k * PIO2_LO;
     let z = r * r;
@@ -71,19 +69,22 @@ fn sin_cos_reduced(x: f64) -> (f64, f64) {
     )
 }
 
-/// `out[i] = sin_cos(values[i] + offsets[i])`: the reduced kernel for the whole vector, with
-/// one range check at the end rather than a branch per value.
+/// `sin[i], cos[i] = sin_cos(values[i] + offsets[i])`: the branch-free kernel for the whole
+/// vector, with one range check at the end rather than a branch per value. (A four-lane SIMD
+/// version measured more instructions per call for seven joints, for its packing.)
 #[inline]
-pub(crate) fn sin_cos_all(values: &[f64], offsets: impl Fn(usize) -> f64, out: &mut [(f64, f64)]) {
+pub(crate) fn sin_cos_all(values: &[f64], offsets: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     let mut in_range = true;
-    for (i, (o, v)) in out.iter_mut().zip(values).enumerate() {
-        let x = v + offsets(i);
+    let outputs = sin.iter_mut().zip(cos.iter_mut());
+    for ((s, c), (v, o)) in outputs.zip(values.iter().zip(offsets)) {
+        let x = v + o;
         in_range &= x.abs() <= REDUCTION_LIMIT;
-        *o = sin_cos_reduced(x);
+        (*s, *c) = sin_cos_reduced(x);
     }
     if !in_range {
-        for (i, (o, v)) in out.iter_mut().zip(values).enumerate() {
-            *o = sin_cos(v + offsets(i));
+        let outputs = sin.iter_mut().zip(cos.iter_mut());
+        for ((s, c), (v, o)) in outputs.zip(values.iter().zip(offsets)) {
+            (*s, *c) = sin_cos(v + o);
         }
     }
 }
@@ -117,18 +118,13 @@ impl Frame {
 
     #[inline]
     pub(crate) fn write_to(&self, pose: &mut IsometryMatrix3<f64>) {
-        let [a, b, c] = [
-            self.c[0].to_array(),
-            self.c[1].to_array(),
-            self.c[2].to_array(),
-        ];
-        let t = self.t.to_array();
-        *pose = IsometryMatrix3::from_parts(
-            Translation3::new(t[0], t[1], t[2]),
-            Rotation3::from_matrix_unchecked(Matrix3::new(
-                a[0], b[0], c[0], a[1], b[1], c[1], a[2], b[2], c[2],
-            )),
-        );
+        // Column-major storage: each SIMD column's first three lanes are one column.
+        let m = pose.rotation.matrix_mut_unchecked().as_mut_slice();
+        for (j, column) in self.c.iter().enumerate() {
+            m[3 * j..3 * j + 3].copy_from_slice(&column.to_array()[..3]);
+        }
+        let t = pose.translation.vector.as_mut_slice();
+        t.copy_from_slice(&self.t.to_array()[..3]);
     }
 
     /// `t <- t + R v`.
@@ -138,15 +134,66 @@ impl Frame {
     }
 }
 
+/// A principal axis. Code that matches on it uses fixed column indices in each arm, so the
+/// frame's columns stay in registers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Principal {
+    X,
+    Y,
+    Z,
+}
+
+impl Principal {
+    const ALL: [Principal; 3] = [Principal::X, Principal::Y, Principal::Z];
+
+    fn unit(self) -> Vector3<f64> {
+        match self {
+            Principal::X => Vector3::x(),
+            Principal::Y => Vector3::y(),
+            Principal::Z => Vector3::z(),
+        }
+    }
+
+    /// Index of the column this axis leaves alone under a rotation about it.
+    pub(crate) fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// `c <- c * Rot(axis, angle)` given `(sin angle, cos angle)`: right-multiplying by a rotation
+/// about a principal axis mixes the two other columns, `(u, v) <- (c u + s v, c v - s u)`.
+#[inline(always)]
+fn mix(c: &mut [f64x4; 3], axis: Principal, s: f64, co: f64) {
+    let (i, j) = match axis {
+        Principal::X => (1, 2),
+        Principal::Y => (2, 0),
+        Principal::Z => (0, 1),
+    };
+    let (u, v) = (c[i], c[j]);
+    c[i] = u * co + v * s;
+    c[j] = v * co - u * s;
+}
+
+/// [`mix`] with the axis dispatched to three constant-index copies.
+#[inline(always)]
+fn mix_about(c: &mut [f64x4; 3], axis: Principal, s: f64, co: f64) {
+    match axis {
+        Principal::X => mix(c, Principal::X, s, co),
+        Principal::Y => mix(c, Principal::Y, s, co),
+        Principal::Z => mix(c, Principal::Z, s, co),
+    }
+}
+
 /// A joint origin's rotation, resolved once at build time: URDF and DH models mostly turn by
-/// multiples of 90 degrees, and right-multiplying by a signed permutation is free.
+/// quarter or half turns about one axis, which cost no more than a joint's own motion.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum OriginRotation {
     Identity,
-    /// Column `j` of the rotation is `sign[j]` times the unit vector `e[index[j]]`.
-    SignedPermutation {
-        index: [usize; 3],
-        sign: [f64; 3],
+    /// A rotation about a principal axis by the angle with this sine and cosine (each 0 or +-1).
+    Turn {
+        axis: Principal,
+        sin: f64,
+        cos: f64,
     },
     /// Columns of the rotation.
     General([[f64; 3]; 3]),
@@ -158,40 +205,31 @@ const SNAP: f64 = 1e-14;
 impl OriginRotation {
     pub(crate) fn classify(rotation: &Rotation3<f64>) -> Self {
         let m = rotation.matrix();
-        if (m - Matrix3::identity()).abs().max() <= SNAP {
+        let near = |r: &Rotation3<f64>| (r.matrix() - m).abs().max() <= SNAP;
+        if near(&Rotation3::identity()) {
             return OriginRotation::Identity;
         }
-        let general = OriginRotation::General([0, 1, 2].map(|j| [m[(0, j)], m[(1, j)], m[(2, j)]]));
-        let mut index = [0; 3];
-        let mut sign = [0.0; 3];
-        for j in 0..3 {
-            let col = m.column(j);
-            let Some(i) = (0..3).find(|&i| (col[i].abs() - 1.0).abs() <= SNAP) else {
-                return general;
-            };
-            if (0..3).any(|k| k != i && col[k].abs() > SNAP) {
-                return general;
+        for axis in Principal::ALL {
+            for (sin, cos) in [(1.0, 0.0), (-1.0, 0.0), (0.0, -1.0)] {
+                let turn = Rotation3::from_axis_angle(
+                    &Unit::new_unchecked(axis.unit()),
+                    f64::atan2(sin, cos),
+                );
+                if near(&turn) {
+                    return OriginRotation::Turn { axis, sin, cos };
+                }
             }
-            index[j] = i;
-            sign[j] = col[i].signum();
         }
-        OriginRotation::SignedPermutation { index, sign }
+        OriginRotation::General([0, 1, 2].map(|j| [m[(0, j)], m[(1, j)], m[(2, j)]]))
     }
 
     /// `frame.c <- frame.c * self`.
     #[inline]
     pub(crate) fn apply(&self, frame: &mut Frame) {
-        match self {
+        match *self {
             OriginRotation::Identity => {}
-            OriginRotation::SignedPermutation { index, sign } => {
-                let c = frame.c;
-                frame.c = [
-                    c[index[0]] * sign[0],
-                    c[index[1]] * sign[1],
-                    c[index[2]] * sign[2],
-                ];
-            }
-            OriginRotation::General(o) => frame.c = mul_columns(&frame.c, o),
+            OriginRotation::Turn { axis, sin, cos } => mix_about(&mut frame.c, axis, sin, cos),
+            OriginRotation::General(o) => frame.c = mul_columns(&frame.c, &o),
         }
     }
 }
@@ -203,32 +241,21 @@ fn mul_columns(a: &[f64x4; 3], b: &[[f64; 3]; 3]) -> [f64x4; 3] {
     [column(&b[0]), column(&b[1]), column(&b[2])]
 }
 
-/// How a joint turns, resolved once at build time. About a principal axis, right-multiplying
-/// by the rotation mixes two columns `(u, v) <- (c u + s v, c v - s u)`, with `s` negated for
-/// a negative axis.
+/// How a joint turns, resolved once at build time: about a principal axis (`sign` -1 for a
+/// negative one), or about any other unit axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum AxisKind {
-    Principal {
-        first: usize,
-        second: usize,
-        sign: f64,
-    },
+    Principal { axis: Principal, sign: f64 },
     General(Vector3<f64>),
 }
 
 impl AxisKind {
     pub(crate) fn classify(axis: &Unit<Vector3<f64>>) -> Self {
         let a = axis.into_inner();
-        for (i, (first, second)) in [(1, 2), (2, 0), (0, 1)].into_iter().enumerate() {
-            let mut e = Vector3::zeros();
-            e[i] = 1.0;
+        for p in Principal::ALL {
             for sign in [1.0, -1.0] {
-                if a == e * sign {
-                    return AxisKind::Principal {
-                        first,
-                        second,
-                        sign,
-                    };
+                if a == p.unit() * sign {
+                    return AxisKind::Principal { axis: p, sign };
                 }
             }
         }
@@ -240,16 +267,7 @@ impl AxisKind {
 #[inline]
 pub(crate) fn rotate_columns(frame: &mut Frame, axis: AxisKind, (s, c): (f64, f64)) {
     match axis {
-        AxisKind::Principal {
-            first,
-            second,
-            sign,
-        } => {
-            let (u, v) = (frame.c[first], frame.c[second]);
-            let s = s * sign;
-            frame.c[first] = u * c + v * s;
-            frame.c[second] = v * c - u * s;
-        }
+        AxisKind::Principal { axis, sign } => mix_about(&mut frame.c, axis, s * sign, c),
         AxisKind::General(a) => {
             let m = rodrigues(&a, s, c);
             let cols = [0, 1, 2].map(|j| [m[(0, j)], m[(1, j)], m[(2, j)]]);
@@ -330,6 +348,31 @@ mod tests {
     }
 
     #[test]
+    fn vector_sin_cos_matches_libm() {
+        let values: Vec<f64> = (-4000..4000)
+            .map(|i| f64::from(i) * 2.5e-3 + 1e-7)
+            .collect();
+        let offsets: Vec<f64> = values.iter().map(|v| (v * 7.0).sin()).collect();
+        for n in [1, 3, 4, 7, 8, 9] {
+            for start in (0..values.len() - n).step_by(97) {
+                let (v, o) = (&values[start..start + n], &offsets[start..start + n]);
+                let (mut s, mut c) = (vec![0.0; n], vec![0.0; n]);
+                sin_cos_all(v, o, &mut s, &mut c);
+                for i in 0..n {
+                    let x = v[i] + o[i];
+                    assert!(
+                        (s[i] - x.sin()).abs() < 5e-16 && (c[i] - x.cos()).abs() < 5e-16,
+                        "{x}"
+                    );
+                }
+            }
+        }
+        let (mut s, mut c) = ([0.0; 2], [0.0; 2]);
+        sin_cos_all(&[1.0e7, 0.5], &[0.0, 0.0], &mut s, &mut c);
+        assert_eq!((s[0], c[1]), (1.0e7f64.sin(), 0.5f64.cos()));
+    }
+
+    #[test]
     fn sin_cos_falls_back_outside_the_reduction_range() {
         for x in [1.0e6, -3.3e7, f64::NAN, f64::INFINITY] {
             let (s, c) = sin_cos(x);
@@ -375,7 +418,7 @@ mod tests {
         for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
             for axis in [axis, -axis] {
                 let kind = AxisKind::classify(&Unit::new_normalize(axis));
-                assert!(matches!(kind, AxisKind::Principal { .. }));
+                assert!(matches!(kind, AxisKind::Principal { .. }), "{kind:?}");
                 let expected = base * Rotation3::from_axis_angle(&Unit::new_normalize(axis), 0.77);
                 for kind in [kind, AxisKind::General(axis)] {
                     let mut frame = start;
@@ -393,13 +436,20 @@ mod tests {
         let cases = [
             Rotation3::identity(),
             Rotation3::from_euler_angles(-std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+            Rotation3::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+            Rotation3::from_euler_angles(0.0, 0.0, std::f64::consts::PI),
+            Rotation3::from_euler_angles(0.0, 0.0, -std::f64::consts::FRAC_PI_2),
             Rotation3::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, std::f64::consts::PI),
             Rotation3::from_euler_angles(0.1, 0.2, 0.3),
         ];
         let parent = Rotation3::from_euler_angles(0.5, 0.4, -0.9);
         for (i, o) in cases.iter().enumerate() {
             let kind = OriginRotation::classify(o);
-            assert_eq!(matches!(kind, OriginRotation::General(_)), i == 3);
+            assert_eq!(
+                matches!(kind, OriginRotation::General(_)),
+                i >= 5,
+                "{kind:?}"
+            );
             let mut frame = Frame::from_isometry(&IsometryMatrix3::from_parts(
                 nalgebra::Translation3::identity(),
                 parent,
