@@ -1,6 +1,8 @@
 //! Inverse kinematics for serial chains: velocity and null-space IK, damped least squares,
 //! restarts and a closed-form Panda solver.
 
+mod batch;
+mod cartesian;
 mod error;
 mod gradient;
 mod hybrid;
@@ -13,6 +15,8 @@ mod solver;
 mod tasks;
 mod velocity;
 
+pub use batch::{BatchSeeds, solve_batch};
+pub use cartesian::{CartesianOptions, JointPath, cartesian_path};
 pub use error::IkError;
 pub use gradient::{GradientDescent, GradientDescentOptions};
 pub use hybrid::{PandaSolver, PandaSolverOptions, default_solver};

@@ -176,10 +176,13 @@ impl PandaSolutions {
 pub struct PandaIkOptions {
     /// The tolerance a solution is checked against (by the chain's own forward kinematics).
     pub tolerance: Tolerance,
-    /// Spacing of the q7 sweep (rad). The sweep starts at the seed's q7 and walks outwards
-    /// in both directions to the joint limits, stopping at the first q7 that has a solution
-    /// within the limits.
+    /// Spacing of the q7 sweep (rad): it ends up sampling joint 7's whole range at least
+    /// this densely, stopping at the first q7 with a solution within the limits.
     pub q7_step: f64,
+    /// Samples at `q7_step`, `2 q7_step`, ... on either side of the seed's q7 tried right
+    /// after it, before the sweep spreads over the range: a seed near a solution (tracking)
+    /// then gets the solution nearest it.
+    pub local_samples: usize,
 }
 
 impl Default for PandaIkOptions {
@@ -187,6 +190,7 @@ impl Default for PandaIkOptions {
         PandaIkOptions {
             tolerance: Tolerance::default(),
             q7_step: 0.05,
+            local_samples: 2,
         }
     }
 }
@@ -333,30 +337,35 @@ impl PandaIk {
         Ok(out.len())
     }
 
-    /// The q7 values of the sweep from `q7_seed`: the seed's value first, then a van der Corput
-    /// sequence over joint 7's range shifted to start there (half-way round, then the
-    /// quarters, ...), so that wide feasible q7 intervals are hit within a few samples and
-    /// the whole range ends up covered at the spacing `q7_step`.
+    /// The q7 values of the sweep from `q7_seed`: the seed's value, `local_samples` steps on
+    /// either side, then a van der Corput sequence over joint 7's range shifted to start at
+    /// the seed (half-way round, then the quarters, ...), so that wide feasible q7 intervals
+    /// are hit within a few samples and the whole range ends up covered at `q7_step`.
     fn q7_samples(&self, q7_seed: f64) -> impl Iterator<Item = f64> + use<> {
         let (lo, hi) = (self.limits.lower[6], self.limits.upper[6]);
-        let range = hi - lo;
+        let (range, step) = (hi - lo, self.options.q7_step);
         let count = if range.is_finite() && range > 0.0 {
-            ((range / self.options.q7_step).ceil() as usize)
+            ((range / step).ceil() as usize)
                 .clamp(1, 1 << 20)
                 .next_power_of_two()
         } else {
             1
         };
+        let seed = q7_seed.clamp(lo, hi);
         let start = if range > 0.0 {
-            (q7_seed.clamp(lo, hi) - lo) / range
+            (seed - lo) / range
         } else {
             0.0
         };
-        (0..count).map(move |k| {
+        let local = (1..=self.options.local_samples)
+            .flat_map(move |k| [seed + k as f64 * step, seed - k as f64 * step])
+            .filter(move |v| (lo..=hi).contains(v));
+        let spread = (1..count).map(move |k| {
             let u = start + radical_inverse(k);
             let u = if u >= 1.0 { u - 1.0 } else { u };
-            if range > 0.0 { lo + u * range } else { lo }
-        })
+            lo + u * range
+        });
+        std::iter::once(seed).chain(local).chain(spread)
     }
 
     /// Runs the sweep: the in-limit solution nearest `seed` at the first q7 that has one,
@@ -789,8 +798,10 @@ mod tests {
         let mut samples: Vec<f64> = ik.q7_samples(2.8).collect();
         assert_eq!(samples[0], 2.8);
         assert!(samples.iter().all(|v| (-2.8973..=2.8973).contains(v)));
-        // Second sample half-way round the range.
-        assert!((samples[1] - (2.8 - 2.8973)).abs() < 1e-12);
+        // Then the neighbours within joint 7's range, then half-way round the range.
+        assert!((samples[1] - 2.85).abs() < 1e-12 && (samples[2] - 2.75).abs() < 1e-12);
+        assert!((samples[3] - 2.7).abs() < 1e-12);
+        assert!((samples[4] - (2.8 - 2.8973)).abs() < 1e-12);
         samples.sort_by(f64::total_cmp);
         let widest = samples.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
         assert!(widest <= ik.options().q7_step + 1e-12);

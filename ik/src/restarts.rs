@@ -259,12 +259,11 @@ impl<S: IkSolver> IkSolver for Restarts<S> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.options.rng_seed);
         let (mut best, mut iterations) = (None::<Best>, 0);
         for attempt in 0..self.options.max_attempts {
-            if attempt == 0 {
-                self.start.copy_from_slice(seed);
-            } else {
+            if attempt > 0 {
                 self.randomise(&mut rng);
             }
-            let result = self.inner.solve(target, &self.start, &mut self.candidate);
+            let start = if attempt == 0 { seed } else { &self.start };
+            let result = self.inner.solve(target, start, &mut self.candidate);
             // Bad input fails the first attempt, before any restart.
             let Some(mut scored) = self.score(&result, seed) else {
                 return result;

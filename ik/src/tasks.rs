@@ -155,11 +155,14 @@ impl SecondaryTask for ReferenceConfiguration {
 /// use reach_ik::{ManipulabilityGradient, SecondaryTask};
 /// let chain = reach_kinematics::robots::panda();
 /// let mut task = ManipulabilityGradient::new(&chain, 1.0)?;
-/// let q = [0.0, 0.3, 0.0, -0.3, 0.0, 1.0, 0.0]; // nearly stretched: low manipulability
+/// let q = [0.0, 0.3, 0.0, -0.3, 0.0, 1.0, 0.0];
 /// let mut b = [0.0; 7];
 /// task.joint_velocity(&chain, &q, &mut b);
-/// assert!(b[3] < 0.0); // bending the elbow (q4 more negative) raises it
-/// # Ok::<(), reach_ik::IkError>(())
+/// // A small step along b raises the manipulability.
+/// let stepped: Vec<f64> = q.iter().zip(&b).map(|(q, b)| q + 0.01 * b).collect();
+/// let w = |q: &[f64]| chain.manipulability(q, &mut chain.new_data());
+/// assert!(w(&stepped)? > w(&q)?);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Clone, Debug)]
 pub struct ManipulabilityGradient {
