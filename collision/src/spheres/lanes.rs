@@ -2,7 +2,7 @@
 //! runs both on one configuration and on four at a time.
 
 use std::ops::{Add, Mul, Neg, Sub};
-use wide::{CmpLe, CmpNe, f64x4};
+use wide::f64x4;
 
 /// A scalar or a SIMD vector of independent lanes.
 pub(crate) trait Lane:
@@ -71,11 +71,13 @@ impl Lane for f64x4 {
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
-        f64x4::max(self, other)
+        // The fast forms skip NaN fix-ups: lanes with NaN poses are flagged as colliding
+        // before any test, and obstacles are validated finite.
+        f64x4::fast_max(self, other)
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {
-        f64x4::min(self, other)
+        f64x4::fast_min(self, other)
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -91,7 +93,7 @@ impl Lane for f64x4 {
     }
     #[inline(always)]
     fn non_finite_mask(self) -> u32 {
-        (!self.is_finite()).move_mask() as u32
+        (!self.is_finite()).to_bitmask()
     }
     #[inline(always)]
     fn lane_min(self) -> f64 {
@@ -127,8 +129,8 @@ pub(crate) fn splat3<T: Lane>(v: [f64; 3]) -> P3<T> {
 /// configuration that produced NaN is reported as colliding.
 #[inline(always)]
 pub(crate) fn nonpositive_mask(x: f64x4) -> u32 {
-    let le = x.cmp_le(f64x4::ZERO) | x.cmp_ne(x);
-    le.move_mask() as u32
+    let le = x.simd_le(f64x4::ZERO) | x.simd_ne(x);
+    le.to_bitmask()
 }
 
 /// Whether a scalar excess means contact: `x <= 0`, NaN included (see [`nonpositive_mask`]).

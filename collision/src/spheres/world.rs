@@ -5,7 +5,7 @@ use super::lanes::{Lane, P3, dot3, splat3, sub3};
 use crate::scene::Scene;
 use crate::shape::Shape;
 use nalgebra::{Isometry3, Vector3};
-use wide::{CmpGe, CmpLe, f64x4};
+use wide::f64x4;
 
 /// One obstacle, stored for the sphere tests.
 #[derive(Clone, Debug)]
@@ -220,7 +220,6 @@ impl World {
 
 const EMPTY: u32 = u32::MAX;
 const LEAF: u32 = 1 << 31;
-const STACK: usize = 64;
 
 /// One node: the boxes of up to four children, side by side for one SIMD test.
 #[derive(Clone, Debug)]
@@ -235,22 +234,31 @@ struct Node {
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Tree4 {
     nodes: Vec<Node>,
+    depth: usize,
+    leaves: usize,
 }
+
+/// Deepest tree the query's fixed stack (three waiting siblings a level) can walk.
+const MAX_DEPTH: usize = 10;
+const STACK: usize = 3 * MAX_DEPTH + 1;
 
 type Aabb = ([f64; 3], [f64; 3]);
 
 impl Tree4 {
     pub(crate) fn new(boxes: &[Aabb]) -> Tree4 {
-        let mut tree = Tree4::default();
+        let mut tree = Tree4 {
+            leaves: boxes.len(),
+            ..Tree4::default()
+        };
         let mut items: Vec<usize> = (0..boxes.len()).collect();
         if !items.is_empty() {
-            tree.build(boxes, &mut items);
+            tree.depth = tree.build(boxes, &mut items).1;
         }
         tree
     }
 
-    /// Builds the node for `items` and returns its index.
-    fn build(&mut self, boxes: &[Aabb], items: &mut [usize]) -> u32 {
+    /// Builds the node for `items` and returns its index and the subtree's depth.
+    fn build(&mut self, boxes: &[Aabb], items: &mut [usize]) -> (u32, usize) {
         let index = self.nodes.len();
         self.nodes.push(Node {
             lo: [[f64::INFINITY; 4]; 3],
@@ -259,12 +267,15 @@ impl Tree4 {
         });
         sort_along_widest_axis(boxes, items);
         let chunk = items.len().div_ceil(4).max(1);
+        let mut depth = 1;
         for (slot, group) in items.chunks_mut(chunk).enumerate() {
             let (lo, hi) = union(boxes, group);
             let child = if group.len() == 1 {
                 LEAF | group[0] as u32
             } else {
-                self.build(boxes, group)
+                let (child, below) = self.build(boxes, group);
+                depth = depth.max(below + 1);
+                child
             };
             let node = &mut self.nodes[index];
             node.child[slot] = child;
@@ -272,7 +283,7 @@ impl Tree4 {
                 (node.lo[k][slot], node.hi[k][slot]) = (lo[k], hi[k]);
             }
         }
-        index as u32
+        (index as u32, depth)
     }
 
     /// Calls `visit` with every obstacle whose box meets the box `lo..hi`, until it returns
@@ -287,6 +298,10 @@ impl Tree4 {
         if self.nodes.is_empty() {
             return false;
         }
+        if self.depth > MAX_DEPTH {
+            // Too deep for the fixed stack (millions of obstacles): visit them all.
+            return (0..self.leaves).any(visit);
+        }
         let (qlo, qhi) = (lo.map(f64x4::splat), hi.map(f64x4::splat));
         let mut stack = [0u32; STACK];
         let mut top = 1;
@@ -296,9 +311,9 @@ impl Tree4 {
             let mut overlap = f64x4::splat(f64::from_bits(u64::MAX));
             for k in 0..3 {
                 let (nlo, nhi) = (f64x4::new(node.lo[k]), f64x4::new(node.hi[k]));
-                overlap = overlap & nlo.cmp_le(qhi[k]) & nhi.cmp_ge(qlo[k]);
+                overlap = overlap & nlo.simd_le(qhi[k]) & nhi.simd_ge(qlo[k]);
             }
-            let mut bits = overlap.move_mask() as u32;
+            let mut bits = overlap.to_bitmask();
             while bits != 0 {
                 let slot = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
@@ -307,7 +322,8 @@ impl Tree4 {
                     if visit((child & !LEAF) as usize) {
                         return true;
                     }
-                } else if top < STACK {
+                } else {
+                    // Three siblings wait on each level at most: within STACK.
                     stack[top] = child;
                     top += 1;
                 }

@@ -1,0 +1,556 @@
+//! The sphere model proper: bodies of primitive groups of spheres, and the tests over them,
+//! written once for one configuration (`f64`) and for four (`f64x4` lanes).
+
+use super::SphereOptions;
+use super::cover::{self, Ball};
+use super::lanes::{Lane, P3, dot3, sub3};
+use super::world::World;
+use crate::error::{CollisionError, non_negative, positive};
+use crate::geometry::RobotGeometry;
+use crate::scene::Scene;
+use nalgebra::{IsometryMatrix3, Point3, Vector3};
+use reach_kinematics::{Chain, JointKind};
+use std::ops::Range;
+
+/// One body: its groups and spheres, and the ball around them all (frame coordinates).
+#[derive(Clone, Debug)]
+pub(super) struct SphereBody {
+    pub(super) name: String,
+    pub(super) frame: usize,
+    pub(super) groups: Range<usize>,
+    pub(super) spheres: Range<usize>,
+    pub(super) bound: Ball,
+}
+
+/// Bodies on a few consecutive frames, tested as one box before their bodies are: most of
+/// an arm is far from most obstacles and from most of itself.
+#[derive(Clone, Debug)]
+struct Cluster {
+    bodies: Vec<usize>,
+    /// Bodies checked against the world, farthest from the base first.
+    world: Vec<usize>,
+}
+
+/// The self-collision pairs between two clusters (or within one).
+#[derive(Clone, Debug)]
+struct PairBlock {
+    clusters: (usize, usize),
+    pairs: Range<usize>,
+}
+
+/// Frames per cluster.
+const CLUSTER_FRAMES: usize = 3;
+
+/// The spheres covering one primitive, and the ball around them.
+#[derive(Clone, Debug)]
+pub(super) struct Group {
+    spheres: Range<usize>,
+    bound: Ball,
+}
+
+/// Everything fixed once built.
+#[derive(Clone, Debug)]
+pub(super) struct Model {
+    pub(super) bodies: Vec<SphereBody>,
+    groups: Vec<Group>,
+    /// Centre (in the body's frame) and padded radius of every sphere.
+    pub(super) spheres: Vec<Ball>,
+    world: World,
+    /// Clusters farthest from the base first: in manipulation the hand is the likeliest
+    /// to hit something, so the checks exit early.
+    clusters: Vec<Cluster>,
+    /// Self-collision pairs, sorted by the clusters of their bodies.
+    pub(super) self_pairs: Vec<(usize, usize)>,
+    blocks: Vec<PairBlock>,
+    pub(super) frames_needed: usize,
+}
+
+/// Per-query positions of bodies, groups and spheres, transformed lazily.
+#[derive(Clone, Debug)]
+pub(super) struct Poses<T> {
+    body: Vec<P3<T>>,
+    group: Vec<P3<T>>,
+    centres: Vec<P3<T>>,
+    body_ready: Vec<bool>,
+    group_ready: Vec<bool>,
+    /// Lanes' box (low, high corner) of each cluster, and whether it is up to date.
+    cluster_box: Vec<(P3<T>, P3<T>)>,
+    cluster_ready: Vec<bool>,
+}
+
+impl<T: Lane> Poses<T> {
+    pub(super) fn new(model: &Model) -> Poses<T> {
+        let zero = [T::splat(0.0); 3];
+        Poses {
+            body: vec![zero; model.bodies.len()],
+            group: vec![zero; model.groups.len()],
+            centres: vec![zero; model.spheres.len()],
+            body_ready: vec![false; model.bodies.len()],
+            group_ready: vec![false; model.groups.len()],
+            cluster_box: vec![(zero, zero); model.clusters.len()],
+            cluster_ready: vec![false; model.clusters.len()],
+        }
+    }
+}
+
+/// Where frames come from: a slice of poses for one configuration, SIMD frames for four.
+pub(super) trait Frames<T: Lane> {
+    fn transform(&self, frame: usize, p: [f64; 3]) -> P3<T>;
+}
+
+impl Frames<f64> for [IsometryMatrix3<f64>] {
+    #[inline(always)]
+    fn transform(&self, frame: usize, p: [f64; 3]) -> P3<f64> {
+        let w = self[frame] * Point3::from(p);
+        [w.x, w.y, w.z]
+    }
+}
+
+/// When a check may stop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Stop {
+    /// At the first contact in any lane.
+    Any,
+    /// When lane 0 collides (then the first colliding lane is known) or all lanes do.
+    First,
+}
+
+/// One query's inputs and the lanes found colliding so far.
+struct Query<'q, T, F: ?Sized> {
+    enabled: &'q [bool],
+    frames: &'q F,
+    poses: &'q mut Poses<T>,
+    stop: Stop,
+    lanes: u32,
+    mask: u32,
+}
+
+impl<T, F: ?Sized> Query<'_, T, F> {
+    #[inline(always)]
+    fn done(&self) -> bool {
+        match self.stop {
+            Stop::Any => self.mask != 0,
+            Stop::First => self.mask & 1 != 0 || self.mask == self.lanes,
+        }
+    }
+}
+
+impl Model {
+    pub(super) fn build(
+        chain: &Chain,
+        geometry: &RobotGeometry,
+        scene: &Scene,
+        options: &SphereOptions,
+    ) -> Result<Model, CollisionError> {
+        non_negative(|| "sphere padding".into(), options.padding)?;
+        positive(|| "sphere overshoot".into(), options.overshoot)?;
+        let resolved = geometry.resolve(chain)?;
+        let (mut bodies, mut groups, mut spheres) = (Vec::new(), Vec::new(), Vec::new());
+        for body in &resolved.bodies {
+            let (first_group, first_sphere) = (groups.len(), spheres.len());
+            for p in &body.primitives {
+                let start = spheres.len();
+                let cap = options.max_spheres_per_shape.max(1);
+                let balls = cover::cover(&p.shape, &p.pose, options.overshoot, cap);
+                spheres.extend(balls.into_iter().map(|(c, r)| (c, r + options.padding)));
+                let bound = bounding_ball(&spheres[start..]);
+                groups.push(Group {
+                    spheres: start..spheres.len(),
+                    bound,
+                });
+            }
+            bodies.push(SphereBody {
+                name: body.name.clone(),
+                frame: body.frame,
+                groups: first_group..groups.len(),
+                spheres: first_sphere..spheres.len(),
+                bound: bounding_ball(&spheres[first_sphere..]),
+            });
+        }
+        let checked: Vec<bool> = resolved.bodies.iter().map(|b| b.check_world).collect();
+        let clusters = clusters(&bodies, &checked);
+        let cluster_of = |b: usize| {
+            clusters
+                .iter()
+                .position(|c| c.bodies.contains(&b))
+                .unwrap_or(0)
+        };
+        let mut self_pairs = resolved.self_pairs;
+        self_pairs.retain(|&(a, b)| !never_touch(chain, &bodies, &spheres, a, b));
+        let key = |&(a, b): &(usize, usize)| {
+            let (ca, cb) = (cluster_of(a), cluster_of(b));
+            (ca.min(cb), ca.max(cb))
+        };
+        self_pairs.sort_by_key(key);
+        let mut blocks: Vec<PairBlock> = Vec::new();
+        for (i, pair) in self_pairs.iter().enumerate() {
+            match blocks.last_mut() {
+                Some(block) if block.clusters == key(pair) => block.pairs.end = i + 1,
+                _ => blocks.push(PairBlock {
+                    clusters: key(pair),
+                    pairs: i..i + 1,
+                }),
+            }
+        }
+        let frames_needed = bodies.iter().map(|b| b.frame + 1).max().unwrap_or(0);
+        let world = World::new(scene);
+        Ok(Model {
+            bodies,
+            groups,
+            spheres,
+            world,
+            clusters,
+            self_pairs,
+            blocks,
+            frames_needed,
+        })
+    }
+
+    /// Bit mask of the lanes in collision (see [`Stop`] for when it returns early).
+    pub(super) fn collisions<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        enabled: &[bool],
+        frames: &F,
+        poses: &mut Poses<T>,
+        stop: Stop,
+        lanes: u32,
+    ) -> u32 {
+        let mut q = Query {
+            enabled,
+            frames,
+            poses,
+            stop,
+            lanes,
+            mask: 0,
+        };
+        for (b, body) in self.bodies.iter().enumerate() {
+            let c = frames.transform(body.frame, body.bound.0);
+            (q.poses.body[b], q.poses.body_ready[b]) = (c, false);
+            // A non-finite pose (NaN joint values) is a collision, never a free pass.
+            q.mask |= (c[0] + c[1] + c[2]).non_finite_mask();
+        }
+        q.poses.cluster_ready.iter_mut().for_each(|r| *r = false);
+        // `||` stops at the first reason to stop; what counts is the mask.
+        let _stopped = q.done()
+            || (0..self.clusters.len()).any(|c| self.cluster_world_hits(&mut q, c))
+            || self
+                .blocks
+                .iter()
+                .any(|block| self.block_hits(&mut q, block));
+        q.mask
+    }
+
+    /// Brings the lanes' box of cluster `c` (the union of its bodies' balls) up to date.
+    #[inline]
+    fn place_cluster<T: Lane, F: ?Sized>(&self, q: &mut Query<'_, T, F>, c: usize) {
+        if q.poses.cluster_ready[c] {
+            return;
+        }
+        let (lo, hi) = &mut q.poses.cluster_box[c];
+        let members = &self.clusters[c].bodies;
+        for (i, &b) in members.iter().enumerate() {
+            let (centre, r) = (&q.poses.body[b], T::splat(self.bodies[b].bound.1));
+            for k in 0..3 {
+                let (l, h) = (centre[k] - r, centre[k] + r);
+                (lo[k], hi[k]) = if i == 0 {
+                    (l, h)
+                } else {
+                    (lo[k].min(l), hi[k].max(h))
+                };
+            }
+        }
+        q.poses.cluster_ready[c] = true;
+    }
+
+    /// Tests the bodies of cluster `c` against the world if any enabled obstacle's box
+    /// meets the cluster's; true when the query may stop.
+    fn cluster_world_hits<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        q: &mut Query<'_, T, F>,
+        c: usize,
+    ) -> bool {
+        if self.clusters[c].world.is_empty() {
+            return false;
+        }
+        self.place_cluster(q, c);
+        let (lo, hi) = &q.poses.cluster_box[c];
+        let (lo, hi) = (lo.map(T::lane_min), hi.map(T::lane_max));
+        let near = self
+            .world
+            .tree
+            .query(lo, hi, |o| q.enabled.get(o).copied().unwrap_or(false));
+        near && self.clusters[c]
+            .world
+            .iter()
+            .any(|&b| self.world_hits(q, b))
+    }
+
+    /// Tests a block of body pairs if the boxes of their clusters meet in a lane not yet
+    /// known to collide; true when the query may stop.
+    fn block_hits<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        q: &mut Query<'_, T, F>,
+        block: &PairBlock,
+    ) -> bool {
+        let (ca, cb) = block.clusters;
+        if ca != cb {
+            self.place_cluster(q, ca);
+            self.place_cluster(q, cb);
+            let ((alo, ahi), (blo, bhi)) = (&q.poses.cluster_box[ca], &q.poses.cluster_box[cb]);
+            // Boxes meet where, on every axis, neither lies beyond the other.
+            let mut gap = alo[0] - bhi[0];
+            for k in 0..3 {
+                gap = gap.max(alo[k] - bhi[k]).max(blo[k] - ahi[k]);
+            }
+            if gap.hit_mask() & !q.mask == 0 {
+                return false;
+            }
+        }
+        self.self_pairs[block.pairs.clone()]
+            .iter()
+            .any(|&(a, b)| self.pair_hits(q, a, b))
+    }
+
+    /// Tests body `b` against the obstacles near it; true when the query may stop.
+    fn world_hits<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        q: &mut Query<'_, T, F>,
+        b: usize,
+    ) -> bool {
+        let body = &self.bodies[b];
+        let (centre, radius) = (q.poses.body[b], body.bound.1);
+        let lo = std::array::from_fn(|k| centre[k].lane_min() - radius);
+        let hi = std::array::from_fn(|k| centre[k].lane_max() + radius);
+        self.world.tree.query(lo, hi, |o| {
+            let obstacle = &self.world.obstacles[o];
+            let near = obstacle.excess(centre, T::splat(radius)).hit_mask();
+            // Skip obstacles that are off, or near only lanes already known to collide.
+            if !q.enabled.get(o).copied().unwrap_or(false) || near & !q.mask == 0 {
+                return false;
+            }
+            self.place_body(b, q.frames, q.poses);
+            for g in body.groups.clone() {
+                let bound = self.groups[g].bound.1;
+                if obstacle
+                    .excess(q.poses.group[g], T::splat(bound))
+                    .hit_mask()
+                    & !q.mask
+                    == 0
+                {
+                    continue;
+                }
+                self.place_group(g, body.frame, q.frames, q.poses);
+                for s in self.groups[g].spheres.clone() {
+                    let r = T::splat(self.spheres[s].1);
+                    q.mask |= obstacle.excess(q.poses.centres[s], r).hit_mask();
+                    if q.done() {
+                        return true;
+                    }
+                }
+            }
+            false
+        })
+    }
+
+    /// Tests bodies `a` and `b` against each other; true when the query may stop.
+    fn pair_hits<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        q: &mut Query<'_, T, F>,
+        a: usize,
+        b: usize,
+    ) -> bool {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        let near = ball_excess(q.poses.body[a], ba.bound.1, q.poses.body[b], bb.bound.1);
+        if near.hit_mask() & !q.mask == 0 {
+            return false;
+        }
+        self.place_body(a, q.frames, q.poses);
+        self.place_body(b, q.frames, q.poses);
+        for ga in ba.groups.clone() {
+            for gb in bb.groups.clone() {
+                if self.group_pair_hits(q, (ga, ba.frame), (gb, bb.frame)) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    fn group_pair_hits<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        q: &mut Query<'_, T, F>,
+        (ga, fa): (usize, usize),
+        (gb, fb): (usize, usize),
+    ) -> bool {
+        let (a, b) = (&self.groups[ga], &self.groups[gb]);
+        let near = ball_excess(q.poses.group[ga], a.bound.1, q.poses.group[gb], b.bound.1);
+        if near.hit_mask() & !q.mask == 0 {
+            return false;
+        }
+        self.place_group(ga, fa, q.frames, q.poses);
+        self.place_group(gb, fb, q.frames, q.poses);
+        for i in a.spheres.clone() {
+            for j in b.spheres.clone() {
+                let (ci, cj) = (q.poses.centres[i], q.poses.centres[j]);
+                q.mask |= ball_excess(ci, self.spheres[i].1, cj, self.spheres[j].1).hit_mask();
+                if q.done() {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Transforms a body's group bounds, once per query.
+    #[inline]
+    fn place_body<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        b: usize,
+        frames: &F,
+        poses: &mut Poses<T>,
+    ) {
+        if poses.body_ready[b] {
+            return;
+        }
+        let body = &self.bodies[b];
+        for g in body.groups.clone() {
+            poses.group[g] = frames.transform(body.frame, self.groups[g].bound.0);
+            poses.group_ready[g] = false;
+        }
+        poses.body_ready[b] = true;
+    }
+
+    /// Transforms a group's spheres, once per query (after its body was placed).
+    #[inline]
+    fn place_group<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        g: usize,
+        frame: usize,
+        frames: &F,
+        poses: &mut Poses<T>,
+    ) {
+        if poses.group_ready[g] {
+            return;
+        }
+        for s in self.groups[g].spheres.clone() {
+            poses.centres[s] = frames.transform(frame, self.spheres[s].0);
+        }
+        poses.group_ready[g] = true;
+    }
+
+    /// Smallest clearance between the spheres and the enabled obstacles or checked pairs.
+    pub(super) fn distance(
+        &self,
+        enabled: &[bool],
+        frames: &[IsometryMatrix3<f64>],
+        poses: &mut Poses<f64>,
+    ) -> f64 {
+        for (b, body) in self.bodies.iter().enumerate() {
+            poses.body_ready[b] = false;
+            self.place_body(b, frames, poses);
+            for g in body.groups.clone() {
+                self.place_group(g, body.frame, frames, poses);
+            }
+        }
+        let mut best = f64::INFINITY;
+        for &b in self.clusters.iter().flat_map(|c| &c.world) {
+            for (obstacle, _) in self
+                .world
+                .obstacles
+                .iter()
+                .zip(enabled)
+                .filter(|(_, on)| **on)
+            {
+                for s in self.bodies[b].spheres.clone() {
+                    best = best.min(obstacle.distance(poses.centres[s]) - self.spheres[s].1);
+                }
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            for i in self.bodies[a].spheres.clone() {
+                for j in self.bodies[b].spheres.clone() {
+                    let d = sub3(poses.centres[i], poses.centres[j]);
+                    best = best.min(dot3(d, d).sqrt() - self.spheres[i].1 - self.spheres[j].1);
+                }
+            }
+        }
+        best.max(0.0)
+    }
+}
+
+/// `|a - b|^2 - (ra + rb)^2`: at most zero when the balls touch.
+#[inline(always)]
+fn ball_excess<T: Lane>(a: P3<T>, ra: f64, b: P3<T>, rb: f64) -> T {
+    let d = sub3(a, b);
+    let reach = T::splat(ra + rb);
+    dot3(d, d) - reach * reach
+}
+
+/// A ball containing all of `balls` (centre of their bounding box, radius to the farthest).
+fn bounding_ball(balls: &[Ball]) -> Ball {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for (c, r) in balls {
+        for k in 0..3 {
+            lo[k] = lo[k].min(c[k] - r);
+            hi[k] = hi[k].max(c[k] + r);
+        }
+    }
+    let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let reach = |(c, r): &Ball| dot3(sub3(*c, centre), sub3(*c, centre)).sqrt() + r;
+    (centre, balls.iter().map(reach).fold(0.0, f64::max))
+}
+
+/// Whether the kinematics can never bring bodies `a` and `b` into contact, whatever the
+/// joint values: the body further out, swept through every revolute joint between them,
+/// stays inside a ball that misses every sphere of the other.
+///
+/// Sweeping a ball (centre `c`, radius `r`) about a joint axis gives at most the ball about
+/// `c`'s foot on the axis with radius `r` plus `c`'s distance from the axis; the foot lies
+/// on the axis, so it is fixed in the parent frame. A prismatic joint between them means no
+/// such bound.
+fn never_touch(chain: &Chain, bodies: &[SphereBody], spheres: &[Ball], a: usize, b: usize) -> bool {
+    let (near, far) = if bodies[a].frame <= bodies[b].frame {
+        (a, b)
+    } else {
+        (b, a)
+    };
+    let (mut centre, mut radius) = (Vector3::from(bodies[far].bound.0), bodies[far].bound.1);
+    for k in (bodies[near].frame + 1..=bodies[far].frame).rev() {
+        let joint = &chain.joints()[k - 1];
+        if joint.kind() == JointKind::Prismatic {
+            return false;
+        }
+        let axis = joint.axis().into_inner();
+        let foot = axis * centre.dot(&axis);
+        radius += (centre - foot).norm();
+        centre = (joint.origin() * Point3::from(foot)).coords;
+    }
+    spheres[bodies[near].spheres.clone()]
+        .iter()
+        .all(|(c, r)| (Vector3::from(*c) - centre).norm() > radius + r)
+}
+
+/// Bodies grouped by [`CLUSTER_FRAMES`] consecutive frames, farthest from the base first.
+fn clusters(bodies: &[SphereBody], check_world: &[bool]) -> Vec<Cluster> {
+    let last = bodies.iter().map(|b| b.frame).max().unwrap_or(0) / CLUSTER_FRAMES;
+    (0..=last)
+        .rev()
+        .map(|c| {
+            let members: Vec<usize> = (0..bodies.len())
+                .filter(|&b| bodies[b].frame / CLUSTER_FRAMES == c)
+                .collect();
+            let mut world: Vec<usize> = members
+                .iter()
+                .copied()
+                .filter(|&b| check_world[b])
+                .collect();
+            world.sort_by_key(|&b| std::cmp::Reverse(bodies[b].frame));
+            Cluster {
+                bodies: members,
+                world,
+            }
+        })
+        .filter(|c| !c.bodies.is_empty())
+        .collect()
+}
