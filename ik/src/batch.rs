@@ -6,6 +6,12 @@ use nalgebra::Isometry3;
 use reach_kinematics::KinematicsError;
 
 /// The seeds of a batch: one for every target, or one per target.
+///
+/// ```
+/// let mid = reach_kinematics::robots::panda().mid_limits();
+/// let same = reach_ik::BatchSeeds::Same(&mid);
+/// assert_eq!(same, reach_ik::BatchSeeds::Same(&mid[..]));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BatchSeeds<'a> {
     /// The same seed for every target (`dof` values).

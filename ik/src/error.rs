@@ -8,6 +8,17 @@ use reach_kinematics::KinematicsError;
 /// [`IkError::ZeroBudget`]. A target the solver cannot reach within its budget is
 /// [`IkError::NotConverged`], which carries the best residuals found (the best configuration
 /// itself is left in the caller's output buffer).
+///
+/// ```
+/// use reach_ik::{IkError, IkSolver, LevenbergMarquardt};
+/// use reach_kinematics::robots;
+/// let mut lm = LevenbergMarquardt::new(robots::panda());
+/// let mut target = nalgebra::Isometry3::identity();
+/// target.translation.vector.x = f64::NAN;
+/// let err = lm.solve(&target, &robots::panda().mid_limits(), &mut [0.0; 7]).unwrap_err();
+/// assert!(matches!(err, IkError::InvalidTarget { .. }));
+/// assert!(err.to_string().starts_with("invalid target pose"));
+/// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum IkError {

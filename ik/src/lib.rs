@@ -1,5 +1,4 @@
-//! Inverse kinematics for serial chains: velocity and null-space IK, damped least squares,
-//! restarts and a closed-form Panda solver.
+#![doc = include_str!("../README.md")]
 
 mod batch;
 mod cartesian;

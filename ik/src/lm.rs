@@ -28,15 +28,18 @@ pub struct LmOptions {
     pub rotation_weight: f64,
     /// Damping added at every step (m^2): keeps the step bounded near singularities.
     pub damping: f64,
-    /// Damping proportional to the cost (Sugihara's `lambda = E + w`): large far from the
-    /// target, vanishing near it, so convergence ends quadratic.
+    /// Damping proportional to the cost (after Sugihara's `lambda = E + w`): large far from
+    /// the target, vanishing near it, so convergence ends quadratic. 0.2 measured best on the
+    /// Panda (1, Sugihara's value, takes about 40 % more iterations).
     pub error_damping: f64,
     /// Halvings of a step that does not lower the cost before the damping is raised instead.
     pub line_search_steps: usize,
     /// Fraction of each joint's range next to each limit where the null-space term pushes
     /// the joint back inwards (0 turns it off).
     pub limit_margin: f64,
-    /// Gain of that push (rad per iteration at the limit itself).
+    /// Gain of that push (rad per iteration at the limit itself). Off by default: on the
+    /// Panda's TRAC-IK targets it cost iterations and no successes, since locking joints at
+    /// their limits already keeps the iterates feasible.
     pub limit_gain: f64,
     /// Give up after this many iterations in a row that lower the cost by less than 1 %:
     /// a local minimum, better left to a restart.
@@ -50,10 +53,10 @@ impl Default for LmOptions {
             max_iterations: 100,
             rotation_weight: 1.0,
             damping: 1e-6,
-            error_damping: 1.0,
+            error_damping: 0.2,
             line_search_steps: 3,
             limit_margin: 0.05,
-            limit_gain: 0.1,
+            limit_gain: 0.0,
             stall_iterations: 8,
         }
     }

@@ -12,6 +12,15 @@ use nalgebra::{Isometry3, IsometryMatrix3, Matrix3, Vector3, Vector6};
 
 /// A rigid pose these functions can read: a quaternion [`Isometry3`] or a rotation-matrix
 /// [`IsometryMatrix3`] (what [`reach_kinematics::ChainData::tool_pose`] returns).
+///
+/// ```
+/// use nalgebra::{Isometry3, IsometryMatrix3, Vector3};
+/// use reach_ik::Pose;
+/// let q = Isometry3::new(Vector3::new(1.0, 2.0, 3.0), Vector3::z() * 0.5);
+/// let m: IsometryMatrix3<f64> = IsometryMatrix3::new(Vector3::new(1.0, 2.0, 3.0), Vector3::z() * 0.5);
+/// assert_eq!(q.position(), m.position());
+/// assert!((q.rotation_matrix() - m.rotation_matrix()).amax() < 1e-15);
+/// ```
 pub trait Pose {
     /// The position (m).
     fn position(&self) -> Vector3<f64>;

@@ -25,7 +25,12 @@ const D5: f64 = 0.384;
 const A7: f64 = 0.088;
 const D_FLANGE: f64 = 0.107;
 
-/// Most solutions the Panda has for one pose and one q7.
+/// Most solutions the Panda has for one pose and one q7: two elbow angles q4, two positions
+/// of the elbow on its circle about the shoulder-wrist line, two shoulder branches.
+///
+/// ```
+/// assert_eq!(reach_ik::MAX_PANDA_SOLUTIONS, 2 * 2 * 2);
+/// ```
 pub const MAX_PANDA_SOLUTIONS: usize = 8;
 
 /// Solutions of the closed-form Panda IK for one pose: a fixed-capacity buffer (no
@@ -402,8 +407,10 @@ impl PandaIk {
     }
 
     /// After a failed [`IkSolver::solve`]: the geometric solution, over the whole sweep, that
-    /// violates the joint limits least (summed violation in rad) — a good seed for a numeric
-    /// solver. `None` when no q7 gave any solution.
+    /// violates the joint limits least (summed violation in rad; 0 for a solution within the
+    /// limits that missed the tolerance near a singularity). The solve leaves it, clamped into
+    /// the limits, in its output: a good seed for a numeric solver. `None` when no q7 gave any
+    /// solution.
     ///
     /// ```
     /// use reach_ik::{IkSolver, PandaIk};
@@ -454,10 +461,13 @@ impl IkSolver for PandaIk {
         let flange = self.base_inverse * target * self.tool_inverse;
         self.near_miss = None;
         let (found, tried) = self.sweep(&flange, seed);
-        if found.is_none() {
-            self.find_nearest_miss(&flange, seed);
+        match found {
+            // In the limits but, near a singularity, not within tolerance: still the best
+            // candidate to hand on.
+            Some(q) => self.near_miss = Some((0.0, q)),
+            None => self.find_nearest_miss(&flange, seed),
         }
-        let q = match found.or(self.near_miss.map(|(_, q)| q)) {
+        let q = match self.near_miss.map(|(_, q)| q) {
             Some(q) => q,
             None => {
                 q_out.copy_from_slice(seed);

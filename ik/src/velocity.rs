@@ -146,6 +146,20 @@ impl VelocityTarget {
 }
 
 /// How [`VelocityIk::solve`] maps a twist to joint velocities.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use reach_ik::{VelocityIk, VelocityMethod, VelocityTarget};
+/// let mut ik = VelocityIk::new(reach_kinematics::robots::panda());
+/// let q = reach_kinematics::robots::PANDA_NEUTRAL;
+/// let target = VelocityTarget::linear(Vector3::new(0.1, 0.0, 0.0));
+/// let (mut exact, mut damped) = ([0.0; 7], [0.0; 7]);
+/// ik.solve(&q, &target, VelocityMethod::PseudoInverse, &mut exact)?;
+/// ik.solve(&q, &target, VelocityMethod::DampedLeastSquares { damping: 0.05 }, &mut damped)?;
+/// let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+/// assert!(norm(&damped) <= norm(&exact)); // damping shortens the step
+/// # Ok::<(), reach_ik::IkError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum VelocityMethod {
