@@ -188,18 +188,7 @@ pub fn cartesian_path(
     let turn = rotation_vector(
         &(origin.rotation.to_rotation_matrix().transpose() * goal.rotation).into_inner(),
     );
-    let steps = (shift.norm() / options.max_step)
-        .max(turn.norm() / options.max_angle_step)
-        .ceil()
-        .max(1.0);
-    // Billions of waypoints would exhaust memory; that is a caller's mistake, not a path.
-    if steps > 1e6 {
-        return Err(IkError::InvalidOption {
-            name: "max_step",
-            reason: format!("the path would need {steps:e} steps"),
-        });
-    }
-    let steps = steps as usize;
+    let steps = step_count(shift.norm(), turn.norm(), options)?;
     let dof = chain.dof();
     let mut values = Vec::with_capacity((steps + 1) * dof);
     values.extend_from_slice(start);
@@ -222,6 +211,22 @@ pub fn cartesian_path(
         values.extend_from_slice(&q);
     }
     Ok(JointPath { dof, values })
+}
+
+/// Waypoints needed so that no step exceeds the options' translation and rotation limits.
+fn step_count(distance: f64, angle: f64, options: &CartesianOptions) -> Result<usize, IkError> {
+    let steps = (distance / options.max_step)
+        .max(angle / options.max_angle_step)
+        .ceil()
+        .max(1.0);
+    // Millions of waypoints would exhaust memory: that is a caller's mistake, not a path.
+    if steps > 1e6 {
+        return Err(IkError::InvalidOption {
+            name: "max_step",
+            reason: format!("the path would need {steps:e} steps"),
+        });
+    }
+    Ok(steps as usize)
 }
 
 fn check_jump(previous: &[f64], q: &[f64], step: usize, limit: f64) -> Result<(), IkError> {

@@ -155,32 +155,23 @@ impl IkSolver for PandaSolver {
             Err(IkError::NotConverged { iterations, .. }) => iterations,
             done => return done,
         };
-        // The sweep left its nearest miss (clamped) in q_out: polish it numerically.
-        let mut polished = None;
-        if self.analytic.nearest_miss().is_some() {
-            self.polish.copy_from_slice(q_out);
-            let result = self.numeric.inner_mut().solve(target, &self.polish, q_out);
-            match result {
-                Ok(report) => return Ok(add_iterations(report, spent)),
-                Err(IkError::NotConverged {
-                    iterations,
-                    position_error,
-                    angle_error,
-                }) => {
-                    spent += iterations;
-                    self.polish.copy_from_slice(q_out);
-                    polished = Some((position_error, angle_error));
-                }
-                Err(e) => return Err(e),
+        let polished = match self.polish(target, q_out)? {
+            Polish::Solved(report) => return Ok(add_iterations(report, spent)),
+            Polish::Missed {
+                iterations,
+                residual,
+            } => {
+                spent += iterations;
+                residual
             }
-        }
+        };
         match self.numeric.solve(target, seed, q_out) {
-            Ok(report) => Ok(add_iterations(report, spent)),
             Err(IkError::NotConverged {
                 iterations,
                 position_error,
                 angle_error,
             }) => {
+                // Keep whichever of the polish and the restarts came closer.
                 let mut best = (position_error, angle_error);
                 if let Some(p) = polished.filter(|p| p.0 + p.1 < best.0 + best.1) {
                     q_out.copy_from_slice(&self.polish);
@@ -190,6 +181,44 @@ impl IkSolver for PandaSolver {
                     iterations: iterations + spent,
                     position_error: best.0,
                     angle_error: best.1,
+                })
+            }
+            other => other.map(|report| add_iterations(report, spent)),
+        }
+    }
+}
+
+/// What polishing the sweep's nearest miss gave.
+enum Polish {
+    Solved(IkReport),
+    Missed {
+        iterations: usize,
+        residual: Option<(f64, f64)>,
+    },
+}
+
+impl PandaSolver {
+    /// Levenberg-Marquardt from the candidate the failed sweep left in `q_out` (its nearest
+    /// miss, clamped into the limits). A miss is kept in `self.polish`.
+    fn polish(&mut self, target: &Isometry3<f64>, q_out: &mut [f64]) -> Result<Polish, IkError> {
+        if self.analytic.nearest_miss().is_none() {
+            return Ok(Polish::Missed {
+                iterations: 0,
+                residual: None,
+            });
+        }
+        self.polish.copy_from_slice(q_out);
+        match self.numeric.inner_mut().solve(target, &self.polish, q_out) {
+            Ok(report) => Ok(Polish::Solved(report)),
+            Err(IkError::NotConverged {
+                iterations,
+                position_error,
+                angle_error,
+            }) => {
+                self.polish.copy_from_slice(q_out);
+                Ok(Polish::Missed {
+                    iterations,
+                    residual: Some((position_error, angle_error)),
                 })
             }
             Err(e) => Err(e),

@@ -312,3 +312,47 @@ fn batch_equals_one_by_one() {
     let bad = solve_batch(&solver, &targets, BatchSeeds::Same(&mid), &mut batch[..20]);
     assert!(matches!(bad, Err(IkError::Kinematics(_))));
 }
+
+#[test]
+fn panda_solver_falls_back_to_numeric_when_the_sweep_misses() {
+    use rand::{RngExt, SeedableRng};
+    // A one-sample "sweep" (only the seed's q7) misses many targets; the solver must still
+    // solve them through the numeric stages.
+    let chain = Arc::new(robots::panda());
+    let coarse = reach_ik::PandaIkOptions {
+        q7_step: 10.0,
+        local_samples: 0,
+        ..Default::default()
+    };
+    let options = reach_ik::PandaSolverOptions {
+        analytic: coarse,
+        restarts: RestartOptions {
+            time_budget: None,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut analytic = PandaIk::with_options(chain.clone(), coarse).unwrap();
+    let mut solver = PandaSolver::with_options(chain.clone(), options).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut seed = chain.mid_limits();
+    seed[6] = 2.8; // far from most targets' q7
+    let mut missed = 0;
+    for _ in 0..20 {
+        let q: Vec<f64> = (0..7)
+            .map(|i| rng.random_range(chain.lower_limits()[i]..chain.upper_limits()[i]))
+            .collect();
+        let target = target_of(&chain, &q);
+        let mut out = [0.0; 7];
+        if analytic.solve(&target, &seed, &mut out).is_err() {
+            missed += 1;
+        }
+        solver.solve(&target, &seed, &mut out).unwrap();
+        let (d, a) = distance_and_angle(&target_of(&chain, &out), &target);
+        assert!(d <= 1e-5 && a <= 1e-5 && chain.within_limits(&out));
+    }
+    assert!(
+        missed >= 3,
+        "only {missed} misses: the fallback was hardly exercised"
+    );
+}
