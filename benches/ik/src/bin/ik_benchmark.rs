@@ -12,7 +12,10 @@ use reach_bench_ik::{
     BUDGET, Summary, TOLERANCE_M, TOLERANCE_RAD, check, k_panda, poses, random_configurations,
     summarise, to_k,
 };
-use reach_ik::{GradientDescent, IkSolver, PandaIk, default_solver};
+use reach_ik::{
+    GradientDescent, IkSolver, LevenbergMarquardt, PandaIk, RestartOptions, Restarts,
+    default_solver,
+};
 use reach_kinematics::{Chain, robots};
 use std::sync::Arc;
 use std::time::Instant;
@@ -61,6 +64,17 @@ fn contenders(chain: &Arc<Chain>) -> Vec<Contender> {
             "reach",
             "default_solver (closed form + LM + restarts)",
             default_solver(chain.clone()),
+        ),
+        reach_solver(
+            "reach-numeric",
+            "Restarts<LevenbergMarquardt>, what default_solver gives a chain that is no Panda",
+            Box::new(
+                Restarts::new(
+                    LevenbergMarquardt::new(chain.clone()),
+                    RestartOptions::default(),
+                )
+                .expect("valid options"),
+            ),
         ),
         reach_solver(
             "panda-analytic",
