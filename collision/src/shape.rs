@@ -232,12 +232,36 @@ fn validate_hull(what: &str, points: &[Point3<f64>]) -> Result<(), CollisionErro
             what: format!("a point of {what}"),
         });
     }
-    if points.len() < 4 || crate::convert::convex_hull(points).is_none() {
+    if points.len() < 4 || !spans_volume(points) || crate::convert::convex_hull(points).is_none() {
         return Err(CollisionError::EmptyGeometry {
             what: format!("{what} (its points span no volume)"),
         });
     }
     Ok(())
+}
+
+/// Whether the points are not all on one plane (relative to their spread): the farthest
+/// point from the first, the farthest from that line, and the farthest from that plane.
+fn spans_volume(points: &[Point3<f64>]) -> bool {
+    let p0 = points[0];
+    let farthest =
+        |score: &dyn Fn(&Point3<f64>) -> f64| points.iter().map(score).fold(0.0, f64::max);
+    let pick = |score: &dyn Fn(&Point3<f64>) -> f64| {
+        points
+            .iter()
+            .max_by(|a, b| score(a).total_cmp(&score(b)))
+            .copied()
+    };
+    let Some(p1) = pick(&|p| (p - p0).norm()) else {
+        return false;
+    };
+    let axis = p1 - p0;
+    let Some(p2) = pick(&|p| (p - p0).cross(&axis).norm()) else {
+        return false;
+    };
+    let normal = axis.cross(&(p2 - p0));
+    let size = axis.norm();
+    farthest(&|p| (p - p0).dot(&normal).abs()) > 1e-9 * size * size * size
 }
 
 /// A shape placed in a parent frame: a link frame for robot geometry, the scene's frame
