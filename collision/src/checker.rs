@@ -265,7 +265,7 @@ impl<B: Backend> RobotChecker<B> {
 
 impl RobotChecker<SphereChecker> {
     /// Index of the first colliding configuration among `configs` (stride = dof), checked
-    /// four at a time in SIMD lanes; `None` if all are free. See
+    /// eight at a time in SIMD lanes; `None` if all are free. See
     /// [`SphereChecker::first_collision`].
     ///
     /// ```

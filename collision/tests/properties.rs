@@ -97,21 +97,35 @@ proptest! {
 
     #[test]
     fn batch_and_edge_queries_agree_with_single_checks(
-        qs in prop::collection::vec(config(), 1..12),
+        qs in prop::collection::vec(config(), 1..20),
         states in 1usize..40,
     ) {
+        // The batch runs in f32 lanes with radii grown by 1e-5 m: it finds every collision
+        // the f64 check finds, and any extra one is within that margin of contact.
+        const NEAR: f64 = 1e-4;
         let g = geometry();
         let mut c = RobotChecker::<SphereChecker>::new(robots::panda(), g, stacking_scene(), Default::default()).unwrap();
         let flat: Vec<f64> = qs.iter().flatten().copied().collect();
-        let first = qs.iter().position(|q| !c.is_free(q));
-        prop_assert_eq!(c.first_collision(&flat), first);
+        let first = qs.iter().position(|q| !c.is_free(q)).unwrap_or(qs.len());
+        let batch = c.first_collision(&flat).unwrap_or(qs.len());
+        prop_assert!(batch <= first, "batch {} after scalar {}", batch, first);
+        if batch < first {
+            prop_assert!(c.distance(&qs[batch]).unwrap().unwrap() < NEAR);
+        }
         let (from, to) = (&qs[0], &qs[qs.len() - 1]);
-        let free = (1..=states).all(|k| {
-            let t = k as f64 / states as f64;
-            let q: Vec<f64> = from.iter().zip(to).map(|(a, b)| a + t * (b - a)).collect();
-            c.is_free(&q)
-        });
-        prop_assert_eq!(c.edge_is_free(from, to, states), free);
+        let line: Vec<Vec<f64>> = (1..=states)
+            .map(|k| {
+                let t = k as f64 / states as f64;
+                from.iter().zip(to).map(|(a, b)| a + t * (b - a)).collect()
+            })
+            .collect();
+        let free = line.iter().all(|q| c.is_free(q));
+        let edge = c.edge_is_free(from, to, states);
+        prop_assert!(free || !edge, "the edge check missed a collision");
+        if free && !edge {
+            let closest = line.iter().map(|q| c.distance(q).unwrap().unwrap()).fold(f64::INFINITY, f64::min);
+            prop_assert!(closest < NEAR);
+        }
     }
 }
 

@@ -1,5 +1,8 @@
-//! Four configurations at a time: forward kinematics in `f64x4` lanes (one configuration a
-//! lane), then the sphere model's tests on lanes, over a batch or along an edge.
+//! Eight configurations at a time: forward kinematics in `f32x8` lanes (one configuration
+//! a lane, joint sines and cosines computed in f64), then the sphere model's tests on the
+//! lanes, over a batch or along an edge. Eight f32 lanes do twice the work of four f64
+//! lanes per instruction; the f32 rounding (about 1e-6 m) is covered by growing every
+//! robot radius by `Lane::MARGIN` (1e-5 m) in these lanes.
 
 // Rows and columns of 3 x 3 frames read clearest as indices.
 #![allow(clippy::needless_range_loop)]
@@ -8,9 +11,11 @@ use super::lanes::P3;
 use super::model::{Frames, Model, Poses, Stop};
 use nalgebra::IsometryMatrix3;
 use reach_kinematics::{Chain, JointKind};
-use wide::f64x4;
+use wide::f32x8;
 
-const LANES: usize = 4;
+/// The lane type of the batch.
+type V = f32x8;
+const LANES: usize = 8;
 const ALL: u32 = (1 << LANES) - 1;
 /// Entries this close to 0 or 1 make a rotation a signed permutation (URDF's `rpy` of
 /// multiples of pi/2 leave ~6e-17 residues).
@@ -20,9 +25,9 @@ const EXACT: f64 = 1e-12;
 #[derive(Clone, Copy, Debug)]
 enum OriginRotation {
     /// Column `j` of the product is `sign[j]` times column `source[j]` of the parent.
-    Permutation { source: [usize; 3], sign: [f64; 3] },
+    Permutation { source: [usize; 3], sign: [f32; 3] },
     /// `m[row][col]`.
-    General([[f64; 3]; 3]),
+    General([[f32; 3]; 3]),
 }
 
 /// How the joint moves its frame after the origin.
@@ -30,16 +35,16 @@ enum OriginRotation {
 enum Motion {
     /// Rotation about the principal axis `axis` (0, 1, 2 for x, y, z), the sine multiplied
     /// by `sign` for a negative axis.
-    Principal { axis: usize, sign: f64 },
+    Principal { axis: usize, sign: f32 },
     /// Rotation about a unit axis.
-    Axis([f64; 3]),
+    Axis([f32; 3]),
     /// Translation along a unit axis.
-    Slide([f64; 3]),
+    Slide([f32; 3]),
 }
 
 #[derive(Clone, Copy, Debug)]
 struct LaneJoint {
-    translation: [f64; 3],
+    translation: [f32; 3],
     rotation: OriginRotation,
     motion: Motion,
     offset: f64,
@@ -47,25 +52,26 @@ struct LaneJoint {
 
 /// A frame in lanes: `r[col][row]`, translation `t[row]`.
 #[derive(Clone, Copy, Debug)]
-struct Frame4 {
-    r: [[f64x4; 3]; 3],
-    t: [f64x4; 3],
+struct Frame8 {
+    r: [[V; 3]; 3],
+    t: [V; 3],
 }
 
-impl Frame4 {
-    fn splat(pose: &IsometryMatrix3<f64>) -> Frame4 {
+impl Frame8 {
+    fn splat(pose: &IsometryMatrix3<f64>) -> Frame8 {
         let m = pose.rotation.matrix();
-        Frame4 {
-            r: std::array::from_fn(|c| std::array::from_fn(|r| f64x4::splat(m[(r, c)]))),
-            t: std::array::from_fn(|r| f64x4::splat(pose.translation.vector[r])),
+        Frame8 {
+            r: std::array::from_fn(|c| std::array::from_fn(|r| V::splat(m[(r, c)] as f32))),
+            t: std::array::from_fn(|r| V::splat(pose.translation.vector[r] as f32)),
         }
     }
 }
 
-impl Frames<f64x4> for [Frame4] {
+impl Frames<V> for [Frame8] {
     #[inline(always)]
-    fn transform(&self, frame: usize, p: [f64; 3]) -> P3<f64x4> {
+    fn transform(&self, frame: usize, p: [f64; 3]) -> P3<V> {
         let f = &self[frame];
+        let p = p.map(|v| v as f32);
         std::array::from_fn(|row| {
             f.t[row] + f.r[0][row] * p[0] + f.r[1][row] * p[1] + f.r[2][row] * p[2]
         })
@@ -81,34 +87,39 @@ fn classify_rotation(m: &nalgebra::Matrix3<f64>) -> OriginRotation {
             .collect();
         let small = (0..3).filter(|&row| m[(row, col)].abs() < EXACT).count();
         if big.len() != 1 || small != 2 {
-            return OriginRotation::General(std::array::from_fn(|r| {
-                std::array::from_fn(|c| m[(r, c)])
-            }));
+            return general(m);
         }
-        (source[col], sign[col]) = (big[0], m[(big[0], col)].signum());
+        (source[col], sign[col]) = (big[0], m[(big[0], col)].signum() as f32);
     }
     let mut seen = [false; 3];
     source.iter().for_each(|&k| seen[k] = true);
     if seen.iter().all(|&s| s) {
         OriginRotation::Permutation { source, sign }
     } else {
-        OriginRotation::General(std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)])))
+        general(m)
     }
 }
 
+fn general(m: &nalgebra::Matrix3<f64>) -> OriginRotation {
+    OriginRotation::General(std::array::from_fn(|r| {
+        std::array::from_fn(|c| m[(r, c)] as f32)
+    }))
+}
+
 fn classify_motion(kind: JointKind, axis: [f64; 3]) -> Motion {
+    let axis32 = axis.map(|v| v as f32);
     if kind == JointKind::Prismatic {
-        return Motion::Slide(axis);
+        return Motion::Slide(axis32);
     }
     for k in 0..3 {
         if (axis[k].abs() - 1.0).abs() < EXACT {
             return Motion::Principal {
                 axis: k,
-                sign: axis[k].signum(),
+                sign: axis[k].signum() as f32,
             };
         }
     }
-    Motion::Axis(axis)
+    Motion::Axis(axis32)
 }
 
 impl LaneJoint {
@@ -116,7 +127,7 @@ impl LaneJoint {
     /// `value` (unused for prismatic joints). Writes element by element: whole-frame copies
     /// would go through memcpy.
     #[inline(always)]
-    fn apply(&self, p: &Frame4, out: &mut Frame4, value: f64x4, (s, c): (f64x4, f64x4)) {
+    fn apply(&self, p: &Frame8, out: &mut Frame8, value: V, (s, c): (V, V)) {
         let o = self.translation;
         for row in 0..3 {
             out.t[row] = p.t[row] + p.r[0][row] * o[0] + p.r[1][row] * o[1] + p.r[2][row] * o[2];
@@ -152,7 +163,7 @@ impl LaneJoint {
             Motion::Axis(a) => {
                 let r = out.r;
                 for col in 0..3 {
-                    let m: [f64x4; 3] = std::array::from_fn(|k| rodrigues(a, s, c, k, col));
+                    let m: [V; 3] = std::array::from_fn(|k| rodrigues(a, s, c, k, col));
                     for row in 0..3 {
                         out.r[col][row] = r[0][row] * m[0] + r[1][row] * m[1] + r[2][row] * m[2];
                     }
@@ -170,103 +181,83 @@ impl LaneJoint {
 }
 
 #[inline(always)]
-fn mix<const U: usize, const V: usize>(r: &mut [[f64x4; 3]; 3], s: f64x4, c: f64x4) {
-    let (cu, cv) = (r[U], r[V]);
+fn mix<const A: usize, const B: usize>(r: &mut [[V; 3]; 3], s: V, c: V) {
+    let (ca, cb) = (r[A], r[B]);
     for i in 0..3 {
-        r[U][i] = cu[i] * c + cv[i] * s;
-        r[V][i] = cv[i] * c - cu[i] * s;
+        r[A][i] = ca[i] * c + cb[i] * s;
+        r[B][i] = cb[i] * c - ca[i] * s;
     }
 }
 
-// pi/2 split into a 33-bit head and a tail (exact `x - k pi/2` for |k| < 2^20), and the
-// fdlibm minimax coefficients of sin and cos on [-pi/4, pi/4], as in reach-kinematics.
-const PIO2_HI: f64 = 1.570_796_326_734_125_6;
-const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
-const SIN: [f64; 6] = [
-    -1.666_666_666_666_663_2e-1,
-    8.333_333_333_322_49e-3,
-    -1.984_126_982_985_795e-4,
-    2.755_731_370_707_007e-6,
-    -2.505_076_025_340_686_3e-8,
-    1.589_690_995_211_55e-10,
-];
-const COS: [f64; 6] = [
-    4.166_666_666_666_66e-2,
-    -1.388_888_888_887_411e-3,
-    2.480_158_728_947_673e-5,
-    -2.755_731_435_139_066_3e-7,
-    2.087_572_321_298_175e-9,
-    -1.135_964_755_778_819_5e-11,
-];
-/// Adding and subtracting 1.5 * 2^52 rounds to the nearest integer with plain SSE2 adds.
-const ROUNDER: f64 = 6_755_399_441_055_744.0;
-/// Beyond this the two-term reduction loses bits; such lanes go to libm.
-const REDUCTION_LIMIT: f64 = 1.0e5;
+// pi/2 in three f32 parts (Cody and Waite): `x - k pi/2` keeps about 1e-9 rad for |k|
+// below a few hundred. Minimax coefficients of sin and cos on [-pi/4, pi/4] (Cephes'
+// sinf and cosf, about 1e-7 relative).
+const PIO2_1: f32 = 1.570_312_5;
+const PIO2_2: f32 = 4.837_513e-4;
+const PIO2_3: f32 = 7.549_79e-8;
+const SIN: [f32; 3] = [-1.666_665_5e-1, 8.332_161e-3, -1.951_529_6e-4];
+const COS: [f32; 3] = [4.166_664_6e-2, -1.388_731_6e-3, 2.443_315_7e-5];
+/// Adding and subtracting 1.5 * 2^23 rounds an f32 to the nearest integer with plain adds.
+const ROUNDER: f32 = 12_582_912.0;
+/// Beyond this the f32 reduction loses accuracy; such lanes go through f64 libm.
+const REDUCTION_LIMIT: f32 = 256.0;
 
 #[cold]
 #[inline(never)]
-fn libm_sin_cos(x: f64x4) -> (f64x4, f64x4) {
-    let lanes = x.to_array().map(f64::sin_cos);
+fn libm_sin_cos(x: V) -> (V, V) {
+    let lanes = x.to_array().map(|v| f64::from(v).sin_cos());
     (
-        f64x4::new(lanes.map(|l| l.0)),
-        f64x4::new(lanes.map(|l| l.1)),
+        V::new(lanes.map(|l| l.0 as f32)),
+        V::new(lanes.map(|l| l.1 as f32)),
     )
 }
 
 #[inline(always)]
-fn round(x: f64x4) -> f64x4 {
+fn round(x: V) -> V {
     (x + ROUNDER) - ROUNDER
 }
 
-#[inline(always)]
-fn poly(z: f64x4, k: &[f64; 6]) -> f64x4 {
-    f64x4::splat(k[0])
-        + z * (f64x4::splat(k[1])
-            + z * (f64x4::splat(k[2])
-                + z * (f64x4::splat(k[3]) + z * (f64x4::splat(k[4]) + z * k[5]))))
-}
-
 /// `(sin x, cos x)` per lane: one range reduction to [-pi/4, pi/4], two polynomials and a
-/// quadrant swap, all in plain vector arithmetic (no integer lanes, which SSE2 lacks).
+/// quadrant swap, all in plain vector arithmetic (no integer lanes).
 #[inline(always)]
-fn sin_cos(x: f64x4) -> (f64x4, f64x4) {
-    if x.abs().simd_gt(f64x4::splat(REDUCTION_LIMIT)).any() {
+fn sin_cos(x: V) -> (V, V) {
+    if x.abs().simd_gt(V::splat(REDUCTION_LIMIT)).any() {
         return libm_sin_cos(x);
     }
-    let k = round(x * std::f64::consts::FRAC_2_PI);
-    let r = (x - k * PIO2_HI) - k * PIO2_LO;
+    let k = round(x * std::f32::consts::FRAC_2_PI);
+    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
-    let s = r + r * z * poly(z, &SIN);
-    let c = f64x4::ONE - z * 0.5 + z * z * poly(z, &COS);
+    let s = r + r * z * (V::splat(SIN[0]) + z * (V::splat(SIN[1]) + z * SIN[2]));
+    let c = V::ONE - z * 0.5 + z * z * (V::splat(COS[0]) + z * (V::splat(COS[1]) + z * COS[2]));
     // Quadrant t = k mod 4; k / 4 - 0.375 is never a tie, so it rounds to floor(k / 4).
     let t = k - round(k * 0.25 - 0.375) * 4.0;
-    let one = t.simd_eq(f64x4::ONE);
-    let three = t.simd_eq(f64x4::splat(3.0));
+    let one = t.simd_eq(V::ONE);
+    let three = t.simd_eq(V::splat(3.0));
     let swap = one | three;
     let (sin, cos) = (swap.select(c, s), swap.select(s, c));
-    let sin_neg = t.simd_ge(f64x4::splat(2.0));
-    let cos_neg = one | t.simd_eq(f64x4::splat(2.0));
+    let sin_neg = t.simd_ge(V::splat(2.0));
+    let cos_neg = one | t.simd_eq(V::splat(2.0));
     (sin_neg.select(-sin, sin), cos_neg.select(-cos, cos))
 }
 
 /// Entry (k, j) of the rotation `I + s K + (1 - c) K^2` about the unit axis `a`.
 #[inline(always)]
-fn rodrigues(a: [f64; 3], s: f64x4, c: f64x4, k: usize, j: usize) -> f64x4 {
+fn rodrigues(a: [f32; 3], s: V, c: V, k: usize, j: usize) -> V {
     let cross = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]];
     let k2 = a[k] * a[j] - if k == j { 1.0 } else { 0.0 };
     let identity = if k == j { 1.0 } else { 0.0 };
-    f64x4::splat(identity) + s * cross[k][j] + (f64x4::splat(1.0) - c) * k2
+    V::splat(identity) + s * cross[k][j] + (V::ONE - c) * k2
 }
 
 /// The lane FK model of a chain and the buffers of one group.
 #[derive(Clone, Debug)]
 pub(super) struct Batch {
     joints: Vec<LaneJoint>,
-    frames: Vec<Frame4>,
-    /// Joint values of the group.
-    q: Vec<f64x4>,
-    sin_cos: Vec<(f64x4, f64x4)>,
-    poses: Poses<f64x4>,
+    frames: Vec<Frame8>,
+    /// Joint values of the group, offsets not yet added.
+    q: Vec<V>,
+    sin_cos: Vec<(V, V)>,
+    poses: Poses<V>,
 }
 
 impl Batch {
@@ -277,17 +268,17 @@ impl Batch {
             .map(|j| {
                 let a = j.axis();
                 LaneJoint {
-                    translation: j.origin().translation.vector.into(),
+                    translation: j.origin().translation.vector.map(|v| v as f32).into(),
                     rotation: classify_rotation(j.origin().rotation.matrix()),
                     motion: classify_motion(j.kind(), [a.x, a.y, a.z]),
                     offset: j.offset(),
                 }
             })
             .collect();
-        let frames = vec![Frame4::splat(chain.base()); joints.len() + 1];
+        let frames = vec![Frame8::splat(chain.base()); joints.len() + 1];
         Batch {
-            q: vec![f64x4::ZERO; joints.len()],
-            sin_cos: vec![(f64x4::ZERO, f64x4::ONE); joints.len()],
+            q: vec![V::ZERO; joints.len()],
+            sin_cos: vec![(V::ZERO, V::ONE); joints.len()],
             frames,
             poses: Poses::new(model),
             joints,
@@ -304,16 +295,12 @@ impl Batch {
         // All sines and cosines first: they are independent, so they pipeline, while the
         // frame products below form one dependent chain.
         for ((q, joint), sc) in self.q.iter().zip(&self.joints).zip(&mut self.sin_cos) {
-            *sc = sin_cos(*q + joint.offset);
+            *sc = sin_cos(*q + joint.offset as f32);
         }
         for (i, joint) in self.joints.iter().enumerate() {
             let (done, rest) = self.frames.split_at_mut(i + 1);
-            joint.apply(
-                &done[i],
-                &mut rest[0],
-                self.q[i] + joint.offset,
-                self.sin_cos[i],
-            );
+            let value = self.q[i] + joint.offset as f32;
+            joint.apply(&done[i], &mut rest[0], value, self.sin_cos[i]);
         }
     }
 
@@ -333,10 +320,10 @@ impl Batch {
         for start in (0..count).step_by(LANES) {
             let mut invalid = 0;
             for j in 0..dof {
-                let lane = |l: usize| configs[(start + l).min(count - 1) * dof + j];
-                let values = [lane(0), lane(1), lane(2), lane(3)];
+                let values: [f64; LANES] =
+                    std::array::from_fn(|l| configs[(start + l).min(count - 1) * dof + j]);
                 invalid |= non_finite(values);
-                self.q[j] = f64x4::new(values);
+                self.q[j] = V::new(values.map(|v| v as f32));
             }
             let mask = self.group(model, enabled, Stop::First, invalid);
             if mask != 0 {
@@ -365,9 +352,8 @@ impl Batch {
         for g in (0..groups).rev() {
             let t: [f64; LANES] =
                 std::array::from_fn(|l| ((g + l * groups).min(n - 1) + 1) as f64 / n as f64);
-            let t = f64x4::new(t);
             for j in 0..dof {
-                self.q[j] = f64x4::splat(from[j]) + t * (to[j] - from[j]);
+                self.q[j] = V::new(t.map(|t| (from[j] + t * (to[j] - from[j])) as f32));
             }
             if self.group(model, enabled, Stop::Any, 0) != 0 {
                 return false;
@@ -380,8 +366,8 @@ impl Batch {
     #[cfg(test)]
     fn lane_frame(&self, frame: usize, lane: usize) -> IsometryMatrix3<f64> {
         let f = &self.frames[frame];
-        let m = nalgebra::Matrix3::from_fn(|r, c| f.r[c][r].to_array()[lane]);
-        let t = nalgebra::Vector3::from_fn(|r, _| f.t[r].to_array()[lane]);
+        let m = nalgebra::Matrix3::from_fn(|r, c| f64::from(f.r[c][r].to_array()[lane]));
+        let t = nalgebra::Vector3::from_fn(|r, _| f64::from(f.t[r].to_array()[lane]));
         IsometryMatrix3::from_parts(t.into(), nalgebra::Rotation3::from_matrix_unchecked(m))
     }
 }
@@ -421,17 +407,25 @@ mod tests {
             })
             .collect();
         for (j, slot) in batch.q.iter_mut().enumerate() {
-            *slot = f64x4::new(std::array::from_fn(|l| lanes[l][j]));
+            let values: [f64; LANES] =
+                std::array::from_fn(|l| lanes[l % 4][j] * if l < 4 { 1.0 } else { -0.5 });
+            *slot = V::new(values.map(|v| v as f32));
         }
         batch.forward_kinematics();
-        for (l, q) in lanes.iter().enumerate() {
-            chain.update_frames(q, &mut data).unwrap();
+        for l in 0..LANES {
+            // The lanes hold the f32 joint values; compare with exactly those.
+            let q: Vec<f64> = lanes[l % 4]
+                .iter()
+                .map(|v| f64::from((v * if l < 4 { 1.0 } else { -0.5 }) as f32))
+                .collect();
+            chain.update_frames(&q, &mut data).unwrap();
             for (f, expected) in data.frames().iter().enumerate() {
                 let got = batch.lane_frame(f, l);
                 let err = (got.to_homogeneous() - expected.to_homogeneous())
                     .abs()
                     .max();
-                assert!(err < 1e-12, "frame {f} lane {l}: {err:e}");
+                // f32 lanes: well within Lane::MARGIN.
+                assert!(err < 1e-6, "frame {f} lane {l}: {err:e}");
             }
         }
     }
@@ -462,107 +456,34 @@ mod tests {
 
 #[cfg(test)]
 mod sin_cos_tests {
+    use super::V;
+
     #[test]
     fn lane_sin_cos_matches_libm() {
         let mut worst: f64 = 0.0;
         for i in -20_000..20_000 {
-            let base = f64::from(i) * 1.0e-3;
-            let x = wide::f64x4::new([base, base + 0.25, -base * 3.1, base * 50.0]);
+            let base = i as f32 * 1.0e-3;
+            let x = V::new([
+                base,
+                base + 0.25,
+                -base * 3.1,
+                base * 5.0,
+                base * 0.5,
+                -base,
+                base + 1.0,
+                base * 12.0,
+            ]);
             let (s, c) = super::sin_cos(x);
             for (l, v) in x.to_array().into_iter().enumerate() {
+                let v = f64::from(v);
                 worst = worst
-                    .max((s.to_array()[l] - v.sin()).abs())
-                    .max((c.to_array()[l] - v.cos()).abs());
+                    .max((f64::from(s.to_array()[l]) - v.sin()).abs())
+                    .max((f64::from(c.to_array()[l]) - v.cos()).abs());
             }
         }
-        assert!(worst < 1e-15, "worst deviation {worst:e}");
-        let (s, _) = super::sin_cos(wide::f64x4::new([1.0e7, f64::NAN, 0.0, -0.0]));
-        assert_eq!(s.to_array()[0], 1.0e7f64.sin());
+        assert!(worst < 3e-7, "worst deviation {worst:e}");
+        let (s, _) = super::sin_cos(V::new([1.0e7, f32::NAN, 0.0, -0.0, 1.0, 2.0, 3.0, 4.0]));
+        assert_eq!(s.to_array()[0], 1.0e7f64.sin() as f32);
         assert!(s.to_array()[1].is_nan());
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-
-    #[inline(never)]
-    fn lane_fk(batch: &mut Batch) {
-        batch.forward_kinematics();
-    }
-
-    #[inline(never)]
-    fn lane_collisions(batch: &mut Batch, model: &Model, enabled: &[bool]) -> u32 {
-        model.collisions(
-            enabled,
-            batch.frames.as_slice(),
-            &mut batch.poses,
-            Stop::Any,
-            ALL,
-        )
-    }
-
-    #[inline(never)]
-    fn scalar_collisions(
-        model: &Model,
-        enabled: &[bool],
-        frames: &[IsometryMatrix3<f64>],
-        poses: &mut Poses<f64>,
-    ) -> u32 {
-        model.collisions(enabled, frames, poses, Stop::Any, 1)
-    }
-
-    #[test]
-    #[ignore]
-    fn time_parts() {
-        let chain = reach_kinematics::robots::panda();
-        let geometry = crate::panda::geometry(&Default::default()).unwrap();
-        let scene = crate::stacking_scene();
-        let model = Model::build(&chain, &geometry, &scene, &Default::default()).unwrap();
-        let mut batch = Batch::new(&chain, &model);
-        let enabled = vec![true; scene.objects().len()];
-        let from = reach_kinematics::robots::PANDA_NEUTRAL;
-        let to = [-0.0518, -0.1349, 0.2504, -2.1594, 0.0372, 2.0284, 0.9654];
-        let at = |t: f64, j: usize| from[j] + t * (to[j] - from[j]);
-        for j in 0..7 {
-            batch.q[j] = f64x4::new([at(0.25, j), at(0.5, j), at(0.75, j), at(1.0, j)]);
-        }
-        let n: u32 = std::env::var("N")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(200_000);
-        let t = std::time::Instant::now();
-        for _ in 0..n {
-            lane_fk(&mut batch);
-        }
-        println!(
-            "lane fk {:.1} ns per group",
-            t.elapsed().as_nanos() as f64 / f64::from(n)
-        );
-        let t = std::time::Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(lane_collisions(&mut batch, &model, &enabled));
-        }
-        println!(
-            "lane collisions {:.1} ns per group",
-            t.elapsed().as_nanos() as f64 / f64::from(n)
-        );
-        let mut poses = Poses::<f64>::new(&model);
-        let mut data = chain.new_data();
-        let mid: Vec<f64> = (0..7).map(|j| at(0.5, j)).collect();
-        chain.update_frames(&mid, &mut data).unwrap();
-        let t = std::time::Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(scalar_collisions(
-                &model,
-                &enabled,
-                data.frames(),
-                &mut poses,
-            ));
-        }
-        println!(
-            "scalar collisions {:.1} ns",
-            t.elapsed().as_nanos() as f64 / f64::from(n)
-        );
     }
 }

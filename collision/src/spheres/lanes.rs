@@ -1,14 +1,22 @@
-//! One numeric interface over `f64` and `f64x4`, so every sphere test is written once and
-//! runs both on one configuration and on four at a time.
+//! One numeric interface over `f64` and `f32x8`, so every sphere test is written once and
+//! runs both on one configuration and on eight at a time.
 
 use std::ops::{Add, Mul, Neg, Sub};
-use wide::f64x4;
+use wide::f32x8;
 
 /// A scalar or a SIMD vector of independent lanes.
 pub(crate) trait Lane:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
 {
+    /// Added to every robot radius: zero in f64, and in f32 ten times the worst rounding
+    /// of the FK and sphere tests (about 1e-6 m), so f32 lanes stay conservative.
+    const MARGIN: f64;
     fn splat(v: f64) -> Self;
+    /// A robot sphere's radius, grown by [`Lane::MARGIN`].
+    #[inline(always)]
+    fn radius(r: f64) -> Self {
+        Self::splat(r + Self::MARGIN)
+    }
     fn max(self, other: Self) -> Self;
     fn min(self, other: Self) -> Self;
     fn abs(self) -> Self;
@@ -25,6 +33,7 @@ pub(crate) trait Lane:
 }
 
 impl Lane for f64 {
+    const MARGIN: f64 = 0.0;
     #[inline(always)]
     fn splat(v: f64) -> Self {
         v
@@ -64,32 +73,33 @@ impl Lane for f64 {
     }
 }
 
-impl Lane for f64x4 {
+impl Lane for f32x8 {
+    const MARGIN: f64 = 1e-5;
     #[inline(always)]
     fn splat(v: f64) -> Self {
-        f64x4::splat(v)
+        f32x8::splat(v as f32)
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
         // The fast forms skip NaN fix-ups: lanes with NaN poses are flagged as colliding
         // before any test, and obstacles are validated finite.
-        f64x4::fast_max(self, other)
+        f32x8::fast_max(self, other)
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {
-        f64x4::fast_min(self, other)
+        f32x8::fast_min(self, other)
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        f64x4::abs(self)
+        f32x8::abs(self)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        f64x4::sqrt(self)
+        f32x8::sqrt(self)
     }
     #[inline(always)]
     fn hit_mask(self) -> u32 {
-        nonpositive_mask(self)
+        (self.simd_le(f32x8::ZERO) | self.simd_ne(self)).to_bitmask()
     }
     #[inline(always)]
     fn non_finite_mask(self) -> u32 {
@@ -97,13 +107,15 @@ impl Lane for f64x4 {
     }
     #[inline(always)]
     fn lane_min(self) -> f64 {
-        self.to_array().into_iter().fold(f64::INFINITY, f64::min)
+        f64::from(self.to_array().into_iter().fold(f32::INFINITY, f32::min))
     }
     #[inline(always)]
     fn lane_max(self) -> f64 {
-        self.to_array()
-            .into_iter()
-            .fold(f64::NEG_INFINITY, f64::max)
+        f64::from(
+            self.to_array()
+                .into_iter()
+                .fold(f32::NEG_INFINITY, f32::max),
+        )
     }
 }
 
@@ -125,15 +137,7 @@ pub(crate) fn splat3<T: Lane>(v: [f64; 3]) -> P3<T> {
     [T::splat(v[0]), T::splat(v[1]), T::splat(v[2])]
 }
 
-/// Lanes where `x <= 0` as a bit mask (bit i for lane i). NaN lanes count as "<= 0" so a
-/// configuration that produced NaN is reported as colliding.
-#[inline(always)]
-pub(crate) fn nonpositive_mask(x: f64x4) -> u32 {
-    let le = x.simd_le(f64x4::ZERO) | x.simd_ne(x);
-    le.to_bitmask()
-}
-
-/// Whether a scalar excess means contact: `x <= 0`, NaN included (see [`nonpositive_mask`]).
+/// Whether a scalar excess means contact: `x <= 0`, NaN included (a configuration that produced NaN is reported as colliding).
 #[inline(always)]
 pub(crate) fn nonpositive(x: f64) -> bool {
     x.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)

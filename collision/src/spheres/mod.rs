@@ -121,9 +121,14 @@ impl SphereChecker {
     }
 
     /// Checks configurations stored one after another (stride = the chain's dof) with FK
-    /// and sphere tests four configurations at a time, and returns the index of the first
-    /// one in collision, or `None` if all are free. A configuration with a non-finite value
-    /// counts as colliding; a trailing partial configuration counts as colliding at its index.
+    /// and sphere tests eight configurations at a time in `f32x8` lanes, and returns the
+    /// index of the first one in collision, or `None` if all are free.
+    ///
+    /// The lanes compute in f32 with every robot radius grown by 1e-5 m, ten times their
+    /// worst rounding, so they find every collision the f64 [`Checker::in_collision`] finds
+    /// (and may report one that is within 1e-5 m of contact). A configuration with a
+    /// non-finite value counts as colliding; so does a trailing partial configuration, at
+    /// its index.
     pub fn first_collision(&mut self, configs: &[f64]) -> Option<usize> {
         self.batch
             .first_collision(&self.model, &self.enabled, configs)
@@ -131,10 +136,11 @@ impl SphereChecker {
 
     /// Whether the `states` evenly spaced configurations after `from` on the straight line
     /// to `to` are all free: state `k` (1..=`states`) is `from + k / states * (to - from)`,
-    /// so `to` is checked and `from` is not. The states are checked four at a time, spread
-    /// along the edge (the first group holds `to` and three states a quarter of the edge
-    /// apart), and the check stops at the first collision. End points of the wrong length
-    /// or with non-finite values make it answer `false`.
+    /// so `to` is checked and `from` is not. The states are checked eight at a time in f32
+    /// lanes (as in [`SphereChecker::first_collision`]), each group spread along the whole
+    /// edge (the first holds `to` and seven states an eighth of the edge apart), and the
+    /// check stops at the first collision. End points of the wrong length or with
+    /// non-finite values make it answer `false`.
     pub fn edge_is_free(&mut self, from: &[f64], to: &[f64], states: usize) -> bool {
         self.batch
             .edge_is_free(&self.model, &self.enabled, from, to, states)

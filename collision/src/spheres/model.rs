@@ -1,5 +1,5 @@
 //! The sphere model proper: bodies of primitive groups of spheres, and the tests over them,
-//! written once for one configuration (`f64`) and for four (`f64x4` lanes).
+//! written once for one configuration (`f64`) and for eight (`f32x8` lanes).
 
 use super::SphereOptions;
 use super::cover::{self, Ball};
@@ -93,7 +93,7 @@ impl<T: Lane> Poses<T> {
     }
 }
 
-/// Where frames come from: a slice of poses for one configuration, SIMD frames for four.
+/// Where frames come from: a slice of poses for one configuration, SIMD frames for eight.
 pub(super) trait Frames<T: Lane> {
     fn transform(&self, frame: usize, p: [f64; 3]) -> P3<T>;
 }
@@ -249,7 +249,7 @@ impl Model {
         let (lo, hi) = &mut q.poses.cluster_box[c];
         let members = &self.clusters[c].bodies;
         for (i, &b) in members.iter().enumerate() {
-            let (centre, r) = (&q.poses.body[b], T::splat(self.bodies[b].bound.1));
+            let (centre, r) = (&q.poses.body[b], T::radius(self.bodies[b].bound.1));
             for k in 0..3 {
                 let (l, h) = (centre[k] - r, centre[k] + r);
                 (lo[k], hi[k]) = if i == 0 {
@@ -319,11 +319,12 @@ impl Model {
     ) -> bool {
         let body = &self.bodies[b];
         let (centre, radius) = (q.poses.body[b], body.bound.1);
-        let lo = std::array::from_fn(|k| centre[k].lane_min() - radius);
-        let hi = std::array::from_fn(|k| centre[k].lane_max() + radius);
+        let reach = radius + T::MARGIN;
+        let lo = std::array::from_fn(|k| centre[k].lane_min() - reach);
+        let hi = std::array::from_fn(|k| centre[k].lane_max() + reach);
         self.world.tree.query(lo, hi, |o| {
             let obstacle = &self.world.obstacles[o];
-            let near = obstacle.excess(centre, T::splat(radius)).hit_mask();
+            let near = obstacle.excess(centre, T::radius(radius)).hit_mask();
             // Skip obstacles that are off, or near only lanes already known to collide.
             if !q.enabled.get(o).copied().unwrap_or(false) || near & !q.mask == 0 {
                 return false;
@@ -332,7 +333,7 @@ impl Model {
             for g in body.groups.clone() {
                 let bound = self.groups[g].bound.1;
                 if obstacle
-                    .excess(q.poses.group[g], T::splat(bound))
+                    .excess(q.poses.group[g], T::radius(bound))
                     .hit_mask()
                     & !q.mask
                     == 0
@@ -341,7 +342,7 @@ impl Model {
                 }
                 self.place_group(g, body.frame, q.frames, q.poses);
                 for s in self.groups[g].spheres.clone() {
-                    let r = T::splat(self.spheres[s].1);
+                    let r = T::radius(self.spheres[s].1);
                     q.mask |= obstacle.excess(q.poses.centres[s], r).hit_mask();
                     if q.done() {
                         return true;
@@ -482,7 +483,7 @@ impl Model {
 #[inline(always)]
 fn ball_excess<T: Lane>(a: P3<T>, ra: f64, b: P3<T>, rb: f64) -> T {
     let d = sub3(a, b);
-    let reach = T::splat(ra + rb);
+    let reach = T::radius(ra) + T::radius(rb);
     dot3(d, d) - reach * reach
 }
 
