@@ -33,10 +33,33 @@ use std::fmt::Debug;
 /// ```
 pub trait Checker: Debug {
     /// Whether the robot at these frame poses touches the scene or itself.
+    ///
+    /// ```
+    /// use reach_collision::{panda, stacking_scene, Checker, SphereChecker};
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut checker = SphereChecker::new(&chain, &panda::geometry(&Default::default())?, &stacking_scene(), &Default::default())?;
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&[0.0, 0.0, 0.0, -3.0, 0.0, 0.0, 0.0], &mut data)?; // folded onto itself
+    /// assert!(checker.in_collision(data.frames()));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     fn in_collision(&mut self, frames: &[IsometryMatrix3<f64>]) -> bool;
 
     /// Smallest distance between the robot and the scene or between bodies that are
     /// checked against each other (0 in contact), if the backend can measure it.
+    ///
+    /// ```
+    /// use reach_collision::{panda, Checker, ParryChecker, Scene};
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut checker = ParryChecker::new(&chain, &panda::geometry(&Default::default())?, &Scene::new(), &Default::default())?;
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// assert!(checker.distance(data.frames()).unwrap() > 0.01);
+    /// assert_eq!(checker.distance(&data.frames()[..3]), Some(0.0));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     fn distance(&mut self, frames: &[IsometryMatrix3<f64>]) -> Option<f64> {
         let _ = frames;
         None
@@ -55,11 +78,37 @@ impl<C: Checker + ?Sized> Checker for Box<C> {
 
 /// A checker that can be built from a chain, robot geometry and a scene, so that
 /// [`RobotChecker`] can rebuild it when an object is attached or the scene changes.
+///
+/// ```
+/// use reach_collision::{panda, Backend, ParryChecker, RobotChecker, Scene, SphereChecker};
+/// use reach_kinematics::robots;
+/// fn neutral_is_free<B: Backend>() -> Result<bool, reach_collision::CollisionError> {
+///     let g = panda::geometry(&Default::default())?;
+///     let mut c = RobotChecker::<B>::new(robots::panda(), g, Scene::new(), B::Options::default())?;
+///     Ok(c.is_free(&robots::PANDA_NEUTRAL))
+/// }
+/// assert!(neutral_is_free::<SphereChecker>()? && neutral_is_free::<ParryChecker>()?);
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
 pub trait Backend: Checker + Sized {
     /// Build options (padding and the like).
+    ///
+    /// ```
+    /// use reach_collision::{Backend, SphereChecker};
+    /// let options = <SphereChecker as Backend>::Options::default();
+    /// assert_eq!(options.padding, 0.0);
+    /// ```
     type Options: Clone + Debug + Default;
 
     /// Builds the checker; the scene is in the chain's base frame.
+    ///
+    /// ```
+    /// use reach_collision::{panda, Backend, Scene, SphereChecker};
+    /// let g = panda::geometry(&Default::default())?;
+    /// let built = SphereChecker::build(&reach_kinematics::robots::panda(), &g, &Scene::new(), &Default::default())?;
+    /// assert!(built.sphere_count() > 0);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     fn build(
         chain: &Chain,
         geometry: &RobotGeometry,
@@ -69,6 +118,23 @@ pub trait Backend: Checker + Sized {
 
     /// Includes or leaves out the scene object at `index` (in `scene.objects()` order);
     /// out-of-range indices are ignored.
+    ///
+    /// ```
+    /// use reach_collision::{panda, stacking_scene, Backend, Checker, ParryChecker, Primitive, Scene, Shape};
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// // A ball right at the flange: in collision until it is switched off.
+    /// let mut scene = Scene::new();
+    /// scene.add("ball", Primitive::at(Shape::sphere(0.02)?, data.frames()[7].translation.vector.into()))?;
+    /// let mut c = ParryChecker::build(&chain, &panda::geometry(&Default::default())?, &scene, &Default::default())?;
+    /// assert!(c.in_collision(data.frames()));
+    /// c.set_object_enabled(0, false);
+    /// assert!(!c.in_collision(data.frames()));
+    /// c.set_object_enabled(5, false); // out of range: ignored
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     fn set_object_enabled(&mut self, index: usize, enabled: bool);
 }
 
@@ -107,6 +173,23 @@ pub struct RobotChecker<B: Backend> {
 impl<B: Backend> RobotChecker<B> {
     /// Builds the backend for `geometry` on `chain` against `scene` (in the chain's base
     /// frame).
+    ///
+    /// ```
+    /// use reach_collision::{load_map, RobotChecker, Scene, SegmentChecker, SegmentOptions, RobotGeometry};
+    /// use reach_kinematics::robots;
+    /// // The course's model: joint-centre segments; the robot geometry is not used.
+    /// let mut scene = Scene::new();
+    /// for (i, b) in load_map("block 0.3 -0.1 0.0 0.5 0.1 0.3\n")?.iter().enumerate() {
+    ///     let (lo, hi) = (b.min(), b.max());
+    ///     let half = [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1]), 0.5 * (hi[2] - lo[2])];
+    ///     let centre = [lo[0] + half[0], lo[1] + half[1], lo[2] + half[2]];
+    ///     scene.add(&format!("block{i}"), reach_collision::Primitive::at(reach_collision::Shape::cuboid(half)?, centre))?;
+    /// }
+    /// let options = SegmentOptions { padding: 0.05 };
+    /// let mut c = RobotChecker::<SegmentChecker>::new(robots::panda(), RobotGeometry::new(), scene, options)?;
+    /// assert!(c.is_free(&robots::PANDA_NEUTRAL));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn new(
         chain: Chain,
         geometry: RobotGeometry,
@@ -128,6 +211,15 @@ impl<B: Backend> RobotChecker<B> {
     }
 
     /// Whether `q` is collision free; a `q` the chain rejects (wrong length, NaN) is not.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// assert!(c.is_free(&reach_kinematics::robots::PANDA_NEUTRAL));
+    /// assert!(!c.is_free(&[0.0; 6]) && !c.is_free(&[f64::NAN; 7]));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn is_free(&mut self, q: &[f64]) -> bool {
         match self.chain.update_frames(q, &mut self.data) {
             Ok(()) => !self.backend.in_collision(self.data.frames()),
@@ -150,37 +242,96 @@ impl<B: Backend> RobotChecker<B> {
     }
 
     /// The backend's distance from contact at `q` (`None` if it cannot measure distances).
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// let d = c.distance(&reach_kinematics::robots::PANDA_NEUTRAL)?.unwrap();
+    /// assert!(d > 0.0 && d < 0.2);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn distance(&mut self, q: &[f64]) -> Result<Option<f64>, CollisionError> {
         self.chain.update_frames(q, &mut self.data)?;
         Ok(self.backend.distance(self.data.frames()))
     }
 
     /// The chain.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// assert_eq!(c.chain().dof(), 7);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn chain(&self) -> &Chain {
         &self.chain
     }
 
     /// The chain data as of the last query (frames of the last `q`).
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// c.is_free(&reach_kinematics::robots::PANDA_SEED_CONFIGURATION);
+    /// assert!((c.data().tool_pose().translation.vector.z - 0.5215).abs() < 1e-9);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn data(&self) -> &ChainData {
         &self.data
     }
 
     /// The robot's geometry.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// assert!(c.geometry().body("camera").is_some());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn geometry(&self) -> &RobotGeometry {
         &self.geometry
     }
 
     /// The scene.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// assert_eq!(c.scene().objects().len(), 14);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn scene(&self) -> &Scene {
         &self.scene
     }
 
     /// The backend.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// assert!(c.backend().sphere_count() > 0);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn backend(&self) -> &B {
         &self.backend
     }
 
     /// The backend, mutably (for backend-specific queries).
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// let q = reach_kinematics::robots::PANDA_NEUTRAL;
+    /// assert!(c.backend_mut().edge_is_free(&q, &q, 1));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn backend_mut(&mut self) -> &mut B {
         &mut self.backend
     }
@@ -205,6 +356,15 @@ impl<B: Backend> RobotChecker<B> {
     }
 
     /// Whether the named scene object is checked.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// assert!(c.object_enabled("tower_1")?);
+    /// assert!(c.object_enabled("tower_9").is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn object_enabled(&self, name: &str) -> Result<bool, CollisionError> {
         Ok(self.enabled[self.object_index(name)?])
     }
@@ -218,6 +378,18 @@ impl<B: Backend> RobotChecker<B> {
     }
 
     /// Attaches an object to a link (see [`RobotGeometry::attach`]) and rebuilds the backend.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// use reach_collision::{Primitive, Shape};
+    /// let block = Primitive::at(Shape::cuboid([0.0254; 3])?, [0.0, 0.0, 0.103]);
+    /// c.attach("held", "panda_hand", vec![block], &["panda_leftfinger", "panda_rightfinger"])?;
+    /// assert!(c.geometry().body("held").is_some());
+    /// assert!(c.is_free(&reach_kinematics::robots::PANDA_NEUTRAL));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn attach(
         &mut self,
         name: &str,
@@ -231,6 +403,15 @@ impl<B: Backend> RobotChecker<B> {
     }
 
     /// Removes an attached object (or any body) and rebuilds the backend.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// assert_eq!(c.detach("camera")?.link, "panda_hand");
+    /// assert!(c.detach("camera").is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn detach(&mut self, name: &str) -> Result<Body, CollisionError> {
         let mut geometry = self.geometry.clone();
         let body = geometry.detach(name)?;
@@ -240,6 +421,17 @@ impl<B: Backend> RobotChecker<B> {
 
     /// Replaces the robot geometry (new finger width, say) and rebuilds the backend;
     /// disabled objects stay disabled.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// use reach_collision::panda::PandaGeometryOptions;
+    /// let closed = PandaGeometryOptions { finger_width: 0.0, ..Default::default() };
+    /// c.set_geometry(panda::geometry(&closed)?)?;
+    /// assert!(c.is_free(&reach_kinematics::robots::PANDA_NEUTRAL));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn set_geometry(&mut self, geometry: RobotGeometry) -> Result<(), CollisionError> {
         self.backend = self.rebuilt(&geometry, &self.scene)?;
         self.geometry = geometry;
@@ -247,6 +439,16 @@ impl<B: Backend> RobotChecker<B> {
     }
 
     /// Replaces the scene and rebuilds the backend; every object of the new scene is enabled.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// c.set_object_enabled("tower_0", false)?;
+    /// c.set_scene(stacking_scene())?;
+    /// assert!(c.object_enabled("tower_0")?);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn set_scene(&mut self, scene: Scene) -> Result<(), CollisionError> {
         self.enabled = vec![true; scene.objects().len()];
         self.backend = self.rebuilt(&self.geometry, &scene)?;

@@ -7,6 +7,11 @@ use crate::panda::FINGER_THICKNESS;
 use reach_kinematics::robots::PANDA_FINGER_TRAVEL;
 
 /// A circle in the plane (m).
+///
+/// ```
+/// let c = reach_collision::Circle { x: 1.0, y: 2.0, radius: 0.5 };
+/// assert!(c.touches(&c));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Circle {
     /// Centre x.
@@ -96,6 +101,15 @@ pub struct GripperCircles {
 
 impl GripperCircles {
     /// A footprint of the given circles (positive, finite radii, finite centres).
+    ///
+    /// ```
+    /// use reach_collision::{BlockCircle, Circle, GripperCircles};
+    /// // A one-circle "gripper" of radius 1 cm.
+    /// let probe = GripperCircles::new(vec![Circle { x: 0.0, y: 0.0, radius: 0.01 }])?;
+    /// assert_eq!(probe.hits(0.0, 0.0, 0.0, &[BlockCircle::from([0.02, 0.0, 0.01, 0.0])]), 1);
+    /// assert!(GripperCircles::new(vec![]).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn new(circles: Vec<Circle>) -> Result<GripperCircles, CollisionError> {
         if circles.is_empty() {
             return Err(CollisionError::EmptyGeometry {
@@ -116,6 +130,14 @@ impl GripperCircles {
     /// The Panda's fingers at opening `width` (0 to 0.08 m): each finger's 0.02 x 0.02 m
     /// footprint, its inner face at `width / 2`, split into four quarters, each covered by
     /// the circle through its corners.
+    ///
+    /// ```
+    /// let g = reach_collision::GripperCircles::panda(0.05)?;
+    /// let inner = g.circles().iter().map(|c| c.y.abs() - c.radius).fold(f64::INFINITY, f64::min);
+    /// assert!(inner < 0.025 && inner > 0.015);
+    /// assert!(reach_collision::GripperCircles::panda(0.1).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn panda(width: f64) -> Result<GripperCircles, CollisionError> {
         let max = 2.0 * PANDA_FINGER_TRAVEL;
         if !(0.0..=max).contains(&width) {
@@ -142,6 +164,12 @@ impl GripperCircles {
     }
 
     /// The circles in the gripper frame.
+    ///
+    /// ```
+    /// let g = reach_collision::GripperCircles::panda(0.08)?;
+    /// assert!(g.circles().iter().all(|c| c.y.abs() > 0.04));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn circles(&self) -> &[Circle] {
         &self.circles
     }
@@ -165,6 +193,15 @@ impl GripperCircles {
 
     /// How many gripper circles hit at least one block with the gripper at `(x, y, yaw)`:
     /// zero means the fingers clear every block.
+    ///
+    /// ```
+    /// use reach_collision::{BlockCircle, GripperCircles};
+    /// let g = GripperCircles::panda(0.08)?;
+    /// let neighbour = [BlockCircle::from([0.5, 0.1 + 0.09, 0.03, 0.0])];
+    /// assert!(g.hits(0.5, 0.1, 0.0, &neighbour) > 0);
+    /// assert_eq!(g.hits(0.5, 0.1, 0.0, &[]), 0);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn hits(&self, x: f64, y: f64, yaw: f64, blocks: &[BlockCircle]) -> usize {
         self.placed(x, y, yaw)
             .filter(|g| blocks.iter().any(|b| g.touches(&b.circle())))

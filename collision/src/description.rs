@@ -65,6 +65,15 @@ pub struct ObjectDescription {
 
 impl ObjectDescription {
     /// The validated shape and pose this description stands for.
+    ///
+    /// ```
+    /// let desc: reach_collision::ObjectDescription =
+    ///     serde_json::from_str(r#"{"type": "sphere", "center": [0, 0, 1], "radius": 0.1}"#).unwrap();
+    /// assert_eq!(desc.to_primitive()?.shape.bounding_radius(), 0.1);
+    /// let bad: reach_collision::ObjectDescription = serde_json::from_str(r#"{"type": "sphere"}"#).unwrap();
+    /// assert!(bad.to_primitive().is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn to_primitive(&self) -> Result<Primitive, CollisionError> {
         let label = self.label();
         let shape = self.shape(&label)?;

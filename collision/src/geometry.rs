@@ -10,6 +10,12 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Whether a body is part of the robot or an object it carries.
+///
+/// ```
+/// let g = reach_collision::panda::geometry(&Default::default())?;
+/// assert_eq!(g.body("panda_hand").unwrap().kind, reach_collision::BodyKind::Link);
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
@@ -45,6 +51,13 @@ pub struct Body {
 
 impl Body {
     /// A link body, checked against the world.
+    ///
+    /// ```
+    /// use reach_collision::{Body, BodyKind, Primitive, Shape};
+    /// let b = Body::new("probe", "panda_link7", vec![Primitive::at(Shape::sphere(0.01)?, [0.0; 3])]);
+    /// assert_eq!((b.link.as_str(), b.kind), ("panda_link7", BodyKind::Link));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn new(name: &str, link: &str, primitives: Vec<Primitive>) -> Body {
         Body {
             name: name.to_owned(),
@@ -107,11 +120,26 @@ impl Default for RobotGeometry {
 
 impl RobotGeometry {
     /// No bodies; adjacent links allowed to touch.
+    ///
+    /// ```
+    /// let g = reach_collision::RobotGeometry::new();
+    /// assert!(g.bodies().is_empty() && g.adjacent_allowed());
+    /// ```
     pub fn new() -> RobotGeometry {
         RobotGeometry::default()
     }
 
     /// Adds a body after checking its shapes; its name must be new.
+    ///
+    /// ```
+    /// use reach_collision::{Body, Primitive, RobotGeometry, Shape};
+    /// let ball = Primitive::at(Shape::sphere(0.05)?, [0.0; 3]);
+    /// let mut g = RobotGeometry::new();
+    /// g.add_body(Body::new("wrist", "panda_link6", vec![ball.clone()]))?;
+    /// assert!(g.add_body(Body::new("wrist", "panda_link6", vec![ball])).is_err());
+    /// assert!(g.add_body(Body::new("empty", "panda_link6", vec![])).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn add_body(&mut self, body: Body) -> Result<&mut RobotGeometry, CollisionError> {
         body.validate()?;
         if self.body(&body.name).is_some() {
@@ -144,6 +172,14 @@ impl RobotGeometry {
     }
 
     /// Lets bodies `a` and `b` touch (no self-collision check between them).
+    ///
+    /// ```
+    /// let mut g = reach_collision::panda::geometry(&Default::default())?;
+    /// g.allow("panda_link5", "panda_hand")?;
+    /// assert!(g.is_allowed("panda_hand", "panda_link5"));
+    /// assert!(g.allow("panda_link5", "panda_link9").is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn allow(&mut self, a: &str, b: &str) -> Result<&mut RobotGeometry, CollisionError> {
         for name in [a, b] {
             if self.body(name).is_none() {
@@ -159,6 +195,13 @@ impl RobotGeometry {
     }
 
     /// Whether the pair was allowed with [`RobotGeometry::allow`] (in either order).
+    ///
+    /// ```
+    /// let g = reach_collision::panda::geometry(&Default::default())?;
+    /// assert!(g.is_allowed("panda_link3", "panda_link1"));
+    /// assert!(!g.is_allowed("panda_link0", "panda_hand"));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn is_allowed(&self, a: &str, b: &str) -> bool {
         self.allowed
             .iter()
@@ -189,6 +232,11 @@ impl RobotGeometry {
     }
 
     /// See [`RobotGeometry::set_adjacent_allowed`].
+    ///
+    /// ```
+    /// assert!(reach_collision::panda::geometry(&Default::default())?.adjacent_allowed());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn adjacent_allowed(&self) -> bool {
         self.adjacent_allowed
     }
@@ -251,6 +299,14 @@ impl RobotGeometry {
     }
 
     /// Removes a body (an attached object, usually) and its allowed pairs.
+    ///
+    /// ```
+    /// let mut g = reach_collision::panda::geometry(&Default::default())?;
+    /// let camera = g.detach("camera")?;
+    /// assert_eq!(camera.link, "panda_hand");
+    /// assert!(g.detach("camera").is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn detach(&mut self, name: &str) -> Result<Body, CollisionError> {
         let index = self.bodies.iter().position(|b| b.name == name);
         let index = index.ok_or_else(|| CollisionError::UnknownLink {
@@ -261,6 +317,14 @@ impl RobotGeometry {
     }
 
     /// Validates a geometry description (see [`GeometryDescription`]).
+    ///
+    /// ```
+    /// let g = reach_collision::panda::geometry(&Default::default())?;
+    /// let mut desc = g.description();
+    /// desc.adjacent_allowed = false;
+    /// assert!(!reach_collision::RobotGeometry::from_description(&desc)?.adjacent_allowed());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn from_description(desc: &GeometryDescription) -> Result<RobotGeometry, CollisionError> {
         let mut geometry = RobotGeometry::new();
         geometry.adjacent_allowed = desc.adjacent_allowed;
@@ -318,6 +382,15 @@ impl RobotGeometry {
     }
 
     /// Parses a JSON geometry description.
+    ///
+    /// ```
+    /// let g = reach_collision::RobotGeometry::from_json_str(r#"{"bodies": [
+    ///     {"name": "hand", "link": "panda_hand", "shapes": [{"type": "box", "center": [0, 0, 0.04], "half_extents": [0.03, 0.1, 0.04]}]},
+    ///     {"name": "base", "link": "panda_link0", "check_world": false, "shapes": [{"type": "sphere", "radius": 0.1}]}
+    /// ]}"#)?;
+    /// assert!(!g.body("base").unwrap().check_world);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn from_json_str(text: &str) -> Result<RobotGeometry, CollisionError> {
         RobotGeometry::from_description(&description::parse(text, Format::Json)?)
     }
@@ -339,6 +412,11 @@ impl RobotGeometry {
     }
 
     /// Reads a `.json` or `.toml` geometry file.
+    ///
+    /// ```
+    /// let err = reach_collision::RobotGeometry::from_path("no/such/robot.json").unwrap_err();
+    /// assert!(matches!(err, reach_collision::CollisionError::Io { .. }));
+    /// ```
     pub fn from_path(path: impl AsRef<Path>) -> Result<RobotGeometry, CollisionError> {
         let (text, format) = description::read(path.as_ref())?;
         RobotGeometry::from_description(&description::parse(&text, format)?)
@@ -346,6 +424,11 @@ impl RobotGeometry {
 }
 
 /// The file form of a [`RobotGeometry`].
+///
+/// ```
+/// let d: reach_collision::GeometryDescription = serde_json::from_str(r#"{"bodies": []}"#).unwrap();
+/// assert!(d.adjacent_allowed && d.allowed.is_empty());
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GeometryDescription {
     /// The bodies.
@@ -360,6 +443,12 @@ pub struct GeometryDescription {
 }
 
 /// The file form of a [`Body`].
+///
+/// ```
+/// let d: reach_collision::BodyDescription =
+///     serde_json::from_str(r#"{"name": "a", "link": "panda_link2", "shapes": []}"#).unwrap();
+/// assert!(d.check_world && d.kind == reach_collision::BodyKind::Link);
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BodyDescription {
     /// Unique body name.

@@ -10,6 +10,13 @@
 //! the world. The hand is Franka's capsule across the hand body; each finger is a box
 //! (0.02 x 0.02 x 0.054 m, inner face at half the opening width, from the finger joint at
 //! 0.0584 m); the wrist camera is a 0.09 x 0.025 x 0.025 m box at `ee_from_camera`.
+//!
+//! ```
+//! use reach_collision::panda;
+//! let g = panda::geometry(&Default::default())?;
+//! assert!(g.bodies().iter().all(|b| reach_kinematics::robots::panda().link(&b.link).is_some()));
+//! # Ok::<(), reach_collision::CollisionError>(())
+//! ```
 
 use crate::error::{CollisionError, non_negative};
 use crate::geometry::{Body, RobotGeometry};
@@ -18,12 +25,31 @@ use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaterni
 use reach_kinematics::robots::{PANDA_FINGER_TRAVEL, PANDA_TCP_OFFSET};
 
 /// Height of the finger joints above the hand frame (m).
+///
+/// ```
+/// assert!(reach_collision::panda::FINGER_BASE < reach_kinematics::robots::PANDA_TCP_OFFSET);
+/// ```
 pub const FINGER_BASE: f64 = 0.0584;
 /// Length of a finger from its joint to its tip (m).
+///
+/// ```
+/// use reach_collision::panda::{FINGER_BASE, FINGER_LENGTH};
+/// // The fingertips reach just past the tool point.
+/// assert!(FINGER_BASE + FINGER_LENGTH > reach_kinematics::robots::PANDA_TCP_OFFSET);
+/// ```
 pub const FINGER_LENGTH: f64 = 0.054;
 /// Thickness of a finger across the grip, and its width along the hand's x (m).
+///
+/// ```
+/// assert_eq!(reach_collision::panda::FINGER_THICKNESS, 0.02);
+/// ```
 pub const FINGER_THICKNESS: f64 = 0.02;
 /// Half extents of the wrist camera's box in the camera frame (m).
+///
+/// ```
+/// let [x, y, z] = reach_collision::panda::CAMERA_HALF_EXTENTS;
+/// assert!(x > y && y == z);
+/// ```
 pub const CAMERA_HALF_EXTENTS: [f64; 3] = [0.045, 0.0125, 0.0125];
 
 /// The simulator's `ee_from_camera` (`shared/world.md`): camera 0.05 m along the tool's x
@@ -41,6 +67,15 @@ pub fn sim_ee_from_camera() -> Isometry3<f64> {
 }
 
 /// What varies between Panda set-ups.
+///
+/// ```
+/// use reach_collision::panda::{self, PandaGeometryOptions};
+/// let options = PandaGeometryOptions::default();
+/// assert_eq!(options.finger_width, 0.08);
+/// let no_camera = panda::geometry(&PandaGeometryOptions { ee_from_camera: None, ..options })?;
+/// assert!(no_camera.body("camera").is_none());
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct PandaGeometryOptions {
     /// Opening between the fingers, 0 to 0.08 m.

@@ -15,6 +15,17 @@ use parry3d_f64::shape::SharedShape;
 use reach_kinematics::Chain;
 
 /// Options of the parry backend.
+///
+/// ```
+/// use reach_collision::{panda, ParryChecker, ParryOptions, RobotChecker, stacking_scene};
+/// use reach_kinematics::robots;
+/// let g = panda::geometry(&Default::default())?;
+/// let padded = ParryOptions { padding: 0.05 };
+/// let mut c = RobotChecker::<ParryChecker>::new(robots::panda(), g, stacking_scene(), padded)?;
+/// let d = c.distance(&robots::PANDA_NEUTRAL)?.unwrap();
+/// assert!(d >= 0.0 && d < 0.1);
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ParryOptions {
     /// Safety margin (m): the robot counts as touching the world when closer than this, and
@@ -75,6 +86,18 @@ fn unsupported(what: &str) -> CollisionError {
 
 impl ParryChecker {
     /// Builds the parry model of `geometry` on `chain` against `scene`.
+    ///
+    /// ```
+    /// use reach_collision::{panda, Checker, ParryChecker, stacking_scene};
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let g = panda::geometry(&Default::default())?;
+    /// let mut checker = ParryChecker::new(&chain, &g, &stacking_scene(), &Default::default())?;
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// assert!(!checker.in_collision(data.frames()));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn new(
         chain: &Chain,
         geometry: &RobotGeometry,

@@ -8,6 +8,12 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// One named obstacle.
+///
+/// ```
+/// let scene = reach_collision::stacking_scene();
+/// let block = scene.object("block_2").unwrap();
+/// assert!((block.primitive.pose.translation.vector.z - 0.2254).abs() < 1e-12);
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneObject {
     /// Unique name within the scene.
@@ -21,6 +27,13 @@ pub struct SceneObject {
 /// The file form of a [`Scene`]: `{"frame": ..., "objects": [ObjectDescription, ...]}`.
 ///
 /// The shared planning queries' `scene` object is one of these.
+///
+/// ```
+/// let d: reach_collision::SceneDescription = serde_json::from_str(
+///     r#"{"frame": "base", "objects": [{"name": "b", "type": "sphere", "radius": 0.1}]}"#).unwrap();
+/// assert_eq!(reach_collision::Scene::from_description(&d)?.objects().len(), 1);
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SceneDescription {
     /// A note on the frame the objects are expressed in.
@@ -50,11 +63,24 @@ pub struct Scene {
 
 impl Scene {
     /// An empty scene.
+    ///
+    /// ```
+    /// assert!(reach_collision::Scene::new().objects().is_empty());
+    /// ```
     pub fn new() -> Scene {
         Scene::default()
     }
 
     /// Adds a validated obstacle; the name must be new and non-empty.
+    ///
+    /// ```
+    /// use reach_collision::{Primitive, Scene, Shape};
+    /// let mut scene = Scene::new();
+    /// scene.add("a", Primitive::at(Shape::sphere(0.1)?, [0.0; 3]))?.add("b", Primitive::at(Shape::sphere(0.1)?, [1.0, 0.0, 0.0]))?;
+    /// assert_eq!(scene.index_of("b"), Some(1));
+    /// assert!(scene.add("", Primitive::at(Shape::sphere(0.1)?, [0.0; 3])).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn add(&mut self, name: &str, primitive: Primitive) -> Result<&mut Scene, CollisionError> {
         self.add_object(SceneObject {
             name: name.to_owned(),
@@ -152,6 +178,13 @@ impl Scene {
     }
 
     /// Validates a description into a scene.
+    ///
+    /// ```
+    /// let scene = reach_collision::stacking_scene();
+    /// let again = reach_collision::Scene::from_description(&scene.description())?;
+    /// assert_eq!(again, scene);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn from_description(description: &SceneDescription) -> Result<Scene, CollisionError> {
         let mut scene = Scene::new();
         for desc in &description.objects {
@@ -243,6 +276,12 @@ impl Scene {
     }
 
     /// The scene as TOML.
+    ///
+    /// ```
+    /// let text = reach_collision::stacking_scene().to_toml_string()?;
+    /// assert!(text.contains("[[objects]]") && text.contains("turntable_disc"));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn to_toml_string(&self) -> Result<String, CollisionError> {
         toml::to_string(&self.description()).map_err(|e| CollisionError::Description {
             format: "toml",

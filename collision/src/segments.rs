@@ -26,6 +26,12 @@ pub struct AxisBox {
 
 impl AxisBox {
     /// The box between two corners; each side must be positive and finite.
+    ///
+    /// ```
+    /// use reach_collision::AxisBox;
+    /// assert!(AxisBox::new([0.0; 3], [0.1, 0.2, 0.3]).is_ok());
+    /// assert!(AxisBox::new([0.0; 3], [0.1, f64::NAN, 0.3]).is_err());
+    /// ```
     pub fn new(min: [f64; 3], max: [f64; 3]) -> Result<AxisBox, CollisionError> {
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
             let what = || format!("the box's {axis} extent ({} to {})", min[k], max[k]);
@@ -35,11 +41,21 @@ impl AxisBox {
     }
 
     /// The low corner.
+    ///
+    /// ```
+    /// assert_eq!(reach_collision::AxisBox::new([-1.0; 3], [1.0; 3])?.min(), [-1.0; 3]);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn min(&self) -> [f64; 3] {
         self.min
     }
 
     /// The high corner.
+    ///
+    /// ```
+    /// assert_eq!(reach_collision::AxisBox::new([-1.0; 3], [1.0; 3])?.max(), [1.0; 3]);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn max(&self) -> [f64; 3] {
         self.max
     }
@@ -169,6 +185,20 @@ pub fn load_map_file(path: impl AsRef<Path>) -> Result<Vec<AxisBox>, CollisionEr
 /// centres (the chain's joint-centre points, then the tool origin), the world as
 /// axis-aligned boxes grown by a padding. Exact for that model; the arm's thickness is up
 /// to the padding.
+///
+/// ```
+/// use reach_collision::{load_map, Checker, SegmentChecker};
+/// use reach_kinematics::robots;
+/// let chain = robots::panda();
+/// let boxes = load_map("# a wall in front\nblock 0.5 -0.5 0.0 0.6 0.5 1.0\n")?;
+/// let mut c = SegmentChecker::new(&chain, boxes, 0.0)?;
+/// let mut data = chain.new_data();
+/// chain.update_frames(&robots::PANDA_SEED_CONFIGURATION, &mut data)?;
+/// assert!(c.in_collision(data.frames())); // the wrist reaches x = 0.5545
+/// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+/// assert!(!c.in_collision(data.frames()));
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct SegmentChecker {
     /// Joint-centre point of each joint, in its frame.
@@ -182,6 +212,15 @@ pub struct SegmentChecker {
 
 impl SegmentChecker {
     /// The segments of `chain` against `boxes`, each grown by `padding` (m, at least 0).
+    ///
+    /// ```
+    /// use reach_collision::{AxisBox, SegmentChecker};
+    /// let chain = reach_kinematics::robots::panda();
+    /// let c = SegmentChecker::new(&chain, vec![AxisBox::new([0.0; 3], [1.0; 3])?], 0.1)?;
+    /// assert_eq!(c.boxes()[0].min(), [-0.1; 3]);
+    /// assert!(SegmentChecker::new(&chain, vec![], -0.1).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn new(
         chain: &Chain,
         boxes: Vec<AxisBox>,
@@ -199,6 +238,13 @@ impl SegmentChecker {
     }
 
     /// The (padded) boxes.
+    ///
+    /// ```
+    /// let chain = reach_kinematics::robots::panda();
+    /// let c = reach_collision::SegmentChecker::new(&chain, vec![], 0.0)?;
+    /// assert!(c.boxes().is_empty());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn boxes(&self) -> &[AxisBox] {
         &self.boxes
     }
@@ -246,6 +292,10 @@ impl Checker for SegmentChecker {
 }
 
 /// Options of the segment backend.
+///
+/// ```
+/// assert_eq!(reach_collision::SegmentOptions::default().padding, 0.0);
+/// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SegmentOptions {
     /// Growth of every box (m).

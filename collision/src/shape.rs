@@ -9,6 +9,13 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 /// Build shapes with the checked constructors ([`Shape::sphere`], [`Shape::cuboid`], ...);
 /// every consumer validates a shape again, so one built by hand with a bad size is an error
 /// where it is used, never a panic.
+///
+/// ```
+/// use reach_collision::Shape;
+/// let capsule = Shape::capsule(0.05, 0.1)?;
+/// assert!(matches!(capsule, Shape::Capsule { radius, .. } if radius == 0.05));
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Shape {
@@ -286,6 +293,13 @@ pub struct Primitive {
 
 impl Primitive {
     /// `shape` at `pose` (`parent_from_shape`).
+    ///
+    /// ```
+    /// use reach_collision::{Primitive, Shape};
+    /// let p = Primitive::new(Shape::sphere(0.1)?, nalgebra::Isometry3::translation(1.0, 0.0, 0.0));
+    /// assert_eq!(p.pose.translation.vector.x, 1.0);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn new(shape: Shape, pose: Isometry3<f64>) -> Primitive {
         Primitive { shape, pose }
     }
@@ -307,6 +321,15 @@ impl Primitive {
 
     /// The capsule of `radius` around the segment from `a` to `b` (both in the parent
     /// frame); a sphere when the two points coincide.
+    ///
+    /// ```
+    /// use reach_collision::{Primitive, Shape};
+    /// use nalgebra::Point3;
+    /// let c = Primitive::capsule_between(Point3::new(0.0, 0.0, -0.1), Point3::new(0.0, 0.0, -0.3), 0.05)?;
+    /// assert!(matches!(c.shape, Shape::Capsule { half_length, .. } if (half_length - 0.1).abs() < 1e-12));
+    /// assert!((c.pose.translation.vector.z + 0.2).abs() < 1e-12);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn capsule_between(
         a: Point3<f64>,
         b: Point3<f64>,

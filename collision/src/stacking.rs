@@ -5,6 +5,15 @@ use crate::shape::{Primitive, Shape};
 use nalgebra::{Isometry3, Vector3};
 
 /// Which frame a built-in scene is expressed in.
+///
+/// ```
+/// use reach_collision::{StackingFrame, StackingWorld};
+/// let w = StackingWorld::default();
+/// let blue = w.scene(StackingFrame::BlueBase);
+/// let world = w.scene(StackingFrame::World);
+/// let y = |s: &reach_collision::Scene| s.object("platform_goal").unwrap().primitive.pose.translation.vector.y;
+/// assert!((y(&world) - y(&blue) - 0.99).abs() < 1e-12);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum StackingFrame {
@@ -131,6 +140,13 @@ impl StackingWorld {
     ///
     /// A world with a non-positive or non-finite dimension gives the objects it can still
     /// make and leaves out the ones it cannot.
+    ///
+    /// ```
+    /// use reach_collision::{StackingFrame, StackingWorld};
+    /// let scene = StackingWorld { tower_blocks: 3, ..Default::default() }.scene(StackingFrame::BlueBase);
+    /// let top = scene.object("tower_2").unwrap().primitive.pose.translation.vector.z;
+    /// assert!((top - (0.2254 + 2.0 * 0.0508)).abs() < 1e-12);
+    /// ```
     pub fn scene(&self, frame: StackingFrame) -> Scene {
         // The order of the shared planning queries' scene: tables, platforms, turntable,
         // blocks.

@@ -17,6 +17,16 @@ use nalgebra::{IsometryMatrix3, Point3};
 use reach_kinematics::Chain;
 
 /// How the sphere model is built.
+///
+/// ```
+/// use reach_collision::{panda, RobotChecker, Scene, SphereChecker, SphereOptions};
+/// let g = panda::geometry(&Default::default())?;
+/// let fine = SphereOptions { overshoot: 0.002, ..Default::default() };
+/// let coarse = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g.clone(), Scene::new(), Default::default())?;
+/// let fine = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, Scene::new(), fine)?;
+/// assert!(fine.backend().sphere_count() > coarse.backend().sphere_count());
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct SphereOptions {
     /// Added to every robot sphere's radius (m): a safety margin.
@@ -77,6 +87,19 @@ pub(crate) fn bounding_box(primitive: &crate::shape::Primitive) -> ([f64; 3], [f
 impl SphereChecker {
     /// Builds the sphere model of `geometry` on `chain`'s frames, against `scene` (in the
     /// chain's base frame).
+    ///
+    /// ```
+    /// use reach_collision::{panda, Checker, SphereChecker, stacking_scene};
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let g = panda::geometry(&Default::default())?;
+    /// let mut checker = SphereChecker::new(&chain, &g, &stacking_scene(), &Default::default())?;
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// assert!(!checker.in_collision(data.frames()));
+    /// assert!(checker.distance(data.frames()).unwrap() > 0.0);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn new(
         chain: &Chain,
         geometry: &RobotGeometry,
@@ -95,6 +118,15 @@ impl SphereChecker {
     }
 
     /// Number of spheres over all bodies.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// let per_body: usize = c.geometry().bodies().iter().map(|b| c.backend().body_spheres(&b.name).unwrap().len()).sum();
+    /// assert_eq!(c.backend().sphere_count(), per_body);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn sphere_count(&self) -> usize {
         self.model.spheres.len()
     }
@@ -129,6 +161,18 @@ impl SphereChecker {
     /// (and may report one that is within 1e-5 m of contact). A configuration with a
     /// non-finite value counts as colliding; so does a trailing partial configuration, at
     /// its index.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// use reach_kinematics::robots::PANDA_NEUTRAL;
+    /// let mut configs = PANDA_NEUTRAL.repeat(10);
+    /// configs[9 * 7 + 3] = -3.0; // the tenth folds the elbow onto the arm
+    /// configs[9 * 7 + 5] = 0.0;
+    /// assert_eq!(c.backend_mut().first_collision(&configs), Some(9));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn first_collision(&mut self, configs: &[f64]) -> Option<usize> {
         self.batch
             .first_collision(&self.model, &self.enabled, configs)
@@ -141,6 +185,18 @@ impl SphereChecker {
     /// edge (the first holds `to` and seven states an eighth of the edge apart), and the
     /// check stops at the first collision. End points of the wrong length or with
     /// non-finite values make it answer `false`.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// use reach_kinematics::robots::PANDA_NEUTRAL;
+    /// let mut turned = PANDA_NEUTRAL;
+    /// turned[0] = 1.0;
+    /// assert!(c.backend_mut().edge_is_free(&PANDA_NEUTRAL, &turned, 32));
+    /// assert!(!c.backend_mut().edge_is_free(&PANDA_NEUTRAL, &[0.0, 1.7, 0.0, -0.3, 0.0, 2.0, 0.0], 32));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
     pub fn edge_is_free(&mut self, from: &[f64], to: &[f64], states: usize) -> bool {
         self.batch
             .edge_is_free(&self.model, &self.enabled, from, to, states)
