@@ -36,6 +36,14 @@ pub enum KinematicsError {
         /// The name that was asked for.
         name: String,
     },
+    /// A joint on the chain names a link that the URDF never declares.
+    #[error("joint `{joint}` refers to link `{link}`, which the URDF does not declare")]
+    UndeclaredLink {
+        /// The joint.
+        joint: String,
+        /// The missing link.
+        link: String,
+    },
     /// The tip link is not a descendant of the base link in the kinematic tree.
     #[error("link `{tip}` is not below link `{base}` in the kinematic tree")]
     TipNotBelowBase {

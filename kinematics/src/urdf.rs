@@ -69,14 +69,26 @@ fn chain_from_robot(
     base_link: &str,
     tip_link: &str,
 ) -> Result<Chain, KinematicsError> {
+    let declared = |name: &str| robot.links.iter().any(|l| l.name == name);
     for name in [base_link, tip_link] {
-        if !robot.links.iter().any(|l| l.name == name) {
+        if !declared(name) {
             return Err(KinematicsError::UnknownLink {
                 name: name.to_owned(),
             });
         }
     }
     let path = joint_path(robot, base_link, tip_link)?;
+    // Other tools (the `k` crate among them) silently drop a joint whose link is missing.
+    for joint in &path {
+        for link in [&joint.parent.link, &joint.child.link] {
+            if !declared(link) {
+                return Err(KinematicsError::UndeclaredLink {
+                    joint: joint.name.clone(),
+                    link: link.clone(),
+                });
+            }
+        }
+    }
     let mut builder = ChainBuilder::new().name(&robot.name).base_link(base_link);
     for joint in path {
         builder = builder.joint(joint_spec(joint)?);

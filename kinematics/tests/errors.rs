@@ -37,6 +37,17 @@ fn unknown_base_or_tip() {
 }
 
 #[test]
+fn joints_to_undeclared_links() {
+    let xml = urdf("revolute", r#"<axis xyz="0 1 0"/>"#).replace(r#"<link name="b"/>"#, "");
+    assert!(!xml.contains(r#"name="b""#), "{xml}");
+    let e = Chain::from_urdf_str(&xml, "a", "c").unwrap_err();
+    assert!(
+        matches!(e, KinematicsError::UndeclaredLink { ref joint, ref link } if joint == "j1" && link == "b"),
+        "{e}"
+    );
+}
+
+#[test]
 fn tip_not_below_base() {
     let xml = urdf("revolute", r#"<axis xyz="0 1 0"/>"#);
     // Reversed, and on a sibling branch.

@@ -2,10 +2,8 @@
 //! crate, the success test and the statistics every solver is reported with.
 
 use nalgebra::Isometry3;
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use reach_ik::distance_and_angle;
-use reach_kinematics::{Chain, ChainData, robots};
+use reach_kinematics::{Chain, ChainData};
 use std::time::Duration;
 
 /// Position tolerance of a success (m).
@@ -15,17 +13,7 @@ pub const TOLERANCE_RAD: f64 = 1e-5;
 /// Time budget of one solve: a slower solve is a failure.
 pub const BUDGET: Duration = Duration::from_millis(5);
 
-/// `n` uniformly random in-limit Panda configurations from a fixed seed.
-pub fn random_configurations(n: usize, seed: u64) -> Vec<[f64; 7]> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            std::array::from_fn(|i| {
-                rng.random_range(robots::PANDA_LOWER[i]..=robots::PANDA_UPPER[i])
-            })
-        })
-        .collect()
-}
+pub use reach_bench_kinematics::{k_panda, random_configurations};
 
 /// The tool poses of `configurations` on `chain`.
 pub fn poses(chain: &Chain, configurations: &[[f64; 7]]) -> Vec<Isometry3<f64>> {
@@ -58,45 +46,6 @@ pub fn check(
         }
         Err(_) => (false, f64::INFINITY),
     }
-}
-
-/// The Panda URDF for `k`: the bundled one, which joins `panda_joint8` to a `panda_link8`
-/// it never declares. reach accepts that; `k` then silently cuts the chain at the hand (a
-/// serial chain with no moving joint), so the missing empty link is added.
-fn urdf_for_k() -> String {
-    let urdf = robots::PANDA_URDF;
-    if urdf.contains("<link name=\"panda_link8\"") {
-        return urdf.to_owned();
-    }
-    urdf.replacen(
-        "<joint name=\"panda_joint8\"",
-        "<link name=\"panda_link8\"/>\n  <joint name=\"panda_joint8\"",
-        1,
-    )
-}
-
-/// The Panda from the same URDF as `robots::panda()`, as a `k` serial chain from
-/// `panda_joint1` to the tool point; checked against reach's forward kinematics.
-pub fn k_panda() -> k::SerialChain<f64> {
-    let path =
-        std::env::temp_dir().join(format!("reach-bench-ik-panda-{}.urdf", std::process::id()));
-    std::fs::write(&path, urdf_for_k()).expect("temp dir is writable");
-    let chain = k::Chain::<f64>::from_urdf_file(&path).expect("k reads the Panda URDF");
-    let _ = std::fs::remove_file(&path);
-    let tip = chain.find("panda_hand_tcp_joint").expect("tcp joint");
-    let root = chain.find("panda_joint1").expect("first joint");
-    let arm = k::SerialChain::from_end_to_root(tip, root);
-    assert_eq!(arm.dof(), 7, "k's Panda chain has 7 joints");
-    let q = robots::PANDA_NEUTRAL;
-    arm.set_joint_positions(&q).expect("in-limit configuration");
-    let theirs = arm.end_transform();
-    let ours = robots::panda()
-        .forward_kinematics(&q, &mut robots::panda().new_data())
-        .expect("valid");
-    let gap =
-        (theirs.translation.vector - k::Vector3::from(ours.translation.vector.data.0[0])).norm();
-    assert!(gap < 1e-9, "k's tool point is {gap} m from reach's");
-    arm
 }
 
 /// A pose in `k`'s nalgebra (0.30), through plain arrays.

@@ -18,7 +18,9 @@ pub fn random_configurations(n: usize, seed: u64) -> Vec<[f64; 7]> {
 }
 
 /// The Panda from the same URDF as `robots::panda()`, as a `k` serial chain from
-/// `panda_joint1` to the tool point.
+/// `panda_joint1` to the tool point; checked against reach's forward kinematics, so a model
+/// that `k` reads differently (it silently cuts a chain at an undeclared link) cannot slip
+/// into a comparison.
 pub fn k_panda() -> k::SerialChain<f64> {
     let path = std::env::temp_dir().join(format!("reach-bench-panda-{}.urdf", std::process::id()));
     std::fs::write(&path, robots::PANDA_URDF).expect("temp dir is writable");
@@ -26,5 +28,16 @@ pub fn k_panda() -> k::SerialChain<f64> {
     let _ = std::fs::remove_file(&path);
     let tip = chain.find("panda_hand_tcp_joint").expect("tcp joint");
     let root = chain.find("panda_joint1").expect("first joint");
-    k::SerialChain::from_end_to_root(tip, root)
+    let arm = k::SerialChain::from_end_to_root(tip, root);
+    assert_eq!(arm.dof(), 7, "k's Panda chain has 7 joints");
+    let q = robots::PANDA_NEUTRAL;
+    arm.set_joint_positions(&q).expect("in-limit configuration");
+    let theirs = arm.end_transform().translation.vector;
+    let chain = robots::panda();
+    let ours = chain
+        .forward_kinematics(&q, &mut chain.new_data())
+        .expect("valid");
+    let gap = (theirs - k::Vector3::from(ours.translation.vector.data.0[0])).norm();
+    assert!(gap < 1e-9, "k's tool point is {gap} m from reach's");
+    arm
 }
