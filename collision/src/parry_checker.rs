@@ -4,7 +4,7 @@
 use crate::checker::{Backend, Checker};
 use crate::convert;
 use crate::error::{CollisionError, non_negative};
-use crate::geometry::RobotGeometry;
+use crate::geometry::{ResolvedBody, RobotGeometry};
 use crate::scene::Scene;
 use nalgebra::IsometryMatrix3;
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
@@ -106,29 +106,8 @@ impl ParryChecker {
     ) -> Result<ParryChecker, CollisionError> {
         let padding = non_negative(|| "parry padding".into(), options.padding)?;
         let resolved = geometry.resolve(chain)?;
-        let (mut parts, mut bodies) = (Vec::new(), Vec::new());
-        for body in &resolved.bodies {
-            let start = parts.len();
-            for p in &body.primitives {
-                let (shape, fix) =
-                    convert::shared_shape(&p.shape).ok_or_else(|| unsupported(&body.name))?;
-                parts.push(Part {
-                    shape,
-                    frame_from_shape: convert::pose(&(p.pose * fix)),
-                    frame: body.frame,
-                });
-            }
-            bodies.push(PartBody {
-                parts: start..parts.len(),
-                check_world: body.check_world,
-            });
-        }
-        let mut world = Vec::with_capacity(scene.objects().len());
-        for object in scene.objects() {
-            let (shape, fix) = convert::shared_shape(&object.primitive.shape)
-                .ok_or_else(|| unsupported(&object.name))?;
-            world.push((convert::pose(&(object.primitive.pose * fix)), shape));
-        }
+        let (parts, bodies) = robot_parts(&resolved.bodies)?;
+        let world = world_shapes(scene)?;
         let boxes: Vec<Aabb> = world
             .iter()
             .map(|(pose, shape)| shape.compute_aabb(pose))
@@ -214,6 +193,38 @@ impl ParryChecker {
     fn distance_between(pose1: &Pose, g1: &SharedShape, pose2: &Pose, g2: &SharedShape) -> f64 {
         query::distance(pose1, &**g1, pose2, &**g2).map_or(0.0, |d| d.distance)
     }
+}
+
+/// Every body's primitives as parry shapes posed in the body's chain frame.
+fn robot_parts(resolved: &[ResolvedBody]) -> Result<(Vec<Part>, Vec<PartBody>), CollisionError> {
+    let (mut parts, mut bodies) = (Vec::new(), Vec::new());
+    for body in resolved {
+        let start = parts.len();
+        for p in &body.primitives {
+            let (shape, fix) =
+                convert::shared_shape(&p.shape).ok_or_else(|| unsupported(&body.name))?;
+            parts.push(Part {
+                shape,
+                frame_from_shape: convert::pose(&(p.pose * fix)),
+                frame: body.frame,
+            });
+        }
+        bodies.push(PartBody {
+            parts: start..parts.len(),
+            check_world: body.check_world,
+        });
+    }
+    Ok((parts, bodies))
+}
+
+/// The scene's objects as posed parry shapes.
+fn world_shapes(scene: &Scene) -> Result<Vec<(Pose, SharedShape)>, CollisionError> {
+    let shape = |object: &crate::scene::SceneObject| {
+        let (shape, fix) = convert::shared_shape(&object.primitive.shape)
+            .ok_or_else(|| unsupported(&object.name))?;
+        Ok((convert::pose(&(object.primitive.pose * fix)), shape))
+    };
+    scene.objects().iter().map(shape).collect()
 }
 
 impl Checker for ParryChecker {

@@ -6,7 +6,7 @@ use super::cover::{self, Ball};
 use super::lanes::{Lane, P3, dot3, sub3};
 use super::world::World;
 use crate::error::{CollisionError, non_negative, positive};
-use crate::geometry::RobotGeometry;
+use crate::geometry::{ResolvedBody, RobotGeometry};
 use crate::scene::Scene;
 use nalgebra::{IsometryMatrix3, Point3, Vector3};
 use reach_kinematics::{Chain, JointKind};
@@ -145,53 +145,12 @@ impl Model {
         non_negative(|| "sphere padding".into(), options.padding)?;
         positive(|| "sphere overshoot".into(), options.overshoot)?;
         let resolved = geometry.resolve(chain)?;
-        let (mut bodies, mut groups, mut spheres) = (Vec::new(), Vec::new(), Vec::new());
-        for body in &resolved.bodies {
-            let (first_group, first_sphere) = (groups.len(), spheres.len());
-            for p in &body.primitives {
-                let start = spheres.len();
-                let cap = options.max_spheres_per_shape.max(1);
-                let balls = cover::cover(&p.shape, &p.pose, options.overshoot, cap);
-                spheres.extend(balls.into_iter().map(|(c, r)| (c, r + options.padding)));
-                let bound = bounding_ball(&spheres[start..]);
-                groups.push(Group {
-                    spheres: start..spheres.len(),
-                    bound,
-                });
-            }
-            bodies.push(SphereBody {
-                name: body.name.clone(),
-                frame: body.frame,
-                groups: first_group..groups.len(),
-                spheres: first_sphere..spheres.len(),
-                bound: bounding_ball(&spheres[first_sphere..]),
-            });
-        }
+        let (bodies, groups, spheres) = covers(&resolved.bodies, options);
         let checked: Vec<bool> = resolved.bodies.iter().map(|b| b.check_world).collect();
         let clusters = clusters(&bodies, &checked);
-        let cluster_of = |b: usize| {
-            clusters
-                .iter()
-                .position(|c| c.bodies.contains(&b))
-                .unwrap_or(0)
-        };
         let mut self_pairs = resolved.self_pairs;
         self_pairs.retain(|&(a, b)| !never_touch(chain, &bodies, &spheres, a, b));
-        let key = |&(a, b): &(usize, usize)| {
-            let (ca, cb) = (cluster_of(a), cluster_of(b));
-            (ca.min(cb), ca.max(cb))
-        };
-        self_pairs.sort_by_key(key);
-        let mut blocks: Vec<PairBlock> = Vec::new();
-        for (i, pair) in self_pairs.iter().enumerate() {
-            match blocks.last_mut() {
-                Some(block) if block.clusters == key(pair) => block.pairs.end = i + 1,
-                _ => blocks.push(PairBlock {
-                    clusters: key(pair),
-                    pairs: i..i + 1,
-                }),
-            }
-        }
+        let blocks = pair_blocks(&clusters, &mut self_pairs);
         let frames_needed = bodies.iter().map(|b| b.frame + 1).max().unwrap_or(0);
         let world = World::new(scene);
         Ok(Model {
@@ -554,4 +513,61 @@ fn clusters(bodies: &[SphereBody], check_world: &[bool]) -> Vec<Cluster> {
         })
         .filter(|c| !c.bodies.is_empty())
         .collect()
+}
+
+/// The sphere covers of every body's primitives: bodies, their groups (one per primitive)
+/// and the padded spheres.
+fn covers(
+    resolved: &[ResolvedBody],
+    options: &SphereOptions,
+) -> (Vec<SphereBody>, Vec<Group>, Vec<Ball>) {
+    let (mut bodies, mut groups, mut spheres) = (Vec::new(), Vec::new(), Vec::new());
+    let cap = options.max_spheres_per_shape.max(1);
+    for body in resolved {
+        let (first_group, first_sphere) = (groups.len(), spheres.len());
+        for p in &body.primitives {
+            let start = spheres.len();
+            let balls = cover::cover(&p.shape, &p.pose, options.overshoot, cap);
+            spheres.extend(balls.into_iter().map(|(c, r)| (c, r + options.padding)));
+            groups.push(Group {
+                spheres: start..spheres.len(),
+                bound: bounding_ball(&spheres[start..]),
+            });
+        }
+        bodies.push(SphereBody {
+            name: body.name.clone(),
+            frame: body.frame,
+            groups: first_group..groups.len(),
+            spheres: first_sphere..spheres.len(),
+            bound: bounding_ball(&spheres[first_sphere..]),
+        });
+    }
+    (bodies, groups, spheres)
+}
+
+/// Sorts the pairs by the clusters of their bodies and cuts them into one block per pair
+/// of clusters.
+fn pair_blocks(clusters: &[Cluster], pairs: &mut [(usize, usize)]) -> Vec<PairBlock> {
+    let cluster_of = |b: usize| {
+        clusters
+            .iter()
+            .position(|c| c.bodies.contains(&b))
+            .unwrap_or(0)
+    };
+    let key = |&(a, b): &(usize, usize)| {
+        let (ca, cb) = (cluster_of(a), cluster_of(b));
+        (ca.min(cb), ca.max(cb))
+    };
+    pairs.sort_by_key(key);
+    let mut blocks: Vec<PairBlock> = Vec::new();
+    for (i, pair) in pairs.iter().enumerate() {
+        match blocks.last_mut() {
+            Some(block) if block.clusters == key(pair) => block.pairs.end = i + 1,
+            _ => blocks.push(PairBlock {
+                clusters: key(pair),
+                pairs: i..i + 1,
+            }),
+        }
+    }
+    blocks
 }
