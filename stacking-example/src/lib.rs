@@ -1,0 +1,40 @@
+//! # reach-stacking
+//!
+//! A Franka Panda block-stacking match: the competition world of the seed report (tables,
+//! platforms, a turntable, static and dynamic blocks), simulated with rapier3d, behind
+//! hardware traits a real arm can implement.
+//!
+//! The design decision: the task talks only to four traits ([`hardware::Arm`],
+//! [`hardware::Gripper`], [`hardware::BlockDetector`], [`hardware::Clock`]), each with its
+//! own error type. The simulator ([`sim`]) implements them; so could a Franka driver. Success
+//! is judged from the simulator's ground truth ([`sim::World::tower`]), never from what the
+//! strategy believes.
+//!
+//! - [`scene`]: every number of the world as a TOML-overridable field.
+//! - [`spawn`]: the seeded spawn of the blocks.
+//! - [`trajectory`]: timed joint trajectories, what the arm executes.
+//! - [`sim`]: the rapier world, the simulated Panda, camera and ground truth.
+//!
+//! Units are SI throughout (m, kg, s, N, rad), except fields named `_deg`.
+//!
+//! ```
+//! use reach_stacking::{hardware::{Arm, Clock}, scene::{SceneConfig, Team}, sim::Simulation};
+//! use reach_stacking::trajectory::WaypointTrajectory;
+//! let mut scene = SceneConfig::default();
+//! scene.blocks.dynamic_count = 0;
+//! let sim = Simulation::new(&scene, 3)?;
+//! let mut robot = sim.robot(Team::Blue)?;
+//! let start = robot.arm.state()?.position;
+//! let mut goal = start;
+//! goal[0] += 0.3;
+//! robot.arm.execute(Box::new(WaypointTrajectory::timed(&[start, goal], 0.5)?))?;
+//! assert!((robot.arm.state()?.position[0] - goal[0]).abs() < 1e-12);
+//! assert!(robot.clock.now() > 0.0);
+//! # Ok::<(), reach_stacking::sim::SimError>(())
+//! ```
+
+pub mod hardware;
+pub mod scene;
+pub mod sim;
+pub mod spawn;
+pub mod trajectory;
