@@ -5,7 +5,9 @@
 //! `cargo bench --manifest-path benches/Cargo.toml -p reach-bench-collision`
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use reach_bench_collision::{FREE_EDGE, edge_configurations, random_configurations, stacking_checker};
+use reach_bench_collision::{
+    FREE_EDGE, edge_configurations, random_configurations, stacking_checker,
+};
 use reach_collision::{ParryChecker, SphereChecker};
 use std::hint::black_box;
 
@@ -19,7 +21,11 @@ fn panda_collision(c: &mut Criterion) {
     println!("random configurations in collision (spheres): {colliding} of {CONFIGURATIONS}");
     let (from, to) = FREE_EDGE;
     let edge = edge_configurations(&from, &to, 64);
-    assert_eq!(spheres.first_collision(&edge), None, "the benchmark edge must be free");
+    assert_eq!(
+        spheres.first_collision(&edge),
+        None,
+        "the benchmark edge must be free"
+    );
 
     let mut group = c.benchmark_group("panda_collision");
     let mut i = 0;

@@ -22,8 +22,13 @@ pub fn random_configurations(n: usize, seed: u64) -> Vec<[f64; 7]> {
 /// behind backend `B` with its default options.
 pub fn stacking_checker<B: Backend>() -> RobotChecker<B> {
     let geometry = panda::geometry(&Default::default()).expect("the Panda geometry is valid");
-    RobotChecker::new(robots::panda(), geometry, stacking_scene(), B::Options::default())
-        .expect("the built-in scene is valid")
+    RobotChecker::new(
+        robots::panda(),
+        geometry,
+        stacking_scene(),
+        B::Options::default(),
+    )
+    .expect("the built-in scene is valid")
 }
 
 /// A collision-free edge of the shared planning queries: neutral to the pre-grasp pose over
