@@ -80,9 +80,11 @@ pub trait Gripper {
     /// when they have stopped.
     fn open(&mut self, width: f64) -> Result<GripperState, Self::Error>;
 
-    /// Closes toward the opening `width` (m; about the object's size) and squeezes whatever
-    /// is between the fingers with `force` (N); returns the state once the fingers have
-    /// stopped. Whether something is held is for the caller to judge from the width.
+    /// Closes the fingers until something stops them (or they meet) and squeezes it with
+    /// `force` (N); `width` (m) is the expected width of the object, which a driver may use
+    /// to approach it gently. Returns the state once the fingers have stopped: whether
+    /// something is held is for the caller to judge from the width (a hand that met nothing
+    /// reads about 0).
     fn grasp(&mut self, width: f64, force: f64) -> Result<GripperState, Self::Error>;
 }
 

@@ -130,12 +130,13 @@ fn camera_box(hand_from_camera: &Isometry3<f64>) -> Primitive {
     }
 }
 
-/// A finger pad: a box whose inner face lies on the finger body's origin plane, extending
-/// away from the grip (`side` +1 for the left finger, -1 for the right) and down the hand.
+/// A finger pad: a box centred on the finger body's origin along the hand's x and z, whose
+/// inner face lies on the origin, extending away from the grip (`side` +1 for the left
+/// finger, -1 for the right).
 pub(crate) fn finger_pad(size: [f64; 3], side: f64) -> Primitive {
     let half = size.map(|s| 0.5 * s);
     Primitive::Cuboid {
-        pose: Isometry3::translation(0.0, side * half[1], half[2]),
+        pose: Isometry3::translation(0.0, side * half[1], 0.0),
         half_extents: half,
     }
 }

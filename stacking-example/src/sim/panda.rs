@@ -14,6 +14,9 @@ use rapier3d_f64::prelude::*;
 use reach_kinematics::robots::{PANDA_LOWER, PANDA_TCP_OFFSET, PANDA_UPPER, PANDA_VELOCITY};
 use reach_kinematics::{Chain, ChainData, Link};
 
+/// Length of a grasp's slow final approach, per finger (m).
+const SLOW_ZONE: f64 = 0.005;
+
 /// Why the simulated controller stopped the arm (Franka calls these reflexes).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ArmFault {
@@ -42,27 +45,35 @@ struct Motion {
 
 /// An arm link's rigid body and where it sits in the chain.
 #[derive(Debug)]
-struct LinkBody {
+pub(crate) struct LinkBody {
     name: &'static str,
     link: Link,
-    body: RigidBodyHandle,
+    pub(crate) body: RigidBodyHandle,
     colliders: Vec<ColliderHandle>,
 }
 
 /// One finger: body, pad collider, joint, and the sign of its axis along the hand's y.
 #[derive(Debug)]
-struct Finger {
-    body: RigidBodyHandle,
+pub(crate) struct Finger {
+    pub(crate) body: RigidBodyHandle,
     collider: ColliderHandle,
     joint: ImpulseJointHandle,
     side: f64,
 }
 
-/// The fingers' set point, ramped toward the goal at the finger speed.
+/// The fingers' set points, ramped toward the goal at the finger speed. During a grasp each
+/// set point stays at most `squeeze` inside its finger, so a finger stopped by an object
+/// presses it with `stiffness * squeeze` while a free finger closes on.
 #[derive(Clone, Copy, Debug)]
 struct FingerControl {
-    set_point: f64,
+    set_points: [f64; 2],
     goal: f64,
+    /// `Some(force / stiffness)` while grasping.
+    squeeze: Option<f64>,
+    /// Where the approach slows down (a grasp's expected half width plus a margin).
+    slow_below: f64,
+    /// Whether each finger is held up by something.
+    blocked: [bool; 2],
 }
 
 /// One simulated Panda with its hand.
@@ -71,8 +82,8 @@ pub(crate) struct SimPanda {
     team: Team,
     chain: Chain,
     data: ChainData,
-    links: Vec<LinkBody>,
-    fingers: [Finger; 2],
+    pub(crate) links: Vec<LinkBody>,
+    pub(crate) fingers: [Finger; 2],
     gripper: GripperConfig,
     start_tolerance: f64,
     velocity_tolerance: f64,
@@ -125,8 +136,11 @@ impl SimPanda {
             motion: None,
             fault: None,
             control: FingerControl {
-                set_point: travel,
+                set_points: [travel; 2],
                 goal: travel,
+                squeeze: None,
+                slow_below: 0.0,
+                blocked: [false; 2],
             },
             finger_offsets: [travel; 2],
             finger_rates: [0.0; 2],
@@ -254,7 +268,9 @@ impl SimPanda {
         }
     }
 
-    /// Sets the fingers' goal: `open` to a width, or `grasp` at a width squeezing with a force.
+    /// Sets the fingers' goal: without a force, to the opening `width`; with one, closed
+    /// until something stops them, then squeezing it with `force`, slowing down for the last
+    /// 5 mm before `width` (the expected object width).
     pub(crate) fn command_gripper(
         &mut self,
         width: f64,
@@ -267,11 +283,19 @@ impl SimPanda {
                 value: width,
             });
         }
-        let squeeze = match force {
-            None => 0.0,
+        let c = &mut self.control;
+        c.blocked = [false; 2];
+        match force {
+            None => {
+                c.goal = 0.5 * width;
+                c.squeeze = None;
+            }
             Some(f) if f.is_finite() && f >= 0.0 => {
                 // Held below the motor's limit: a motor pressing at its limit lets the cube slide.
-                f.min(0.9 * self.gripper.max_force) / self.gripper.stiffness
+                let squeeze = f.min(0.9 * self.gripper.max_force) / self.gripper.stiffness;
+                c.goal = -squeeze;
+                c.squeeze = Some(squeeze);
+                c.slow_below = 0.5 * width + SLOW_ZONE;
             }
             Some(f) => {
                 return Err(SimError::InvalidArgument {
@@ -279,29 +303,35 @@ impl SimPanda {
                     value: f,
                 });
             }
-        };
-        self.control.goal = 0.5 * width - squeeze;
+        }
         Ok(())
     }
 
-    /// Moves the finger set point toward its goal at the finger speed.
+    /// Moves each finger's set point toward the goal at the finger speed (a quarter of it in
+    /// a grasp's last 5 mm), keeping it within the squeeze of a finger that is held up.
     pub(crate) fn command_fingers(&mut self, dt: f64, joints: &mut ImpulseJointSet) {
-        let c = &mut self.control;
-        if c.set_point == c.goal {
-            return;
-        }
-        let step = self.gripper.speed * dt;
-        c.set_point = if (c.goal - c.set_point).abs() <= step {
-            c.goal
-        } else {
-            c.set_point + step * (c.goal - c.set_point).signum()
-        };
         let (k, d) = (self.gripper.stiffness, self.gripper.damping);
-        for finger in &self.fingers {
-            if let Some(joint) = joints.get_mut(finger.joint, true) {
-                joint
-                    .data
-                    .set_motor_position(JointAxis::LinX, c.set_point, k, d);
+        for i in 0..2 {
+            let c = &mut self.control;
+            let old = c.set_points[i];
+            let slow = c.squeeze.is_some() && old < c.slow_below;
+            let step = self.gripper.speed * dt * if slow { 0.25 } else { 1.0 };
+            let mut new = if (c.goal - old).abs() <= step {
+                c.goal
+            } else {
+                old + step * (c.goal - old).signum()
+            };
+            if let Some(squeeze) = c.squeeze {
+                let floor = self.finger_offsets[i] - squeeze;
+                c.blocked[i] = new < floor;
+                new = new.max(floor);
+            }
+            c.set_points[i] = new;
+            if new == old {
+                continue;
+            }
+            if let Some(joint) = joints.get_mut(self.fingers[i].joint, true) {
+                joint.data.set_motor_position(JointAxis::LinX, new, k, d);
             }
         }
     }
@@ -325,16 +355,25 @@ impl SimPanda {
         }
     }
 
-    /// Whether the set point has arrived and the fingers have stopped.
+    /// Whether each finger has arrived (or is held up by an object) and has stopped.
     pub(crate) fn gripper_settled(&self) -> bool {
         const STILL: f64 = 0.002;
-        self.control.set_point == self.control.goal
-            && self.finger_rates.iter().all(|r| r.abs() < STILL)
+        let c = &self.control;
+        (0..2).all(|i| {
+            (c.set_points[i] == c.goal || c.blocked[i]) && self.finger_rates[i].abs() < STILL
+        })
     }
 
-    /// Time for the set point to reach its goal (s).
+    /// Longest time for the set points to reach their goal (s).
     pub(crate) fn gripper_travel_time(&self) -> f64 {
-        (self.control.goal - self.control.set_point).abs() / self.gripper.speed
+        let c = &self.control;
+        let far = c
+            .set_points
+            .iter()
+            .map(|p| (c.goal - p).abs())
+            .fold(0.0, f64::max);
+        // The slow zone takes four times as long.
+        (far + 3.0 * SLOW_ZONE) / self.gripper.speed
     }
 
     /// The longest a gripper command waits for the fingers to settle after the set point
@@ -434,7 +473,10 @@ fn build_finger(
     world: &mut PhysicsWorld,
 ) -> Finger {
     let open = g.finger_travel;
-    let local = Pose::from_translation(Vector::new(0.0, side * open, g.finger_base));
+    // The finger's frame sits at the middle of its pad, so the grip's contact forces act
+    // near the joint's anchor and barely twist the finger.
+    let mid = g.finger_base + 0.5 * g.finger_size[2];
+    let local = Pose::from_translation(Vector::new(0.0, side * open, mid));
     let body = world.insert_body(
         RigidBodyBuilder::dynamic()
             .pose(*hand_pose * local)
@@ -450,7 +492,7 @@ fn build_finger(
         .user_data(tag::robot(team));
     let collider = world.insert_collider(pad, Some(body));
     let joint = PrismaticJointBuilder::new(Vector::new(0.0, side, 0.0))
-        .local_anchor1(Vector::new(0.0, 0.0, g.finger_base))
+        .local_anchor1(Vector::new(0.0, 0.0, mid))
         .local_anchor2(Vector::ZERO)
         .limits([0.0, g.finger_travel])
         .motor_model(MotorModel::ForceBased)
