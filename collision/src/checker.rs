@@ -136,14 +136,106 @@ pub trait Backend: Checker + Sized {
     /// # Ok::<(), reach_collision::CollisionError>(())
     /// ```
     fn set_object_enabled(&mut self, index: usize, enabled: bool);
+
+    /// Whether the `states` evenly spaced configurations after `from` on the straight
+    /// joint-space line to `to` are all free: state `k` (1..=`states`, at least 1) is
+    /// `from + k / states * (to - from)`, so `to` is checked and `from` is not. This is the
+    /// meaning of `reach_planning::StateValidityChecker::is_segment_valid`, and what
+    /// [`RobotChecker::edge_is_free`] calls.
+    ///
+    /// The default runs forward kinematics and [`Checker::in_collision`] one state at a
+    /// time, `to` first and then the interior coarse to fine (see [`coarse_to_fine`]) so a
+    /// blocked edge fails after few states, interpolating into `scratch` (the chain's dof
+    /// entries; a shorter one makes it answer `false`). A backend that checks many states
+    /// at once overrides it: [`SphereChecker`] runs eight states per SIMD group. End points
+    /// the chain rejects (wrong length, NaN) make it answer `false`.
+    ///
+    /// ```
+    /// use reach_collision::{panda, stacking_scene, Backend, ParryChecker};
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let g = panda::geometry(&Default::default())?;
+    /// let mut parry = ParryChecker::build(&chain, &g, &stacking_scene(), &Default::default())?;
+    /// let (mut data, mut scratch) = (chain.new_data(), [0.0; 7]);
+    /// let mut turned = robots::PANDA_NEUTRAL;
+    /// turned[0] = 1.0;
+    /// let down = [0.0, 1.7, 0.0, -0.3, 0.0, 2.0, 0.0]; // the hand in the table
+    /// assert!(parry.segment_is_free(&chain, &mut data, &robots::PANDA_NEUTRAL, &turned, 32, &mut scratch));
+    /// assert!(!parry.segment_is_free(&chain, &mut data, &robots::PANDA_NEUTRAL, &down, 32, &mut scratch));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    fn segment_is_free(
+        &mut self,
+        chain: &Chain,
+        data: &mut ChainData,
+        from: &[f64],
+        to: &[f64],
+        states: usize,
+        scratch: &mut [f64],
+    ) -> bool {
+        let dof = chain.dof();
+        let Some(q) = scratch.get_mut(..dof) else {
+            return false;
+        };
+        if from.len() != dof || to.len() != dof {
+            return false;
+        }
+        let n = states.max(1);
+        coarse_to_fine(n, |k| {
+            let t = k as f64 / n as f64;
+            for ((out, a), b) in q.iter_mut().zip(from).zip(to) {
+                // Exact at t = 1, so `to` is checked bit for bit.
+                *out = (1.0 - t) * a + t * b;
+            }
+            chain.update_frames(q, data).is_ok() && !self.in_collision(data.frames())
+        })
+    }
+}
+
+/// Visits `k = 1..=n` in the order of [`Backend::segment_is_free`]'s default: `n` first,
+/// then the largest power of two below `n`, then the odd multiples of each smaller power
+/// of two (coarse to fine), stopping at the first `k` for which `visit` is `false`.
+/// Returns whether every visit passed. Each index is visited once, without allocating.
+///
+/// ```
+/// let mut order = Vec::new();
+/// assert!(reach_collision::coarse_to_fine(6, |k| { order.push(k); true }));
+/// assert_eq!(order, [6, 4, 2, 1, 3, 5]);
+/// assert!(!reach_collision::coarse_to_fine(6, |k| k != 4));
+/// ```
+pub fn coarse_to_fine(n: usize, mut visit: impl FnMut(usize) -> bool) -> bool {
+    if n == 0 {
+        return true;
+    }
+    if !visit(n) {
+        return false;
+    }
+    // Every k < n has a unique largest power-of-two divisor `step`: visit it at that level.
+    let mut step = 1usize << (usize::BITS - 1 - n.leading_zeros());
+    let mut stride = step;
+    loop {
+        let mut k = step;
+        while k < n {
+            if !visit(k) {
+                return false;
+            }
+            k += stride;
+        }
+        if step == 1 {
+            return true;
+        }
+        stride = step;
+        step /= 2;
+    }
 }
 
 /// A chain, its scratch data, the robot's geometry and a scene behind one backend: answers
 /// "is configuration `q` free?" and "how far from contact is it?".
 ///
-/// Planners use it through a closure (`|q: &[f64]| checker.is_free(q)`), so they need
-/// nothing from this crate; with the sphere backend, [`RobotChecker::edge_is_free`] checks a
-/// whole edge in SIMD batches. After construction no query allocates.
+/// Planners use it through a closure (`|q: &[f64]| checker.is_free(q)`), or, with this
+/// crate's `planning` feature, as a `reach_planning::StateValidityChecker` whose edge checks
+/// go to [`RobotChecker::edge_is_free`] (SIMD batches with the sphere backend). After
+/// construction no query allocates.
 ///
 /// ```
 /// use reach_collision::{panda, stacking_scene, ParryChecker, RobotChecker, SphereChecker};
@@ -167,6 +259,8 @@ pub struct RobotChecker<B: Backend> {
     scene: Scene,
     options: B::Options,
     enabled: Vec<bool>,
+    /// One joint vector: the states of an edge checked one at a time are built here.
+    scratch: Vec<f64>,
     backend: B,
 }
 
@@ -200,6 +294,7 @@ impl<B: Backend> RobotChecker<B> {
         let data = chain.new_data();
         let enabled = vec![true; scene.objects().len()];
         Ok(RobotChecker {
+            scratch: vec![0.0; chain.dof()],
             chain,
             data,
             geometry,
@@ -239,6 +334,40 @@ impl<B: Backend> RobotChecker<B> {
     pub fn in_collision(&mut self, q: &[f64]) -> Result<bool, CollisionError> {
         self.chain.update_frames(q, &mut self.data)?;
         Ok(self.backend.in_collision(self.data.frames()))
+    }
+
+    /// Whether the edge `from -> to` is free at `states` evenly spaced states after `from`
+    /// (state `k` of 1..=`states` is `from + k / states * (to - from)`: `to` is checked,
+    /// `from` is not; `states` of 0 counts as 1). The hook for a planner's motion
+    /// validator, through [`Backend::segment_is_free`]: the sphere backend checks eight
+    /// states per SIMD group, the others one at a time, `to` first and then coarse to
+    /// fine. End points of the wrong length or with non-finite values give `false`.
+    ///
+    /// ```
+    /// use reach_collision::{panda, stacking_scene, ParryChecker, RobotChecker, SphereChecker};
+    /// use reach_kinematics::robots::{self, PANDA_NEUTRAL};
+    /// let g = panda::geometry(&Default::default())?;
+    /// let mut spheres = RobotChecker::<SphereChecker>::new(robots::panda(), g.clone(), stacking_scene(), Default::default())?;
+    /// let mut parry = RobotChecker::<ParryChecker>::new(robots::panda(), g, stacking_scene(), Default::default())?;
+    /// let mut low = PANDA_NEUTRAL;
+    /// low[1] = 1.7;
+    /// low[3] = -0.3;
+    /// let mut side = PANDA_NEUTRAL;
+    /// side[0] = 0.5;
+    /// assert!(spheres.edge_is_free(&PANDA_NEUTRAL, &side, 16) && parry.edge_is_free(&PANDA_NEUTRAL, &side, 16));
+    /// assert!(!spheres.edge_is_free(&PANDA_NEUTRAL, &low, 16) && !parry.edge_is_free(&PANDA_NEUTRAL, &low, 16));
+    /// assert!(!parry.edge_is_free(&PANDA_NEUTRAL, &[0.0; 6], 16));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn edge_is_free(&mut self, from: &[f64], to: &[f64], states: usize) -> bool {
+        self.backend.segment_is_free(
+            &self.chain,
+            &mut self.data,
+            from,
+            to,
+            states,
+            &mut self.scratch,
+        )
     }
 
     /// The backend's distance from contact at `q` (`None` if it cannot measure distances).
@@ -484,27 +613,5 @@ impl RobotChecker<SphereChecker> {
     /// ```
     pub fn first_collision(&mut self, configs: &[f64]) -> Option<usize> {
         self.backend.first_collision(configs)
-    }
-
-    /// Whether the edge `from -> to` is free at `states` evenly spaced states after `from`
-    /// (`to` included); the hook for a planner's motion validator. See
-    /// [`SphereChecker::edge_is_free`].
-    ///
-    /// ```
-    /// use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
-    /// use reach_kinematics::robots::PANDA_NEUTRAL;
-    /// let g = panda::geometry(&Default::default())?;
-    /// let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
-    /// let mut low = PANDA_NEUTRAL;
-    /// low[1] = 1.7;
-    /// low[3] = -0.3;
-    /// let mut side = PANDA_NEUTRAL;
-    /// side[0] = 0.5;
-    /// assert!(c.edge_is_free(&PANDA_NEUTRAL, &side, 16));
-    /// assert!(!c.edge_is_free(&PANDA_NEUTRAL, &low, 16));
-    /// # Ok::<(), reach_collision::CollisionError>(())
-    /// ```
-    pub fn edge_is_free(&mut self, from: &[f64], to: &[f64], states: usize) -> bool {
-        self.backend.edge_is_free(from, to, states)
     }
 }

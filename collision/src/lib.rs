@@ -8,13 +8,15 @@ mod error;
 mod geometry;
 pub mod panda;
 mod parry_checker;
+#[cfg(feature = "planning")]
+mod planning;
 mod scene;
 mod segments;
 mod shape;
 mod spheres;
 mod stacking;
 
-pub use checker::{Backend, Checker, RobotChecker};
+pub use checker::{Backend, Checker, RobotChecker, coarse_to_fine};
 pub use circles::{BlockCircle, Circle, GripperCircles};
 pub use description::ObjectDescription;
 pub use error::CollisionError;

@@ -14,7 +14,7 @@ use crate::scene::Scene;
 use batch::Batch;
 use model::{Model, Poses, Stop};
 use nalgebra::{IsometryMatrix3, Point3};
-use reach_kinematics::Chain;
+use reach_kinematics::{Chain, ChainData};
 
 /// How the sphere model is built.
 ///
@@ -237,5 +237,19 @@ impl Backend for SphereChecker {
         if let Some(slot) = self.enabled.get_mut(index) {
             *slot = enabled;
         }
+    }
+
+    /// The SIMD batch of [`SphereChecker::edge_is_free`]: the lanes run their own forward
+    /// kinematics, so the chain data and scratch are not needed.
+    fn segment_is_free(
+        &mut self,
+        _chain: &Chain,
+        _data: &mut ChainData,
+        from: &[f64],
+        to: &[f64],
+        states: usize,
+        _scratch: &mut [f64],
+    ) -> bool {
+        self.edge_is_free(from, to, states)
     }
 }
