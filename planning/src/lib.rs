@@ -1,7 +1,6 @@
 #![doc = include_str!("../README.md")]
 
 mod error;
-pub mod panda;
 mod path;
 mod planner;
 mod planners;

@@ -57,6 +57,44 @@ pub trait Planner {
     ) -> Result<Path, PlanError>;
 }
 
+/// The planners' side of [`solve`]: where their goal buffer is, and the search proper.
+pub(crate) trait Search {
+    /// The buffer the goal state is prepared in, kept between calls so a solve allocates
+    /// only its result.
+    fn goal_buffer(&mut self) -> &mut Vec<f64>;
+
+    /// Plans from the problem's start (valid) to `goal` (valid, inside the bounds).
+    fn search(
+        &mut self,
+        problem: &Problem,
+        goal: &[f64],
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError>;
+}
+
+/// What every [`Planner::solve`] does around its search: starts the clock, checks the start
+/// and goal (sampling a goal region) into the planner's goal buffer, searches, and puts the
+/// buffer back whatever the outcome.
+pub(crate) fn solve<P: Search + ?Sized>(
+    planner: &mut P,
+    problem: &Problem,
+    validity: &mut dyn StateValidityChecker,
+    rng: &mut dyn Rng,
+    stop: &mut Termination<'_>,
+) -> Result<Path, PlanError> {
+    stop.start();
+    // Taken out so the search can borrow the planner mutably while reading the goal.
+    let mut goal = std::mem::take(planner.goal_buffer());
+    goal.resize(problem.space().dof(), 0.0);
+    let result = problem
+        .prepare(validity, rng, &mut goal)
+        .and_then(|()| planner.search(problem, &goal, validity, rng, stop));
+    *planner.goal_buffer() = goal;
+    result
+}
+
 /// Writes into `out` the state at most `range` (weighted metric) from `from` towards `to`;
 /// returns whether that is `to` itself (then copied exactly, so trees meet bit for bit).
 pub(crate) fn steer(

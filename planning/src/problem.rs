@@ -205,7 +205,8 @@ impl Problem {
     ///
     /// ```
     /// use reach_planning::{JointSpace, Problem};
-    /// let p = Problem::new(JointSpace::panda(), vec![0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0],
+    /// let space = JointSpace::new(vec![-2.0; 7], vec![2.0; 7])?;
+    /// let p = Problem::new(space, vec![0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0],
     ///     vec![0.1, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0])?;
     /// assert_eq!(p.space().dof(), 7);
     /// # Ok::<(), reach_planning::PlanError>(())

@@ -73,22 +73,6 @@ impl JointSpace {
         })
     }
 
-    /// The Franka Panda's joint limits (radians), for examples and tests.
-    ///
-    /// ```
-    /// let space = reach_planning::JointSpace::panda();
-    /// assert_eq!(space.dof(), 7);
-    /// assert_eq!(space.upper()[3], -0.0698);
-    /// ```
-    pub fn panda() -> Self {
-        Self {
-            lower: crate::panda::LOWER.to_vec(),
-            upper: crate::panda::UPPER.to_vec(),
-            weights: vec![1.0; 7],
-            weights_sq: vec![1.0; 7],
-        }
-    }
-
     /// The same space with per-joint distance weights: `distance(a, b) = sqrt(sum_j (w_j
     /// (a_j - b_j))^2)`. Heavier weights on the proximal joints, which move more of the
     /// arm, make nearest-neighbour choices closer to workspace motion.
@@ -123,7 +107,9 @@ impl JointSpace {
     /// Number of joints.
     ///
     /// ```
-    /// assert_eq!(reach_planning::JointSpace::panda().dof(), 7);
+    /// let space = reach_planning::JointSpace::new(vec![-1.0; 7], vec![1.0; 7])?;
+    /// assert_eq!(space.dof(), 7);
+    /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn dof(&self) -> usize {
         self.lower.len()
@@ -132,7 +118,10 @@ impl JointSpace {
     /// Lower bounds.
     ///
     /// ```
-    /// assert_eq!(reach_planning::JointSpace::panda().lower()[5], -0.0175);
+    /// use reach_kinematics::robots::{PANDA_LOWER, PANDA_UPPER};
+    /// let space = reach_planning::JointSpace::new(PANDA_LOWER.to_vec(), PANDA_UPPER.to_vec())?;
+    /// assert_eq!(space.lower()[5], -0.0175);
+    /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn lower(&self) -> &[f64] {
         &self.lower
@@ -141,7 +130,9 @@ impl JointSpace {
     /// Upper bounds.
     ///
     /// ```
-    /// assert_eq!(reach_planning::JointSpace::panda().upper()[5], 3.7525);
+    /// let space = reach_planning::JointSpace::new(vec![0.0, -1.0], vec![3.75, 1.0])?;
+    /// assert_eq!(space.upper()[0], 3.75);
+    /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn upper(&self) -> &[f64] {
         &self.upper
@@ -150,7 +141,9 @@ impl JointSpace {
     /// Distance weights (all 1 unless set with [`with_weights`](Self::with_weights)).
     ///
     /// ```
-    /// assert_eq!(reach_planning::JointSpace::panda().weights(), &[1.0; 7]);
+    /// let space = reach_planning::JointSpace::new(vec![-1.0; 7], vec![1.0; 7])?;
+    /// assert_eq!(space.weights(), &[1.0; 7]);
+    /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn weights(&self) -> &[f64] {
         &self.weights
@@ -172,8 +165,9 @@ impl JointSpace {
     /// step sizes.
     ///
     /// ```
-    /// let space = reach_planning::JointSpace::panda();
+    /// let space = reach_planning::JointSpace::new(vec![-1.0; 7], vec![1.0; 7])?;
     /// assert_eq!(space.distance(&[0.0; 7], &[0.0; 7]), 0.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
         self.distance_squared(a, b).sqrt()
@@ -208,11 +202,13 @@ impl JointSpace {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// let space = reach_planning::JointSpace::panda();
+    /// use reach_kinematics::robots::{PANDA_LOWER, PANDA_UPPER};
+    /// let space = reach_planning::JointSpace::new(PANDA_LOWER.to_vec(), PANDA_UPPER.to_vec())?;
     /// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     /// let mut q = [0.0; 7];
     /// space.sample(&mut rng, &mut q);
     /// assert!(space.contains(&q));
+    /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
         for ((o, &lo), &hi) in out.iter_mut().zip(&self.lower).zip(&self.upper) {

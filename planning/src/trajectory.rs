@@ -17,16 +17,17 @@ const SAFETY: f64 = 1.0 - 1e-9;
 /// it does not stop for nothing.
 ///
 /// ```
-/// use reach_planning::{panda, Path, Trajectory};
+/// use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_NEUTRAL, PANDA_VELOCITY};
+/// use reach_planning::{Path, Trajectory};
 ///
-/// let mut goal = panda::NEUTRAL;
+/// let mut goal = PANDA_NEUTRAL;
 /// goal[0] += 1.0;
-/// let path = Path::from_waypoints(&[panda::NEUTRAL, goal])?;
-/// let traj = Trajectory::new(&path, &panda::MAX_VELOCITY, &panda::MAX_ACCELERATION)?;
+/// let path = Path::from_waypoints(&[PANDA_NEUTRAL, goal])?;
+/// let traj = Trajectory::new(&path, &PANDA_VELOCITY, &PANDA_ACCELERATION)?;
 /// // Joint 1 moves 1 rad at 2.175 rad/s and 15 rad/s^2: 1/2.175 + 2.175/15 s.
 /// assert!((traj.duration() - (1.0 / 2.175 + 2.175 / 15.0)).abs() < 1e-6);
 /// let mid = traj.sample(traj.duration() / 2.0);
-/// assert!((mid.position[0] - (panda::NEUTRAL[0] + 0.5)).abs() < 1e-9);
+/// assert!((mid.position[0] - (PANDA_NEUTRAL[0] + 0.5)).abs() < 1e-9);
 /// assert!(mid.velocity[0] <= 2.175);
 /// # Ok::<(), reach_planning::PlanError>(())
 /// ```
@@ -115,8 +116,8 @@ pub struct TrajectoryPoint {
 
 impl Trajectory {
     /// Times `path` under per-joint `max_velocity` and `max_acceleration` (units per
-    /// second and per second squared; for the Panda [`crate::panda::MAX_VELOCITY`] and
-    /// [`crate::panda::MAX_ACCELERATION`]).
+    /// second and per second squared; for the Panda `reach_kinematics::robots::PANDA_VELOCITY`
+    /// and `PANDA_ACCELERATION`).
     ///
     /// # Errors
     /// [`PlanError::WrongLength`] for an empty path or limits of the wrong length,

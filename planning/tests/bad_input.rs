@@ -3,10 +3,11 @@
 mod common;
 
 use common::*;
+use reach_kinematics::robots::PANDA_NEUTRAL;
 use reach_planning::{
     BiRrt, BiRrtOptions, DiscreteMotionValidator, GoalTolerance, Hybrid, HybridOptions, JointSpace,
     Path, PlanError, PotentialField, PotentialFieldOptions, Problem, Rrt, RrtConnect,
-    RrtConnectOptions, RrtOptions, Simplifier, Trajectory, panda,
+    RrtConnectOptions, RrtOptions, Simplifier, Trajectory,
 };
 
 #[test]
@@ -48,8 +49,8 @@ fn spaces_reject_bad_bounds_and_weights() {
 
 #[test]
 fn problems_reject_bad_states() {
-    let space = JointSpace::panda();
-    let ok = panda::NEUTRAL.to_vec();
+    let space = panda_space();
+    let ok = PANDA_NEUTRAL.to_vec();
     let short = vec![0.0; 6];
     assert!(matches!(
         Problem::new(space.clone(), short.clone(), ok.clone()),
@@ -211,7 +212,7 @@ fn paths_and_trajectories_reject_bad_input() {
     assert!(path.resample(0.0).is_err());
     assert!(path.resample(f64::NAN).is_err());
     assert!(matches!(
-        path.check_in(&JointSpace::panda()),
+        path.check_in(&panda_space()),
         Err(PlanError::WrongLength {
             expected: 7,
             got: 2,
@@ -238,7 +239,7 @@ fn paths_and_trajectories_reject_bad_input() {
 
 #[test]
 fn hot_path_methods_do_not_panic_on_mismatched_slices() {
-    let space = JointSpace::panda();
+    let space = panda_space();
     let mut out = [0.0; 3];
     space.interpolate(&[0.0; 7], &[1.0; 2], 0.5, &mut out);
     assert_eq!(out, [0.5, 0.5, 0.0]);

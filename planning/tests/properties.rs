@@ -5,14 +5,15 @@ mod common;
 
 use common::*;
 use proptest::prelude::*;
+use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_LOWER, PANDA_UPPER, PANDA_VELOCITY};
 use reach_planning::{
     DiscreteMotionValidator, JointSpace, Path, PlanError, Planner, Problem, RrtConnect, Simplifier,
-    StateValidityChecker, Termination, Trajectory, panda,
+    StateValidityChecker, Termination, Trajectory,
 };
 
 fn panda_state() -> impl Strategy<Value = Vec<f64>> {
     (0..7usize)
-        .map(|j| panda::LOWER[j]..=panda::UPPER[j])
+        .map(|j| PANDA_LOWER[j]..=PANDA_UPPER[j])
         .collect::<Vec<_>>()
 }
 
@@ -38,8 +39,8 @@ proptest! {
 
     #[test]
     fn trajectory_respects_limits_and_hits_waypoints(path in panda_path(), scale in 0.2f64..2.0) {
-        let vmax: Vec<f64> = panda::MAX_VELOCITY.iter().map(|v| v * scale).collect();
-        let amax: Vec<f64> = panda::MAX_ACCELERATION.iter().map(|a| a * scale).collect();
+        let vmax: Vec<f64> = PANDA_VELOCITY.iter().map(|v| v * scale).collect();
+        let amax: Vec<f64> = PANDA_ACCELERATION.iter().map(|a| a * scale).collect();
         let traj = Trajectory::new(&path, &vmax, &amax).unwrap();
         let total = traj.duration();
         prop_assert!(total.is_finite() && total >= 0.0);
@@ -58,7 +59,7 @@ proptest! {
             for j in 0..7 {
                 prop_assert!(p.velocity[j].abs() <= vmax[j], "v[{}] = {} at t = {}", j, p.velocity[j], t);
                 prop_assert!(p.acceleration[j].abs() <= amax[j], "a[{}] = {} at t = {}", j, p.acceleration[j], t);
-                prop_assert!(p.position[j] >= panda::LOWER[j] - 1e-9 && p.position[j] <= panda::UPPER[j] + 1e-9);
+                prop_assert!(p.position[j] >= PANDA_LOWER[j] - 1e-9 && p.position[j] <= PANDA_UPPER[j] + 1e-9);
                 // Continuity: the state moves no faster than the limits allow.
                 let slack = 1e-9 * (1.0 + total);
                 prop_assert!((p.position[j] - prev.position[j]).abs() <= vmax[j] * h + slack);
@@ -78,7 +79,7 @@ proptest! {
 
     #[test]
     fn trajectory_stays_on_the_path(path in panda_path()) {
-        let traj = Trajectory::new(&path, &panda::MAX_VELOCITY, &panda::MAX_ACCELERATION).unwrap();
+        let traj = Trajectory::new(&path, &PANDA_VELOCITY, &PANDA_ACCELERATION).unwrap();
         let times = traj.waypoint_times();
         for k in 0..=100 {
             let t = traj.duration() * k as f64 / 100.0;
@@ -92,7 +93,7 @@ proptest! {
 
     #[test]
     fn interpolation_is_exact_at_the_ends_and_stays_between(a in panda_state(), b in panda_state(), t in 0.0f64..=1.0) {
-        let space = JointSpace::panda();
+        let space = panda_space();
         let mut out = vec![0.0; 7];
         space.interpolate(&a, &b, 0.0, &mut out);
         prop_assert_eq!(&out, &a);
@@ -109,7 +110,7 @@ proptest! {
 
     #[test]
     fn segment_checks_visit_every_state_at_the_resolution(a in panda_state(), b in panda_state(), res in 0.01f64..0.5) {
-        let space = JointSpace::panda();
+        let space = panda_space();
         let mut visited = Vec::new();
         let mut record = |q: &[f64]| { visited.push(q.to_vec()); true };
         let mut motion = DiscreteMotionValidator::new(res).unwrap();

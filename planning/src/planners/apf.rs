@@ -4,7 +4,7 @@ use std::fmt;
 
 use rand::{Rng, RngExt};
 
-use crate::planner::check_positive;
+use crate::planner::{Search, check_positive};
 use crate::space::l2;
 use crate::{
     DiscreteMotionValidator, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
@@ -197,6 +197,7 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> PotentialField<C, M> {
     fn descend(
         &mut self,
         space: &JointSpace,
+        goal: &[f64],
         validity: &mut dyn StateValidityChecker,
         rng: &mut dyn Rng,
         stop: &mut Termination<'_>,
@@ -205,13 +206,11 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> PotentialField<C, M> {
         path.push_unchecked(&self.q);
         let (mut best, mut stalled, mut escapes) = (f64::INFINITY, 0, 0);
         while !stop.should_stop() {
-            let to_goal = l2(&self.q, &self.goal);
+            let to_goal = l2(&self.q, goal);
             if to_goal <= self.options.connect_radius
-                && self
-                    .motion
-                    .is_motion_valid(space, validity, &self.q, &self.goal)
+                && self.motion.is_motion_valid(space, validity, &self.q, goal)
             {
-                path.push_unchecked(&self.goal);
+                path.push_unchecked(goal);
                 return Ok(path);
             }
             if to_goal < best - 0.1 * self.options.step {
@@ -230,19 +229,19 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> PotentialField<C, M> {
                 if !self.random_walk(space, validity, rng, steps, stop, &mut path) {
                     break;
                 }
-                (best, stalled) = (l2(&self.q, &self.goal), 0);
+                (best, stalled) = (l2(&self.q, goal), 0);
                 continue;
             }
-            self.compute_force(to_goal);
+            self.compute_force(goal, to_goal);
             self.step_along_force(space, validity, &mut path);
         }
         Err(stop.timeout())
     }
 
     /// Writes the negative potential gradient at `q` into `force`.
-    fn compute_force(&mut self, to_goal: f64) {
+    fn compute_force(&mut self, goal: &[f64], to_goal: f64) {
         let o = self.options;
-        for ((f, q), g) in self.force.iter_mut().zip(&self.q).zip(&self.goal) {
+        for ((f, q), g) in self.force.iter_mut().zip(&self.q).zip(goal) {
             *f = o.attractive_gain * (g - q) / to_goal.max(f64::MIN_POSITIVE);
         }
         let c = (self.clearance)(&self.q);
@@ -329,10 +328,25 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> Planner for PotentialField<C, 
         rng: &mut dyn Rng,
         stop: &mut Termination<'_>,
     ) -> Result<Path, PlanError> {
-        stop.start();
+        crate::planner::solve(self, problem, validity, rng, stop)
+    }
+}
+
+impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> Search for PotentialField<C, M> {
+    fn goal_buffer(&mut self) -> &mut Vec<f64> {
+        &mut self.goal
+    }
+
+    fn search(
+        &mut self,
+        problem: &Problem,
+        goal: &[f64],
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError> {
         let (space, dof) = (problem.space(), problem.space().dof());
         for buf in [
-            &mut self.goal,
             &mut self.q,
             &mut self.q_next,
             &mut self.force,
@@ -340,9 +354,8 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> Planner for PotentialField<C, 
         ] {
             buf.resize(dof, 0.0);
         }
-        problem.prepare(validity, rng, &mut self.goal)?;
         self.q.copy_from_slice(problem.start());
-        let mut path = self.descend(space, validity, rng, stop)?;
+        let mut path = self.descend(space, goal, validity, rng, stop)?;
         if self.options.simplify {
             self.simplifier
                 .reduce_vertices(&mut path, space, validity, &mut self.motion);

@@ -3,6 +3,8 @@
 
 use rand::Rng;
 
+use crate::planner::Search;
+
 use crate::{
     DiscreteMotionValidator, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
     RrtConnect, RrtConnectOptions, StateValidityChecker, Termination,
@@ -156,6 +158,7 @@ impl<M: MotionValidator> Hybrid<M> {
         &mut self,
         space: &JointSpace,
         start: &[f64],
+        goal: &[f64],
         validity: &mut dyn StateValidityChecker,
     ) -> Result<(), PlanError> {
         let dof = space.dof();
@@ -166,7 +169,7 @@ impl<M: MotionValidator> Hybrid<M> {
             for t in [f, 1.0 - f] {
                 let at = self.points.len();
                 self.points.resize(at + dof, 0.0);
-                space.interpolate(start, &self.goal, t, &mut self.points[at..]);
+                space.interpolate(start, goal, t, &mut self.points[at..]);
             }
         } else {
             for p in &self.options.control_points {
@@ -174,7 +177,7 @@ impl<M: MotionValidator> Hybrid<M> {
                 self.points.extend_from_slice(p);
             }
         }
-        self.points.extend_from_slice(&self.goal);
+        self.points.extend_from_slice(goal);
         // Drop invalid interior points, keeping the ends.
         let n = self.points.len() / dof;
         let mut kept = 1;
@@ -242,11 +245,25 @@ impl<M: MotionValidator> Planner for Hybrid<M> {
         rng: &mut dyn Rng,
         stop: &mut Termination<'_>,
     ) -> Result<Path, PlanError> {
-        stop.start();
+        crate::planner::solve(self, problem, validity, rng, stop)
+    }
+}
+
+impl<M: MotionValidator> Search for Hybrid<M> {
+    fn goal_buffer(&mut self) -> &mut Vec<f64> {
+        &mut self.goal
+    }
+
+    fn search(
+        &mut self,
+        problem: &Problem,
+        goal: &[f64],
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError> {
         let space = problem.space();
-        self.goal.resize(space.dof(), 0.0);
-        problem.prepare(validity, rng, &mut self.goal)?;
-        self.control_sequence(space, problem.start(), validity)?;
+        self.control_sequence(space, problem.start(), goal, validity)?;
         let mut path = self.join(space, validity, rng, stop)?;
         // Collinear control points would make the arm stop mid-line for nothing.
         path.remove_collinear(1e-9);

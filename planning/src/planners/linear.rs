@@ -2,7 +2,7 @@
 
 use rand::Rng;
 
-use crate::planner::straight;
+use crate::planner::{Search, straight};
 use crate::{
     DiscreteMotionValidator, MotionValidator, Path, PlanError, Planner, Problem,
     StateValidityChecker, Termination,
@@ -95,15 +95,26 @@ impl<M: MotionValidator> Planner for LinearPlanner<M> {
         rng: &mut dyn Rng,
         stop: &mut Termination<'_>,
     ) -> Result<Path, PlanError> {
-        stop.start();
-        self.goal.resize(problem.space().dof(), 0.0);
-        problem.prepare(validity, rng, &mut self.goal)?;
+        crate::planner::solve(self, problem, validity, rng, stop)
+    }
+}
+
+impl<M: MotionValidator> Search for LinearPlanner<M> {
+    fn goal_buffer(&mut self) -> &mut Vec<f64> {
+        &mut self.goal
+    }
+
+    fn search(
+        &mut self,
+        problem: &Problem,
+        goal: &[f64],
+        validity: &mut dyn StateValidityChecker,
+        _rng: &mut dyn Rng,
+        _stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError> {
         let (space, start) = (problem.space(), problem.start());
-        if self
-            .motion
-            .is_motion_valid(space, validity, start, &self.goal)
-        {
-            Ok(straight(start, &self.goal))
+        if self.motion.is_motion_valid(space, validity, start, goal) {
+            Ok(straight(start, goal))
         } else {
             Err(PlanError::NoPath)
         }

@@ -2,7 +2,7 @@
 
 use rand::Rng;
 
-use crate::planner::{check_positive, steer, straight};
+use crate::planner::{Search, check_positive, steer, straight};
 use crate::tree::Tree;
 use crate::{
     DiscreteMotionValidator, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
@@ -406,13 +406,23 @@ impl<M: MotionValidator> Planner for RrtConnect<M> {
         rng: &mut dyn Rng,
         stop: &mut Termination<'_>,
     ) -> Result<Path, PlanError> {
-        stop.start();
-        let mut goal = std::mem::take(&mut self.goal);
-        goal.resize(problem.space().dof(), 0.0);
-        let result = problem
-            .prepare(validity, rng, &mut goal)
-            .and_then(|()| self.plan(problem.space(), problem.start(), &goal, validity, rng, stop));
-        self.goal = goal;
-        result
+        crate::planner::solve(self, problem, validity, rng, stop)
+    }
+}
+
+impl<M: MotionValidator> Search for RrtConnect<M> {
+    fn goal_buffer(&mut self) -> &mut Vec<f64> {
+        &mut self.goal
+    }
+
+    fn search(
+        &mut self,
+        problem: &Problem,
+        goal: &[f64],
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError> {
+        self.plan(problem.space(), problem.start(), goal, validity, rng, stop)
     }
 }

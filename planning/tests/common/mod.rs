@@ -3,6 +3,7 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use reach_kinematics::robots::{PANDA_LOWER, PANDA_UPPER};
 use reach_planning::{
     BiRrt, Hybrid, JointSpace, LinearPlanner, Path, Planner, PotentialField, PotentialFieldOptions,
     Problem, Rrt, RrtConnect, Termination,
@@ -12,6 +13,11 @@ use reach_planning::{
 pub const RECHECK: f64 = 0.005;
 /// The planners' default edge resolution.
 pub const PLANNER_RESOLUTION: f64 = 1.0 / 32.0;
+
+/// The Panda's joint box, from reach-kinematics' limits.
+pub fn panda_space() -> JointSpace {
+    JointSpace::new(PANDA_LOWER.to_vec(), PANDA_UPPER.to_vec()).unwrap()
+}
 
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
@@ -95,7 +101,7 @@ pub fn door7() -> BoxWorld {
     beside.0[1] = 0.8;
     beside.0[2] = -0.5;
     BoxWorld {
-        space: JointSpace::panda(),
+        space: panda_space(),
         boxes: vec![below, beside],
         start: vec![-1.2, 0.0, 0.0, -1.8, 0.0, 1.8, 0.0],
         goal: vec![1.2, 0.0, 0.0, -1.8, 0.0, 1.8, 0.0],
