@@ -1,1 +1,232 @@
-//! Shared helpers of the planning benchmarks.
+//! Shared helpers of the planning benchmarks: the shared queries file, the checkers built
+//! from its scene, the independent re-check of returned paths, and summary statistics.
+
+use reach_collision::{
+    CollisionError, ParryChecker, RobotChecker, Scene, SphereChecker, SphereOptions, panda,
+};
+use reach_kinematics::robots;
+use serde_json::Value;
+use std::path::Path;
+
+/// The resolution of the independent re-check of every returned edge (rad).
+pub const RECHECK_RESOLUTION: f64 = 0.005;
+
+/// One query of the shared file.
+#[derive(Debug, Clone)]
+pub struct Query {
+    /// `start->goal` names.
+    pub name: String,
+    /// Start configuration (rad).
+    pub start: Vec<f64>,
+    /// Goal configuration (rad).
+    pub goal: Vec<f64>,
+    /// Scene objects that are not obstacles for this query (the block being grasped).
+    pub ignore_objects: Vec<String>,
+    /// Whether the straight line collides (a detour is needed).
+    pub hard: bool,
+}
+
+/// The shared queries file: scene, limits, edge density and queries.
+#[derive(Debug, Clone)]
+pub struct QueryFile {
+    /// The scene, in the Panda's base frame.
+    pub scene: Scene,
+    /// Lower joint limits (Franka's).
+    pub lower: Vec<f64>,
+    /// Upper joint limits (Franka's).
+    pub upper: Vec<f64>,
+    /// Edge-check density the published figures used (states per radian).
+    pub states_per_rad: f64,
+    /// The queries.
+    pub queries: Vec<Query>,
+}
+
+fn numbers(v: &Value, what: &str) -> Result<Vec<f64>, String> {
+    v.as_array()
+        .ok_or_else(|| format!("{what}: not an array"))?
+        .iter()
+        .map(|x| x.as_f64().ok_or_else(|| format!("{what}: not a number")))
+        .collect()
+}
+
+fn query(v: &Value) -> Result<Query, String> {
+    let name = v["name"].as_str().unwrap_or("?").to_owned();
+    let ignore_objects = match v["ignore_objects"].as_array() {
+        Some(list) => list
+            .iter()
+            .map(|o| {
+                o.as_str()
+                    .map(str::to_owned)
+                    .ok_or("ignore_objects: not a string")
+            })
+            .collect::<Result<_, _>>()?,
+        None => Vec::new(),
+    };
+    Ok(Query {
+        start: numbers(&v["start"], &format!("{name}: start"))?,
+        goal: numbers(&v["goal"], &format!("{name}: goal"))?,
+        hard: v["hard"].as_bool().unwrap_or(false),
+        ignore_objects,
+        name,
+    })
+}
+
+impl QueryFile {
+    /// Reads a file in the format of `shared/planning/stacking_queries.json`. Limits default
+    /// to the Panda's and the density to 32 states per radian when the file has none.
+    ///
+    /// # Errors
+    /// A message naming what is missing or malformed.
+    pub fn read(path: &Path) -> Result<QueryFile, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let v: Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let scene = Scene::from_json_str(&v["scene"].to_string()).map_err(|e| e.to_string())?;
+        let limits = &v["joint_limits"];
+        let or_panda = |key: &str, panda: [f64; 7]| match limits.get(key) {
+            Some(l) => numbers(l, key),
+            None => Ok(panda.to_vec()),
+        };
+        let queries = v["queries"]
+            .as_array()
+            .ok_or("no queries")?
+            .iter()
+            .map(query)
+            .collect::<Result<_, _>>()?;
+        Ok(QueryFile {
+            scene,
+            lower: or_panda("franka_lower", robots::PANDA_LOWER)?,
+            upper: or_panda("franka_upper", robots::PANDA_UPPER)?,
+            states_per_rad: v["validity"]["vamp_motion_resolution_per_rad"]
+                .as_f64()
+                .unwrap_or(32.0),
+            queries,
+        })
+    }
+}
+
+/// The sphere checker of reach's Panda geometry (fingers open, camera) in `scene`.
+///
+/// # Errors
+/// A bad padding or scene.
+pub fn sphere_checker(
+    scene: &Scene,
+    padding: f64,
+) -> Result<RobotChecker<SphereChecker>, CollisionError> {
+    let options = SphereOptions {
+        padding,
+        ..Default::default()
+    };
+    let geometry = panda::geometry(&Default::default())?;
+    RobotChecker::new(robots::panda(), geometry, scene.clone(), options)
+}
+
+/// The exact (parry) checker of the same primitives, unpadded.
+///
+/// # Errors
+/// A bad scene.
+pub fn parry_checker(scene: &Scene) -> Result<RobotChecker<ParryChecker>, CollisionError> {
+    let geometry = panda::geometry(&Default::default())?;
+    RobotChecker::new(robots::panda(), geometry, scene.clone(), Default::default())
+}
+
+/// Switches the query's ignored objects off (or back on) in a checker.
+///
+/// # Errors
+/// An ignored object the scene does not have.
+pub fn set_ignored<B: reach_collision::Backend>(
+    checker: &mut RobotChecker<B>,
+    query: &Query,
+    ignored: bool,
+) -> Result<(), CollisionError> {
+    for name in &query.ignore_objects {
+        checker.set_object_enabled(name, !ignored)?;
+    }
+    Ok(())
+}
+
+/// Euclidean joint distance.
+pub fn l2(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Number of edges of `waypoints` on which some state, sampled at most
+/// [`RECHECK_RESOLUTION`] apart (both ends included), is not free under `free`.
+pub fn invalid_edges(waypoints: &[Vec<f64>], mut free: impl FnMut(&[f64]) -> bool) -> usize {
+    let mut q = vec![0.0; waypoints.first().map_or(0, Vec::len)];
+    waypoints
+        .windows(2)
+        .filter(|w| {
+            let (a, b) = (&w[0], &w[1]);
+            let n = (l2(a, b) / RECHECK_RESOLUTION).ceil().max(1.0) as usize;
+            !(0..=n).all(|k| {
+                let t = k as f64 / n as f64;
+                for ((o, x), y) in q.iter_mut().zip(a).zip(b) {
+                    *o = (1.0 - t) * x + t * y;
+                }
+                free(&q)
+            })
+        })
+        .count()
+}
+
+/// The `p`-quantile (0..=1) of `values` by the nearest-rank method; NaN when empty.
+pub fn quantile(values: &[f64], p: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let rank = (p * sorted.len() as f64).ceil().max(1.0) as usize;
+    sorted[rank.min(sorted.len()) - 1]
+}
+
+/// The median of `values` (the mean of the middle two for an even count); NaN when empty.
+pub fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    }
+}
+
+/// The arithmetic mean; NaN when empty.
+pub fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(quantile(&[1.0, 2.0, 3.0, 4.0], 0.95), 4.0);
+        assert_eq!(
+            quantile(&(1..=100).map(f64::from).collect::<Vec<_>>(), 0.95),
+            95.0
+        );
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn recheck_counts_blocked_edges() {
+        let path = vec![vec![0.0], vec![1.0], vec![2.0]];
+        assert_eq!(invalid_edges(&path, |q| q[0] < 1.5), 1);
+        assert_eq!(invalid_edges(&path, |_| true), 0);
+        // A wall thinner than a planner's step but thicker than the re-check's.
+        assert_eq!(invalid_edges(&path, |q| (q[0] - 0.5).abs() > 0.004), 1);
+    }
+}
