@@ -2,7 +2,8 @@
 //! from its scene, the independent re-check of returned paths, and summary statistics.
 
 use reach_collision::{
-    CollisionError, ParryChecker, RobotChecker, Scene, SphereChecker, SphereOptions, panda,
+    CollisionError, ParryChecker, Primitive, RobotChecker, Scene, Shape, SphereChecker,
+    SphereOptions, load_map, panda,
 };
 use reach_kinematics::robots;
 use serde_json::Value;
@@ -103,6 +104,69 @@ impl QueryFile {
             queries,
         })
     }
+}
+
+/// The boxes of a course map as a scene (`block0`, `block1`, ...).
+///
+/// # Errors
+/// A malformed map line.
+pub fn map_scene(text: &str) -> Result<Scene, CollisionError> {
+    let mut scene = Scene::new();
+    for (i, b) in load_map(text)?.iter().enumerate() {
+        let (lo, hi) = (b.min(), b.max());
+        let half: [f64; 3] = std::array::from_fn(|k| 0.5 * (hi[k] - lo[k]));
+        let centre: [f64; 3] = std::array::from_fn(|k| lo[k] + half[k]);
+        scene.add(
+            &format!("block{i}"),
+            Primitive::at(Shape::cuboid(half)?, centre),
+        )?;
+    }
+    Ok(scene)
+}
+
+/// One query per course map file (`map*.txt` in `dir`, in name order), each with its own
+/// scene: the map's blocks, the start and goal of its `# start:` and `# goal:` comment lines
+/// (the fixtures of reach-planning's tests). Each is marked hard: its straight line is
+/// blocked by construction.
+///
+/// # Errors
+/// An unreadable directory or file, a malformed line, a missing start or goal.
+pub fn read_maps(dir: &Path) -> Result<Vec<(Scene, Query)>, String> {
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            name.starts_with("map") && name.ends_with(".txt")
+        })
+        .collect();
+    paths.sort();
+    paths.iter().map(|p| map_query(p)).collect()
+}
+
+fn map_query(path: &Path) -> Result<(Scene, Query), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let tagged = |tag: &str| -> Result<Vec<f64>, String> {
+        let line = text
+            .lines()
+            .find_map(|l| l.strip_prefix(tag))
+            .ok_or(format!("{}: no `{tag}` line", path.display()))?;
+        line.split_whitespace()
+            .map(|x| {
+                x.parse::<f64>()
+                    .map_err(|e| format!("{}: {e}", path.display()))
+            })
+            .collect()
+    };
+    let name = path.file_stem().and_then(|n| n.to_str()).unwrap_or("?");
+    let query = Query {
+        name: name.to_owned(),
+        start: tagged("# start:")?,
+        goal: tagged("# goal:")?,
+        ignore_objects: Vec::new(),
+        hard: true,
+    };
+    Ok((map_scene(&text).map_err(|e| e.to_string())?, query))
 }
 
 /// The sphere checker of reach's Panda geometry (fingers open, camera) in `scene`.

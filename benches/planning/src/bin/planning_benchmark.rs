@@ -10,14 +10,20 @@
 //! ```text
 //! cargo run --release --manifest-path benches/Cargo.toml -p reach-bench-planning \
 //!     --bin planning_benchmark -- [--queries FILE] [--seeds N] [--json] [--only NAME,..]
-//!     [--padding M] [--budget-ms MS] [--per-query]
+//!     [--padding M] [--budget-ms MS] [--per-query] [--maps DIR | --no-maps] [--json-file F]
 //! ```
+//!
+//! `--json` prints one JSON object instead of the tables; `--json-file` writes it as well as
+//! printing the tables. The course maps (reach's reconstructions, `planning/tests/data`) run
+//! after the shared queries, each in its own scene, and are reported apart (`"maps"`).
+//! Plan-time statistics are over every call, failures included (a failure costs what it
+//! took to give up); path statistics are over the successes.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reach_bench_planning::{
-    Query, QueryFile, invalid_edges, l2, mean, median, parry_checker, quantile, set_ignored,
-    sphere_checker,
+    Query, QueryFile, invalid_edges, l2, mean, median, parry_checker, quantile, read_maps,
+    set_ignored, sphere_checker,
 };
 use reach_collision::{RobotChecker, SphereChecker};
 use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_VELOCITY};
@@ -46,6 +52,10 @@ struct Args {
     padding: f64,
     budget: Duration,
     per_query: bool,
+    /// The course maps' directory, `None` to skip them.
+    maps: Option<std::path::PathBuf>,
+    /// Also write the JSON object here (with the table on stdout).
+    json_file: Option<std::path::PathBuf>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -58,6 +68,8 @@ fn parse_args() -> Result<Args, String> {
         padding: 0.005,
         budget: Duration::from_secs(1),
         per_query: false,
+        maps: Some(root.join("planning/tests/data")),
+        json_file: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -67,6 +79,9 @@ fn parse_args() -> Result<Args, String> {
             "--seeds" => args.seeds = value()?.parse().map_err(|e| format!("--seeds: {e}"))?,
             "--json" => args.json = true,
             "--per-query" => args.per_query = true,
+            "--maps" => args.maps = Some(value()?.into()),
+            "--no-maps" => args.maps = None,
+            "--json-file" => args.json_file = Some(value()?.into()),
             "--only" => args.only = Some(value()?.split(',').map(str::to_owned).collect()),
             "--padding" => {
                 args.padding = value()?.parse().map_err(|e| format!("--padding: {e}"))?
@@ -114,6 +129,9 @@ impl Output {
         }
     }
 }
+
+/// Each contender's name and samples.
+type Runs = Vec<(&'static str, Vec<Sample>)>;
 
 /// Everything one call needs besides the contender.
 struct Call<'a> {
@@ -526,14 +544,11 @@ fn load() -> String {
         .unwrap_or_default()
 }
 
-fn main() -> Result<(), String> {
-    let args = parse_args()?;
-    let file = QueryFile::read(&args.queries)?;
-    let load_before = load();
-    let mut checkers = Checkers::new(&file, args.padding)?;
+/// Every selected contender on every query of `file`.
+fn run_file(file: &QueryFile, args: &Args) -> Result<Runs, String> {
+    let mut checkers = Checkers::new(file, args.padding)?;
     let motion =
         DiscreteMotionValidator::new(1.0 / file.states_per_rad).map_err(|e| e.to_string())?;
-    let mut rows = Vec::new();
     let mut all = Vec::new();
     for (name, mut contender) in contenders(&motion, &checkers.clearance) {
         if args
@@ -543,20 +558,76 @@ fn main() -> Result<(), String> {
         {
             continue;
         }
-        let samples = run_contender(&mut contender, &file, &mut checkers, &args)?;
-        rows.push(summarise(name, &samples, &file));
-        all.push((name, samples));
+        all.push((
+            name,
+            run_contender(&mut contender, file, &mut checkers, args)?,
+        ));
     }
+    Ok(all)
+}
+
+/// The course maps, each in its own scene, as one list of queries and samples.
+fn run_maps(
+    dir: &std::path::Path,
+    like: &QueryFile,
+    args: &Args,
+) -> Result<(QueryFile, Runs), String> {
+    let mut merged: Runs = Vec::new();
+    let mut queries = Vec::new();
+    for (scene, query) in read_maps(dir)? {
+        let file = QueryFile {
+            scene,
+            queries: vec![query.clone()],
+            ..like.clone()
+        };
+        for (name, samples) in run_file(&file, args)? {
+            let shifted = samples.into_iter().map(|s| Sample {
+                query: queries.len(),
+                ..s
+            });
+            match merged.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, list)) => list.extend(shifted),
+                None => merged.push((name, shifted.collect())),
+            }
+        }
+        queries.push(query);
+    }
+    let file = QueryFile {
+        queries,
+        ..like.clone()
+    };
+    Ok((file, merged))
+}
+
+fn summaries(all: &Runs, file: &QueryFile) -> Vec<serde_json::Value> {
+    all.iter()
+        .map(|(name, samples)| summarise(name, samples, file))
+        .collect()
+}
+
+fn main() -> Result<(), String> {
+    let args = parse_args()?;
+    let file = QueryFile::read(&args.queries)?;
+    let load_before = load();
+    let all = run_file(&file, &args)?;
+    let rows = summaries(&all, &file);
+    let maps = match &args.maps {
+        Some(dir) => Some(run_maps(dir, &file, &args)?),
+        None => None,
+    };
+    let map_rows = maps.as_ref().map(|(f, all)| summaries(all, f));
     let t3 = table3(&rows);
-    let spheres = checkers.planning.backend().sphere_count();
+    let spheres = sphere_checker(&file.scene, args.padding)
+        .map_err(|e| e.to_string())?
+        .backend()
+        .sphere_count();
     let robot = format!(
         "reach's Panda geometry (Franka's capsules, open fingers, camera), sphere model of \
          {spheres} spheres (1 cm overshoot), padding {} m; re-check: parry on the same \
          primitives unpadded, and the unpadded sphere model",
         args.padding
     );
-    if args.json {
-        let out = json!({
+    let out = json!({
             "queries": file.queries.len(),
             "hard_queries": file.queries.iter().filter(|q| q.hard).count(),
             "seeds": args.seeds,
@@ -568,7 +639,15 @@ fn main() -> Result<(), String> {
             "load_after": load(),
             "planners": rows,
             "table3": t3,
-        });
+            "maps": map_rows.as_ref().map(|rows| json!({
+                "queries": maps.as_ref().map_or(0, |(f, _)| f.queries.len()),
+                "planners": rows,
+            })),
+    });
+    if let Some(path) = &args.json_file {
+        std::fs::write(path, format!("{out}\n")).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if args.json {
         println!("{out}");
         return Ok(());
     }
@@ -587,6 +666,18 @@ fn main() -> Result<(), String> {
     );
     print_table(&rows);
     print_table3(&t3);
+    if let (Some((map_file, map_all)), Some(map_rows)) = (&maps, &map_rows) {
+        println!(
+            "\nThe course maps ({} reconstructions, straight line blocked in each):",
+            map_file.queries.len()
+        );
+        print_table(map_rows);
+        if args.per_query {
+            map_all
+                .iter()
+                .for_each(|(n, s)| per_query_table(n, s, map_file));
+        }
+    }
     if args.per_query {
         for (name, samples) in &all {
             per_query_table(name, samples, &file);
