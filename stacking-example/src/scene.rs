@@ -97,8 +97,10 @@ pub struct SceneConfig {
     /// Integration settings.
     pub physics: PhysicsConfig,
     /// The blue team's robot, table and platforms.
+    #[serde(deserialize_with = "blue_team")]
     pub blue: TeamConfig,
     /// The red team's robot, table and platforms.
+    #[serde(deserialize_with = "red_team")]
     pub red: TeamConfig,
     /// The tables (one per team).
     pub table: TableConfig,
@@ -357,6 +359,36 @@ impl Default for TeamConfig {
     fn default() -> Self {
         TeamConfig::for_side(1.0)
     }
+}
+
+/// The fields of a `[blue]` or `[red]` table: a missing one keeps that team's own default
+/// (a plain `#[serde(default)]` would fill red's gaps with blue's layout).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TeamOverride {
+    base: Option<[f64; 3]>,
+    table_center: Option<[f64; 3]>,
+    static_platform: Option<[f64; 2]>,
+    goal_platform: Option<[f64; 2]>,
+}
+
+impl TeamOverride {
+    fn onto(self, team: TeamConfig) -> TeamConfig {
+        TeamConfig {
+            base: self.base.unwrap_or(team.base),
+            table_center: self.table_center.unwrap_or(team.table_center),
+            static_platform: self.static_platform.unwrap_or(team.static_platform),
+            goal_platform: self.goal_platform.unwrap_or(team.goal_platform),
+        }
+    }
+}
+
+fn blue_team<'de, D: serde::Deserializer<'de>>(d: D) -> Result<TeamConfig, D::Error> {
+    Ok(TeamOverride::deserialize(d)?.onto(TeamConfig::for_side(1.0)))
+}
+
+fn red_team<'de, D: serde::Deserializer<'de>>(d: D) -> Result<TeamConfig, D::Error> {
+    Ok(TeamOverride::deserialize(d)?.onto(TeamConfig::for_side(-1.0)))
 }
 
 impl Default for TableConfig {

@@ -23,7 +23,8 @@
 //! robot.clock.wait(0.5)?;                       // blocks fall and settle meanwhile
 //! let closed = robot.gripper.grasp(0.0, 20.0)?; // nothing between the fingers
 //! assert!(closed.width() < 0.002);
-//! assert!((sim.world().time() - robot.clock.now()).abs() < 1e-12);
+//! let now = robot.clock.now();                  // (read before locking the world below)
+//! assert_eq!(sim.world().time(), now);
 //! # Ok::<(), reach_stacking::sim::SimError>(())
 //! ```
 
@@ -98,6 +99,10 @@ pub enum SimError {
         /// Simulated time (s).
         time: f64,
     },
+    /// A hardware handle was used while the same thread held the world's lock
+    /// ([`Simulation::world`]); drop the guard first.
+    #[error("the world is locked by this thread: drop the WorldGuard before using the robot")]
+    WorldLocked,
     /// No block has this id.
     #[error("no block {0}")]
     UnknownBlock(BlockId),

@@ -12,6 +12,7 @@ use crate::sim::{SimError, World};
 use crate::trajectory::JointTrajectory;
 use nalgebra::Isometry3;
 use std::ops::{Deref, DerefMut};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 
 /// Slack when comparing simulated times (s).
@@ -36,8 +37,16 @@ struct Wake {
 #[derive(Debug)]
 struct Agent {
     team: Team,
-    active: bool,
+    /// Cleared when the agent's handles are dropped, without the lock (a thread holding a
+    /// [`WorldGuard`] may drop them).
+    active: Arc<AtomicBool>,
     wake: Option<Wake>,
+}
+
+impl Agent {
+    fn is_active(&self) -> bool {
+        self.active.load(Ordering::SeqCst)
+    }
 }
 
 #[derive(Debug)]
@@ -73,12 +82,12 @@ impl Inner {
     fn all_waiting(&self) -> bool {
         self.agents
             .iter()
-            .filter(|a| a.active)
+            .filter(|a| a.is_active())
             .all(|a| a.wake.is_some())
     }
 
     fn any_satisfied(&self) -> bool {
-        (0..self.agents.len()).any(|i| self.agents[i].active && self.satisfied(i))
+        (0..self.agents.len()).any(|i| self.agents[i].is_active() && self.satisfied(i))
     }
 
     fn time_up(&self) -> bool {
@@ -132,9 +141,22 @@ pub struct Simulation {
     shared: Arc<Shared>,
 }
 
-/// The world, locked for reading ground truth or for stepping by hand.
+thread_local! {
+    /// Whether this thread holds a [`WorldGuard`]: a handle used meanwhile would wait for
+    /// the lock forever, so it returns [`SimError::WorldLocked`] instead.
+    static HOLDS_WORLD: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// The world, locked for reading ground truth or for stepping by hand. While a thread holds
+/// one, that thread's hardware handles return [`SimError::WorldLocked`].
 #[derive(Debug)]
 pub struct WorldGuard<'a>(MutexGuard<'a, Inner>);
+
+impl Drop for WorldGuard<'_> {
+    fn drop(&mut self) {
+        HOLDS_WORLD.with(|h| h.set(false));
+    }
+}
 
 impl Deref for WorldGuard<'_> {
     type Target = World;
@@ -173,15 +195,19 @@ impl Simulation {
         }
     }
 
-    /// Locks the world (keep the guard short: the robots wait meanwhile).
+    /// Locks the world (keep the guard short: the robots wait meanwhile; do not lock it
+    /// twice in one thread).
     pub fn world(&self) -> WorldGuard<'_> {
-        WorldGuard(self.shared.lock())
+        let guard = WorldGuard(self.shared.lock());
+        HOLDS_WORLD.with(|h| h.set(true));
+        guard
     }
 
     /// Ends every wait with [`SimError::TimeLimit`] once simulated time reaches `limit`.
-    pub fn set_time_limit(&self, limit: Option<f64>) {
-        self.shared.lock().time_limit = limit;
+    pub fn set_time_limit(&self, limit: Option<f64>) -> Result<(), SimError> {
+        self.lock()?.time_limit = limit;
         self.shared.changed.notify_all();
+        Ok(())
     }
 
     /// The hardware handles of `team`'s robot. One set per robot at a time: the robot is
@@ -189,22 +215,25 @@ impl Simulation {
     ///
     /// # Errors
     /// [`SimError::NoRobot`] if the scene has no such robot, [`SimError::RobotInUse`] if its
-    /// handles are out.
+    /// handles are out, [`SimError::WorldLocked`] if this thread holds the world.
     pub fn robot(&self, team: Team) -> Result<SimRobot, SimError> {
-        let mut inner = self.shared.lock();
+        let mut inner = self.lock()?;
         let ee_from_camera = inner.world.robot(team)?.camera.reported_ee_from_camera();
-        if inner.agents.iter().any(|a| a.active && a.team == team) {
+        if inner.agents.iter().any(|a| a.is_active() && a.team == team) {
             return Err(SimError::RobotInUse { team });
         }
+        let active = Arc::new(AtomicBool::new(true));
         inner.agents.push(Agent {
             team,
-            active: true,
+            active: active.clone(),
             wake: None,
         });
+        let agent = inner.agents.len() - 1;
         let link = Arc::new(AgentLink {
             shared: self.shared.clone(),
-            agent: inner.agents.len() - 1,
+            agent,
             team,
+            active,
         });
         Ok(SimRobot {
             arm: SimArm { link: link.clone() },
@@ -216,6 +245,13 @@ impl Simulation {
             clock: SimClock { link },
         })
     }
+
+    fn lock(&self) -> Result<MutexGuard<'_, Inner>, SimError> {
+        if HOLDS_WORLD.with(|h| h.get()) {
+            return Err(SimError::WorldLocked);
+        }
+        Ok(self.shared.lock())
+    }
 }
 
 /// One robot's tie to the shared world; dropping the last handle retires the agent so the
@@ -225,29 +261,33 @@ struct AgentLink {
     shared: Arc<Shared>,
     agent: usize,
     team: Team,
+    active: Arc<AtomicBool>,
 }
 
 impl AgentLink {
-    fn lock(&self) -> MutexGuard<'_, Inner> {
-        self.shared.lock()
+    fn lock(&self) -> Result<MutexGuard<'_, Inner>, SimError> {
+        if HOLDS_WORLD.with(|h| h.get()) {
+            return Err(SimError::WorldLocked);
+        }
+        Ok(self.shared.lock())
     }
 
     fn wait(&self, deadline: f64, until: Until) -> Result<(), SimError> {
+        drop(self.lock()?);
         self.shared.wait(self.agent, Wake { deadline, until })
     }
 
-    fn now(&self) -> f64 {
-        self.lock().world.time()
+    fn now(&self) -> Result<f64, SimError> {
+        Ok(self.lock()?.world.time())
     }
 }
 
 impl Drop for AgentLink {
     fn drop(&mut self) {
-        let mut inner = self.shared.lock();
-        let agent = &mut inner.agents[self.agent];
-        agent.active = false;
-        agent.wake = None;
-        drop(inner);
+        self.active.store(false, Ordering::SeqCst);
+        // Taking the lock orders this after any waiter's check, so the notice is not lost
+        // (a thread holding a WorldGuard holds the lock already).
+        let _guard = (!HOLDS_WORLD.with(|h| h.get())).then(|| self.shared.lock());
         self.shared.changed.notify_all();
     }
 }
@@ -296,7 +336,7 @@ impl Arm for SimArm {
     fn state(&mut self) -> Result<JointState, SimError> {
         Ok(self
             .link
-            .lock()
+            .lock()?
             .world
             .robot(self.link.team)?
             .panda
@@ -304,10 +344,10 @@ impl Arm for SimArm {
     }
 
     fn execute(&mut self, trajectory: Box<dyn JointTrajectory>) -> Result<(), SimError> {
-        let deadline = self.link.now() + trajectory.duration() + EXECUTE_MARGIN;
+        let deadline = self.link.now()? + trajectory.duration() + EXECUTE_MARGIN;
         self.start(trajectory)?;
         self.link.wait(deadline, Until::ArmIdle)?;
-        let mut inner = self.link.lock();
+        let mut inner = self.link.lock()?;
         match inner.world.robot_mut(self.link.team)?.panda.take_fault() {
             Some(fault) => Err(SimError::Reflex(fault)),
             None => Ok(()),
@@ -316,13 +356,13 @@ impl Arm for SimArm {
 
     fn start(&mut self, trajectory: Box<dyn JointTrajectory>) -> Result<(), SimError> {
         self.link
-            .lock()
+            .lock()?
             .world
             .start_trajectory(self.link.team, trajectory)
     }
 
     fn is_moving(&mut self) -> Result<bool, SimError> {
-        let mut inner = self.link.lock();
+        let mut inner = self.link.lock()?;
         let panda = &mut inner.world.robot_mut(self.link.team)?.panda;
         match panda.take_fault() {
             Some(fault) => Err(SimError::Reflex(fault)),
@@ -332,7 +372,7 @@ impl Arm for SimArm {
 
     fn stop(&mut self) -> Result<(), SimError> {
         self.link
-            .lock()
+            .lock()?
             .world
             .robot_mut(self.link.team)?
             .panda
@@ -345,7 +385,7 @@ impl SimGripper {
     /// Sets the fingers' goal, then waits until they settle (or time out).
     fn command(&mut self, width: f64, force: Option<f64>) -> Result<GripperState, SimError> {
         let deadline = {
-            let mut inner = self.link.lock();
+            let mut inner = self.link.lock()?;
             let now = inner.world.time();
             let panda = &mut inner.world.robot_mut(self.link.team)?.panda;
             panda.command_gripper(width, force)?;
@@ -362,7 +402,7 @@ impl Gripper for SimGripper {
     fn state(&mut self) -> Result<GripperState, SimError> {
         Ok(self
             .link
-            .lock()
+            .lock()?
             .world
             .robot(self.link.team)?
             .panda
@@ -382,7 +422,7 @@ impl BlockDetector for SimDetector {
     type Error = SimError;
 
     fn detections(&mut self) -> Result<Vec<Detection>, SimError> {
-        self.link.lock().world.detect(self.link.team)
+        self.link.lock()?.world.detect(self.link.team)
     }
 
     fn ee_from_camera(&self) -> Isometry3<f64> {
@@ -394,7 +434,8 @@ impl Clock for SimClock {
     type Error = SimError;
 
     fn now(&self) -> f64 {
-        self.link.now()
+        // Only fails while this thread holds the world, which has the same clock.
+        self.link.now().unwrap_or(f64::NAN)
     }
 
     fn wait(&mut self, seconds: f64) -> Result<(), SimError> {
@@ -404,7 +445,7 @@ impl Clock for SimClock {
                 value: seconds,
             });
         }
-        let deadline = self.link.now() + seconds;
+        let deadline = self.link.now()? + seconds;
         self.link.wait(deadline, Until::Deadline)
     }
 }
