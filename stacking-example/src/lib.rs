@@ -38,3 +38,9 @@ pub mod scene;
 pub mod sim;
 pub mod spawn;
 pub mod trajectory;
+
+/// The guide's examples (`docs/stacking.md`), compiled and run as doc-tests so the guide
+/// stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/stacking.md")]
+struct StackingGuide;

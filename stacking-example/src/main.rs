@@ -15,7 +15,10 @@ use std::time::Instant;
 
 /// Command line.
 #[derive(Debug, Parser)]
-#[command(version, about = "The Panda block-stacking match in a rapier3d simulation (demo of the simulator for now)")]
+#[command(
+    version,
+    about = "The Panda block-stacking match in a rapier3d simulation (demo of the simulator for now)"
+)]
 struct Cli {
     /// Seed of the blocks' spawn and of the camera noise.
     #[arg(long, default_value_t = 0)]
@@ -45,7 +48,10 @@ fn main() -> anyhow::Result<()> {
     let sim = Simulation::new(&scene, cli.seed)?;
     let team = *scene.robots.first().context("the scene has no robot")?;
     let mut robot = sim.robot(team)?;
-    println!("reach-stacking simulator demo: seed {}, robots {:?}, dt {} s", cli.seed, scene.robots, scene.physics.dt);
+    println!(
+        "reach-stacking simulator demo: seed {}, robots {:?}, dt {} s",
+        cli.seed, scene.robots, scene.physics.dt
+    );
     report_drop(&sim, &mut robot)?;
     tour(&sim, &mut robot, team)?;
     hand(&mut robot)?;
@@ -74,7 +80,10 @@ fn report_drop(sim: &Simulation, robot: &mut SimRobot) -> anyhow::Result<()> {
         hi = hi.max(b.pose.translation.z);
     }
     let upright = blocks.iter().filter(|b| b.upright()).count();
-    println!("drop: {resting} of {} blocks resting where they belong after 1 s, {upright} face-up, centres at z {lo:.4} to {hi:.4} m", blocks.len());
+    println!(
+        "drop: {resting} of {} blocks resting where they belong after 1 s, {upright} face-up, centres at z {lo:.4} to {hi:.4} m",
+        blocks.len()
+    );
     Ok(())
 }
 
@@ -82,10 +91,22 @@ fn report_drop(sim: &Simulation, robot: &mut SimRobot) -> anyhow::Result<()> {
 /// platform, 0.36 m, 0.45 m over the goal platform and over the turntable's ring, back to the start.
 fn waypoints(start: [f64; 7]) -> Vec<(&'static str, [f64; 7])> {
     vec![
-        ("over the static platform", [0.068, 0.099, 0.24, -1.506, -0.023, 1.602, 1.093]),
-        ("lower over it", [0.061, 0.098, 0.24, -1.865, -0.025, 1.96, 1.095]),
-        ("over the goal platform", [-0.29, 0.077, -0.003, -1.659, 0.0, 1.736, 0.493]),
-        ("over the turntable", [-0.838, 0.393, -0.66, -1.307, 0.237, 1.623, -0.687]),
+        (
+            "over the static platform",
+            [0.068, 0.099, 0.24, -1.506, -0.023, 1.602, 1.093],
+        ),
+        (
+            "lower over it",
+            [0.061, 0.098, 0.24, -1.865, -0.025, 1.96, 1.095],
+        ),
+        (
+            "over the goal platform",
+            [-0.29, 0.077, -0.003, -1.659, 0.0, 1.736, 0.493],
+        ),
+        (
+            "over the turntable",
+            [-0.838, 0.393, -0.66, -1.307, 0.237, 1.623, -0.687],
+        ),
         ("back to the start", start),
     ]
 }
@@ -108,7 +129,13 @@ fn tour(sim: &Simulation, robot: &mut SimRobot, team: Team) -> anyhow::Result<()
             .iter()
             .filter_map(|d| {
                 let truth = world.block(d.id)?.pose.translation.vector;
-                Some(((ee * ee_from_camera * d.camera_from_block).translation.vector - truth).norm())
+                Some(
+                    ((ee * ee_from_camera * d.camera_from_block)
+                        .translation
+                        .vector
+                        - truth)
+                        .norm(),
+                )
             })
             .fold(0.0, f64::max);
         let p = ee.translation.vector;
@@ -161,7 +188,10 @@ fn turntable(sim: &Simulation, robot: &mut SimRobot, seconds: f64) -> anyhow::Re
             Some((world.block(b.id)?.pose.translation.vector - ideal).norm())
         })
         .fold(0.0, f64::max);
-    println!("turntable: turned {angle:.3} rad in {seconds} s; the blocks followed the ideal rotation within {:.2} mm", 1e3 * drift);
+    println!(
+        "turntable: turned {angle:.3} rad in {seconds} s; the blocks followed the ideal rotation within {:.2} mm",
+        1e3 * drift
+    );
     Ok(())
 }
 
@@ -178,7 +208,10 @@ fn summary(sim: &Simulation, team: Team, wall: f64) -> anyhow::Result<()> {
         contacts.len()
     );
     for c in contacts.iter().take(5) {
-        println!("  env collision at {:.2} s: {} touched {:?}", c.time, c.robot_part, c.part);
+        println!(
+            "  env collision at {:.2} s: {} touched {:?}",
+            c.time, c.robot_part, c.part
+        );
     }
     Ok(())
 }
@@ -189,7 +222,9 @@ fn speed(scene: &SceneConfig, seed: u64) -> anyhow::Result<()> {
     let team = *scene.robots.first().context("the scene has no robot")?;
     let mut robot = sim.robot(team)?;
     let start = robot.arm.state()?.position;
-    let points: Vec<[f64; 7]> = std::iter::once(start).chain(waypoints(start).into_iter().map(|(_, q)| q)).collect();
+    let points: Vec<[f64; 7]> = std::iter::once(start)
+        .chain(waypoints(start).into_iter().map(|(_, q)| q))
+        .collect();
     let trajectory = WaypointTrajectory::timed(&points, 0.6)?;
     let wall = Instant::now();
     let steps0 = sim.world().steps();

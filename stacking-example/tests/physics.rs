@@ -93,7 +93,10 @@ fn a_tower_of_eight_slightly_offset_blocks_stands() {
     for layer in 0..8 {
         let off = if layer % 2 == 0 { 0.002 } else { -0.002 };
         let z = 0.2 + (layer as f64 + 0.5) * size + 0.001;
-        let pose = Isometry3::new(Vector3::new(x + off, y - off, z), Vector3::new(0.0, 0.0, 0.02 * layer as f64));
+        let pose = Isometry3::new(
+            Vector3::new(x + off, y - off, z),
+            Vector3::new(0.0, 0.0, 0.02 * layer as f64),
+        );
         world.add_block(&pose, BlockKind::Dynamic);
         world.run_for(0.3);
     }
@@ -103,12 +106,20 @@ fn a_tower_of_eight_slightly_offset_blocks_stands() {
     println!("tower {:.4} m high, score {:.0}", tower.height, tower.score);
     assert_eq!(tower.blocks.len(), 8);
     assert_eq!(tower.blocks.iter().map(|b| b.layer).max(), Some(8));
-    assert!((tower.height - 8.0 * size).abs() < 1e-3, "height {}", tower.height);
+    assert!(
+        (tower.height - 8.0 * size).abs() < 1e-3,
+        "height {}",
+        tower.height
+    );
     for (a, b) in settled.iter().zip(world.blocks()) {
         let creep = (a.pose.translation.vector - b.pose.translation.vector).norm();
         assert!(creep < 2e-4, "block {} crept {creep} m in 10 s", b.id);
     }
     // Value 2 x the altitudes 25.4, 76.2, ... mm.
     let expected: f64 = (0..8).map(|k| 2.0 * (25.4 + 50.8 * k as f64)).sum();
-    assert!((tower.score - expected).abs() < 10.0, "score {} for {expected}", tower.score);
+    assert!(
+        (tower.score - expected).abs() < 10.0,
+        "score {} for {expected}",
+        tower.score
+    );
 }

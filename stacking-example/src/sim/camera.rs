@@ -24,7 +24,8 @@ impl Pinhole {
     /// Whether a block centred at `p` (camera frame) counts as seen: in front of the camera,
     /// with the four points `margin` either side of it in x and y all inside the image.
     pub(crate) fn sees(&self, p: &Point3<f64>) -> bool {
-        if !(p.z > 0.0) {
+        // Behind the camera, in its plane, or NaN: not seen.
+        if p.z.is_nan() || p.z <= 0.0 {
             return false;
         }
         let (cx, cy) = (0.5 * self.width, 0.5 * self.height);

@@ -70,8 +70,9 @@ struct FingerControl {
     goal: f64,
     /// `Some(force / stiffness)` while grasping.
     squeeze: Option<f64>,
-    /// Where the approach slows down (a grasp's expected half width plus a margin).
-    slow_below: f64,
+    /// Centre of the band, 5 mm either side, where a grasp's approach slows down (the
+    /// expected half width).
+    slow_around: f64,
     /// Whether each finger is held up by something.
     blocked: [bool; 2],
 }
@@ -139,7 +140,7 @@ impl SimPanda {
                 set_points: [travel; 2],
                 goal: travel,
                 squeeze: None,
-                slow_below: 0.0,
+                slow_around: 0.0,
                 blocked: [false; 2],
             },
             finger_offsets: [travel; 2],
@@ -185,15 +186,14 @@ impl SimPanda {
         }
         let mut q0 = [0.0; ARM_DOF];
         trajectory.position_into(0.0, &mut q0);
-        for j in 0..ARM_DOF {
-            let off = (q0[j] - self.q[j]).abs();
-            if !(off <= self.start_tolerance) {
-                return Err(SimError::TrajectoryStart {
-                    joint: j,
-                    trajectory: q0[j],
-                    arm: self.q[j],
-                });
-            }
+        // A NaN start is as far off as any.
+        let off = |j: usize| (q0[j] - self.q[j]).abs();
+        if let Some(j) = (0..ARM_DOF).find(|&j| off(j).is_nan() || off(j) > self.start_tolerance) {
+            return Err(SimError::TrajectoryStart {
+                joint: j,
+                trajectory: q0[j],
+                arm: self.q[j],
+            });
         }
         self.fault = None;
         self.motion = Some(Motion {
@@ -225,8 +225,8 @@ impl SimPanda {
             self.stop();
             return;
         }
-        for j in 0..ARM_DOF {
-            self.qd[j] = (q[j] - self.q[j]) / dt;
+        for ((qd, new), old) in self.qd.iter_mut().zip(q).zip(self.q) {
+            *qd = (new - old) / dt;
         }
         self.q = q;
         if finished {
@@ -270,7 +270,7 @@ impl SimPanda {
 
     /// Sets the fingers' goal: without a force, to the opening `width`; with one, closed
     /// until something stops them, then squeezing it with `force`, slowing down for the last
-    /// 5 mm before `width` (the expected object width).
+    /// 5 mm either side of `width` (the expected object width).
     pub(crate) fn command_gripper(
         &mut self,
         width: f64,
@@ -295,7 +295,7 @@ impl SimPanda {
                 let squeeze = f.min(0.9 * self.gripper.max_force) / self.gripper.stiffness;
                 c.goal = -squeeze;
                 c.squeeze = Some(squeeze);
-                c.slow_below = 0.5 * width + SLOW_ZONE;
+                c.slow_around = 0.5 * width;
             }
             Some(f) => {
                 return Err(SimError::InvalidArgument {
@@ -307,14 +307,15 @@ impl SimPanda {
         Ok(())
     }
 
-    /// Moves each finger's set point toward the goal at the finger speed (a quarter of it in
-    /// a grasp's last 5 mm), keeping it within the squeeze of a finger that is held up.
+    /// Moves each finger's set point toward the goal at the finger speed (a quarter of it
+    /// within 5 mm of a grasp's expected width, for a gentle touch), keeping it within the
+    /// squeeze of a finger that is held up.
     pub(crate) fn command_fingers(&mut self, dt: f64, joints: &mut ImpulseJointSet) {
         let (k, d) = (self.gripper.stiffness, self.gripper.damping);
         for i in 0..2 {
             let c = &mut self.control;
             let old = c.set_points[i];
-            let slow = c.squeeze.is_some() && old < c.slow_below;
+            let slow = c.squeeze.is_some() && (old - c.slow_around).abs() < SLOW_ZONE;
             let step = self.gripper.speed * dt * if slow { 0.25 } else { 1.0 };
             let mut new = if (c.goal - old).abs() <= step {
                 c.goal
@@ -372,8 +373,8 @@ impl SimPanda {
             .iter()
             .map(|p| (c.goal - p).abs())
             .fold(0.0, f64::max);
-        // The slow zone takes four times as long.
-        (far + 3.0 * SLOW_ZONE) / self.gripper.speed
+        // The slow band (10 mm) takes four times as long.
+        (far + 6.0 * SLOW_ZONE) / self.gripper.speed
     }
 
     /// The longest a gripper command waits for the fingers to settle after the set point
