@@ -25,7 +25,10 @@ fn a_trajectory_must_start_where_the_arm_is() {
     elsewhere[2] += 0.1;
     let traj = WaypointTrajectory::hold(elsewhere, 1.0).unwrap();
     let err = robot.arm.execute(Box::new(traj)).unwrap_err();
-    assert!(matches!(err, SimError::TrajectoryStart { joint: 2, .. }), "{err}");
+    assert!(
+        matches!(err, SimError::TrajectoryStart { joint: 2, .. }),
+        "{err}"
+    );
     assert_eq!(robot.clock.now(), 0.0, "a refused trajectory takes no time");
 }
 
@@ -36,15 +39,27 @@ fn a_too_fast_trajectory_trips_the_velocity_reflex_and_the_arm_stops() {
     let start = robot.arm.state().unwrap().position;
     let mut goal = start;
     goal[0] += 1.0; // in 0.1 s: 10 rad/s, Franka allows 2.175
-    let traj = WaypointTrajectory::new(vec![0.0, 0.1], vec![start, goal], Interpolation::Linear).unwrap();
+    let traj =
+        WaypointTrajectory::new(vec![0.0, 0.1], vec![start, goal], Interpolation::Linear).unwrap();
     let err = robot.arm.execute(Box::new(traj)).unwrap_err();
-    assert!(matches!(err, SimError::Reflex(ArmFault::VelocityLimit { joint: 0, .. })), "{err}");
+    assert!(
+        matches!(
+            err,
+            SimError::Reflex(ArmFault::VelocityLimit { joint: 0, .. })
+        ),
+        "{err}"
+    );
     let state = robot.arm.state().unwrap();
     assert_eq!(state.position, start, "stopped before the first step moved");
     assert!(!robot.arm.is_moving().unwrap());
     // Past the fault, the arm takes commands again.
     goal[0] = start[0] + 0.2;
-    robot.arm.execute(Box::new(WaypointTrajectory::timed(&[start, goal], 1.0).unwrap())).unwrap();
+    robot
+        .arm
+        .execute(Box::new(
+            WaypointTrajectory::timed(&[start, goal], 1.0).unwrap(),
+        ))
+        .unwrap();
     assert_eq!(robot.arm.state().unwrap().position, goal);
 }
 
@@ -55,7 +70,8 @@ fn a_started_trajectory_runs_while_the_strategy_waits() {
     let start = robot.arm.state().unwrap().position;
     let mut goal = start;
     goal[0] += 0.5;
-    let traj = WaypointTrajectory::new(vec![0.0, 1.0], vec![start, goal], Interpolation::Linear).unwrap();
+    let traj =
+        WaypointTrajectory::new(vec![0.0, 1.0], vec![start, goal], Interpolation::Linear).unwrap();
     robot.arm.start(Box::new(traj)).unwrap();
     robot.clock.wait(0.5).unwrap();
     assert!(robot.arm.is_moving().unwrap());
@@ -75,21 +91,35 @@ fn driving_the_fingers_into_a_platform_counts_as_an_env_collision() {
     let scene = empty_scene();
     let sim = Simulation::new(&scene, 0).unwrap();
     let mut robot = sim.robot(Team::Blue).unwrap();
-    let chain = robots::panda().with_base(Isometry3::translation(0.0, 0.99, 0.0)).unwrap();
+    let chain = robots::panda()
+        .with_base(Isometry3::translation(0.0, 0.99, 0.0))
+        .unwrap();
     let mut data = chain.new_data();
     let [x, y] = scene.blue.static_platform;
     let above = common::down(Vector3::new(x, y, 0.35), 0.0);
     let into = common::down(Vector3::new(x, y, 0.19), 0.0); // fingertips 1 cm into the top
     let q0 = robot.arm.state().unwrap().position;
     let q_above = common::ik(&chain, &mut data, &above, q0);
-    robot.arm.execute(Box::new(WaypointTrajectory::timed(&[q0, q_above], 0.5).unwrap())).unwrap();
+    robot
+        .arm
+        .execute(Box::new(
+            WaypointTrajectory::timed(&[q0, q_above], 0.5).unwrap(),
+        ))
+        .unwrap();
     assert!(sim.world().env_contacts(Team::Blue).unwrap().is_empty());
-    robot.arm.execute(Box::new(common::line(&chain, &above, &into, q_above, 0.1))).unwrap();
+    robot
+        .arm
+        .execute(Box::new(common::line(&chain, &above, &into, q_above, 0.1)))
+        .unwrap();
     robot.clock.wait(0.2).unwrap();
     let world = sim.world();
     let contacts = world.env_contacts(Team::Blue).unwrap();
     println!("{contacts:?}");
     assert!(!contacts.is_empty());
-    assert!(contacts.iter().all(|c| c.part == PartKind::StaticPlatform(Team::Blue)));
+    assert!(
+        contacts
+            .iter()
+            .all(|c| c.part == PartKind::StaticPlatform(Team::Blue))
+    );
     assert!(contacts.iter().any(|c| c.robot_part.ends_with("finger")));
 }

@@ -13,7 +13,9 @@ fn play(mut robot: SimRobot, turn: f64) -> Result<Vec<f64>, SimError> {
     let mut goal = start;
     goal[0] += turn;
     goal[3] += 0.2;
-    robot.arm.execute(Box::new(WaypointTrajectory::timed(&[start, goal], 0.7)?))?;
+    robot
+        .arm
+        .execute(Box::new(WaypointTrajectory::timed(&[start, goal], 0.7)?))?;
     log.push(robot.clock.now());
     robot.gripper.grasp(0.05, 20.0)?;
     log.push(robot.clock.now());
@@ -22,15 +24,18 @@ fn play(mut robot: SimRobot, turn: f64) -> Result<Vec<f64>, SimError> {
     robot.gripper.open(0.08)?;
     log.push(robot.clock.now());
     log.push(robot.detector.detections()?.len() as f64);
-    robot.arm.execute(Box::new(WaypointTrajectory::timed(&[goal, start], 0.3)?))?;
+    robot
+        .arm
+        .execute(Box::new(WaypointTrajectory::timed(&[goal, start], 0.3)?))?;
     log.push(robot.clock.now());
     Ok(log)
 }
 
 fn two_team_scene() -> SceneConfig {
-    let mut scene = SceneConfig::default();
-    scene.robots = vec![Team::Blue, Team::Red];
-    scene
+    SceneConfig {
+        robots: vec![Team::Blue, Team::Red],
+        ..Default::default()
+    }
 }
 
 /// Runs the given teams, each on a thread; returns their logs and the final block poses.
@@ -61,7 +66,10 @@ fn a_two_team_match_is_deterministic_and_each_robot_keeps_its_own_time() {
     let both = [(Team::Blue, 0.3), (Team::Red, -0.5)];
     let (logs_a, poses_a) = run(&both);
     let (logs_b, poses_b) = run(&both);
-    assert_eq!(logs_a, logs_b, "same seed, same match, whatever the threads did");
+    assert_eq!(
+        logs_a, logs_b,
+        "same seed, same match, whatever the threads did"
+    );
     assert_eq!(poses_a, poses_b);
     // Blue alone in the same world calls back at the same simulated times.
     let (alone, _) = run(&both[..1]);

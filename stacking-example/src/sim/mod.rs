@@ -39,7 +39,7 @@ mod world;
 pub use panda::ArmFault;
 pub use shared::{SimArm, SimClock, SimDetector, SimGripper, SimRobot, Simulation, WorldGuard};
 pub use truth::{BlockState, EnvContact, RobotState, Support, Tower, TowerBlock};
-pub use world::{PartKind, World};
+pub use world::{Observer, PartKind, World};
 
 use crate::scene::{SceneError, Team};
 use crate::spawn::BlockId;

@@ -62,7 +62,11 @@ pub struct World {
     pub(crate) blocks: Vec<SimBlock>,
     pub(crate) robots: Vec<RobotSlot>,
     pub(crate) turntable: RigidBodyHandle,
+    observer: Option<(u64, Observer)>,
 }
+
+/// A function [`World::set_observer`] calls as the world steps.
+pub type Observer = Box<dyn FnMut(&World) + Send>;
 
 impl std::fmt::Debug for World {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -99,6 +103,7 @@ impl World {
             blocks: Vec::new(),
             robots: Vec::new(),
             turntable: RigidBodyHandle::invalid(),
+            observer: None,
         };
         world.build_environment();
         for spawn in spawn_blocks(scene, seed) {
@@ -273,6 +278,41 @@ impl World {
             robot
                 .contacts
                 .update(&robot.panda, &self.physics, &self.parts, time);
+        }
+        self.observe();
+    }
+
+    /// Calls `observer` with the world every `period` seconds of simulated time (rounded to
+    /// whole steps, at least every step), after the step; `None` removes it. For recording a
+    /// run (every body's pose, the joints, the fingers) or for injecting faults on cue.
+    ///
+    /// ```
+    /// use std::sync::{Arc, Mutex};
+    /// let mut world = reach_stacking::sim::World::new(&Default::default(), 0)?;
+    /// let times = Arc::new(Mutex::new(Vec::new()));
+    /// let log = times.clone();
+    /// world.set_observer(0.1, Some(Box::new(move |w| log.lock().unwrap().push(w.time()))));
+    /// world.run_for(0.5);
+    /// assert_eq!(times.lock().unwrap().len(), 5);
+    /// # Ok::<(), reach_stacking::sim::SimError>(())
+    /// ```
+    pub fn set_observer(&mut self, period: f64, observer: Option<Observer>) {
+        let every = (period / self.dt()).round();
+        let every = if every.is_finite() && every >= 1.0 {
+            every as u64
+        } else {
+            1
+        };
+        self.observer = observer.map(|f| (every, f));
+    }
+
+    fn observe(&mut self) {
+        // Taken out for the call, as the observer reads the world it lives in.
+        if let Some((every, mut f)) = self.observer.take() {
+            if self.steps.is_multiple_of(every) {
+                f(self);
+            }
+            self.observer = Some((every, f));
         }
     }
 
