@@ -41,12 +41,13 @@ fn two_team_scene() -> SceneConfig {
 /// Runs the given teams, each on a thread; returns their logs and the final block poses.
 fn run(teams: &[(Team, f64)]) -> (Vec<Vec<f64>>, Vec<[f64; 7]>) {
     let sim = Simulation::new(&two_team_scene(), 3).unwrap();
-    let threads: Vec<_> = teams
-        .iter()
-        .map(|&(team, turn)| {
-            let robot = sim.robot(team).unwrap();
-            std::thread::spawn(move || play(robot, turn).unwrap())
-        })
+    // All robots are taken before any plays, or the first would run ahead alone.
+    let names: Vec<Team> = teams.iter().map(|(team, _)| *team).collect();
+    let robots = sim.robots(&names).unwrap();
+    let threads: Vec<_> = robots
+        .into_iter()
+        .zip(teams)
+        .map(|(robot, &(_, turn))| std::thread::spawn(move || play(robot, turn).unwrap()))
         .collect();
     let logs = threads.into_iter().map(|t| t.join().unwrap()).collect();
     let world = sim.world();
@@ -76,4 +77,17 @@ fn a_two_team_match_is_deterministic_and_each_robot_keeps_its_own_time() {
     assert_eq!(alone[0], logs_a[0]);
     println!("blue {:?}\nred  {:?}", logs_a[0], logs_a[1]);
     assert_ne!(logs_a[0], logs_a[1], "the robots ran different programs");
+    // Taking robots that are out, or that the scene lacks, takes none.
+    let sim = Simulation::new(&SceneConfig::default(), 0).unwrap();
+    assert!(matches!(
+        sim.robots(&[Team::Blue, Team::Red]),
+        Err(SimError::NoRobot { team: Team::Red })
+    ));
+    let blue = sim.robots(&[Team::Blue]).unwrap();
+    assert!(matches!(
+        sim.robot(Team::Blue),
+        Err(SimError::RobotInUse { .. })
+    ));
+    drop(blue);
+    assert!(sim.robot(Team::Blue).is_ok());
 }

@@ -213,11 +213,35 @@ impl Simulation {
     /// The hardware handles of `team`'s robot. One set per robot at a time: the robot is
     /// free again when all four handles are dropped.
     ///
+    /// Time runs whenever every robot taken so far is waiting, so take all the robots of a
+    /// match (or use [`robots`](Self::robots)) before any of them starts playing.
+    ///
     /// # Errors
     /// [`SimError::NoRobot`] if the scene has no such robot, [`SimError::RobotInUse`] if its
     /// handles are out, [`SimError::WorldLocked`] if this thread holds the world.
     pub fn robot(&self, team: Team) -> Result<SimRobot, SimError> {
         let mut inner = self.lock()?;
+        self.take_robot(&mut inner, team)
+    }
+
+    /// The handles of several robots at once, in order: none of them can play before all
+    /// are taken, which keeps a match deterministic.
+    ///
+    /// # Errors
+    /// As [`robot`](Self::robot); on an error no robot is taken.
+    pub fn robots(&self, teams: &[Team]) -> Result<Vec<SimRobot>, SimError> {
+        let mut inner = self.lock()?;
+        let taken: Vec<_> = teams
+            .iter()
+            .map(|&team| self.take_robot(&mut inner, team))
+            .collect();
+        // Unlock first: on an error the handles taken so far drop in `collect`, and
+        // retiring their agents takes the lock.
+        drop(inner);
+        taken.into_iter().collect()
+    }
+
+    fn take_robot(&self, inner: &mut Inner, team: Team) -> Result<SimRobot, SimError> {
         let ee_from_camera = inner.world.robot(team)?.camera.reported_ee_from_camera();
         if inner.agents.iter().any(|a| a.is_active() && a.team == team) {
             return Err(SimError::RobotInUse { team });
