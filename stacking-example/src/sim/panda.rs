@@ -11,7 +11,7 @@ use crate::sim::{SimError, convert, groups, tag};
 use crate::trajectory::JointTrajectory;
 use nalgebra::{Isometry3, IsometryMatrix3, Translation3, Vector3};
 use rapier3d_f64::prelude::*;
-use reach_kinematics::robots::{PANDA_LOWER, PANDA_TCP_OFFSET, PANDA_UPPER, PANDA_VELOCITY};
+use reach_kinematics::robots::{PANDA_LOWER, PANDA_UPPER, PANDA_VELOCITY};
 use reach_kinematics::{Chain, ChainData, Link};
 
 /// Length of a grasp's slow final approach, per finger (m).
@@ -109,9 +109,8 @@ impl SimPanda {
         let mut data = chain.new_data();
         let q = scene.arm.start;
         chain.update_frames(&q, &mut data)?;
-        let hand_from_camera = Isometry3::translation(0.0, 0.0, PANDA_TCP_OFFSET)
-            * crate::scene::isometry_from_rows(&scene.camera.ee_from_camera);
-        let links = geometry::panda_link_shapes(&hand_from_camera)
+        let ee_from_camera = crate::scene::isometry_from_rows(&scene.camera.ee_from_camera);
+        let links = geometry::panda_link_shapes(&ee_from_camera)?
             .into_iter()
             .map(|shapes| build_link(&chain, &data, team, shapes, world))
             .collect::<Result<Vec<_>, _>>()?;
@@ -121,7 +120,9 @@ impl SimPanda {
             .ok_or(SimError::Internal("the hand has no body"))?;
         let hand_pose = *world.bodies[hand].position();
         let g = &scene.gripper;
-        let fingers = [1.0, -1.0].map(|side| build_finger(g, team, side, hand, &hand_pose, world));
+        let [left, right] =
+            [1.0, -1.0].map(|side| build_finger(g, team, side, hand, &hand_pose, world));
+        let fingers = [left?, right?];
         let travel = g.finger_travel;
         Ok(SimPanda {
             team,
@@ -445,17 +446,16 @@ fn build_link(
         .shapes
         .iter()
         .map(|shape| {
-            let collider = shape
-                .collider()
+            let collider = geometry::collider(shape)?
                 .collision_groups(groups)
                 .friction(1.0)
                 .friction_combine_rule(CoefficientCombineRule::Min)
                 // Kinematic links must see fixed and kinematic parts to report table contacts.
                 .active_collision_types(ActiveCollisionTypes::all())
                 .user_data(tag::robot(team));
-            world.insert_collider(collider, Some(body))
+            Ok(world.insert_collider(collider, Some(body)))
         })
-        .collect();
+        .collect::<Result<Vec<_>, SimError>>()?;
     Ok(LinkBody {
         name: shapes.link,
         link,
@@ -472,7 +472,7 @@ fn build_finger(
     hand: RigidBodyHandle,
     hand_pose: &Pose,
     world: &mut PhysicsWorld,
-) -> Finger {
+) -> Result<Finger, SimError> {
     let open = g.finger_travel;
     // The finger's frame sits at the middle of its pad, so the grip's contact forces act
     // near the joint's anchor and barely twist the finger.
@@ -483,8 +483,7 @@ fn build_finger(
             .pose(*hand_pose * local)
             .can_sleep(false),
     );
-    let pad = geometry::finger_pad(g.finger_size, side)
-        .collider()
+    let pad = geometry::collider(&geometry::finger_pad(g.finger_size, side)?)?
         .mass(g.finger_mass)
         .friction(g.friction)
         .friction_combine_rule(CoefficientCombineRule::Min)
@@ -501,10 +500,10 @@ fn build_finger(
         .motor_max_force(g.max_force)
         .contacts_enabled(false);
     let joint = world.insert_impulse_joint(hand, body, joint);
-    Finger {
+    Ok(Finger {
         body,
         collider,
         joint,
         side,
-    }
+    })
 }
