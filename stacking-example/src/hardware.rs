@@ -121,3 +121,17 @@ pub trait Clock {
     /// Lets `seconds` pass (the arm keeps following a started trajectory meanwhile).
     fn wait(&mut self, seconds: f64) -> Result<(), Self::Error>;
 }
+
+/// The four devices of one robot, as a strategy receives them (the simulator's
+/// [`crate::sim::SimRobot`] is one).
+#[derive(Debug)]
+pub struct Robot<A, G, D, C> {
+    /// The arm.
+    pub arm: A,
+    /// The hand.
+    pub gripper: G,
+    /// The wrist camera's block detector.
+    pub detector: D,
+    /// The match's time.
+    pub clock: C,
+}

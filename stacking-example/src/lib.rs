@@ -34,9 +34,11 @@
 //! ```
 
 pub mod hardware;
+pub mod run;
 pub mod scene;
 pub mod sim;
 pub mod spawn;
+pub mod strategy;
 pub mod trajectory;
 
 /// The guide's examples (`docs/stacking.md`), compiled and run as doc-tests so the guide

@@ -202,6 +202,33 @@ impl JointTrajectory for WaypointTrajectory {
     }
 }
 
+/// The planners' timed paths: synchronised trapezoids through the waypoints, stopping at
+/// each (`reach_planning::Trajectory::new(&path, &PANDA_VELOCITY, &PANDA_ACCELERATION)`).
+/// A trajectory of other than seven joints fills only the joints it has.
+///
+/// ```
+/// use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_NEUTRAL, PANDA_VELOCITY};
+/// use reach_planning::{Path, Trajectory};
+/// use reach_stacking::trajectory::JointTrajectory;
+/// let mut goal = PANDA_NEUTRAL;
+/// goal[0] += 1.0;
+/// let t = Trajectory::new(&Path::from_waypoints(&[PANDA_NEUTRAL, goal])?, &PANDA_VELOCITY, &PANDA_ACCELERATION)?;
+/// let mut q = [0.0; 7];
+/// JointTrajectory::position_into(&t, t.duration(), &mut q);
+/// assert_eq!(q, goal);
+/// # Ok::<(), reach_planning::PlanError>(())
+/// ```
+impl JointTrajectory for reach_planning::Trajectory {
+    fn duration(&self) -> f64 {
+        reach_planning::Trajectory::duration(self)
+    }
+
+    fn position_into(&self, t: f64, q: &mut [f64; ARM_DOF]) {
+        let (mut velocity, mut acceleration) = ([0.0; ARM_DOF], [0.0; ARM_DOF]);
+        self.sample_into(t, q, &mut velocity, &mut acceleration);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,7 +6,9 @@
 //! the first of them has what it waits for. Commands therefore take effect at well-defined
 //! simulated times whatever the threads do, and a seeded match is deterministic.
 
-use crate::hardware::{Arm, BlockDetector, Clock, Detection, Gripper, GripperState, JointState};
+use crate::hardware::{
+    Arm, BlockDetector, Clock, Detection, Gripper, GripperState, JointState, Robot,
+};
 use crate::scene::{SceneConfig, Team};
 use crate::sim::{SimError, World};
 use crate::trajectory::JointTrajectory;
@@ -317,17 +319,7 @@ impl Drop for AgentLink {
 }
 
 /// The four hardware handles of one simulated robot.
-#[derive(Debug)]
-pub struct SimRobot {
-    /// The arm.
-    pub arm: SimArm,
-    /// The hand.
-    pub gripper: SimGripper,
-    /// The wrist camera's block detector.
-    pub detector: SimDetector,
-    /// Simulated time.
-    pub clock: SimClock,
-}
+pub type SimRobot = Robot<SimArm, SimGripper, SimDetector, SimClock>;
 
 /// A simulated Panda arm ([`Arm`]).
 #[derive(Debug)]

@@ -1,0 +1,182 @@
+//! The binary's printing: a match phase by phase with its summary, and an evaluation's
+//! table.
+
+pub(crate) mod demo;
+
+use reach_stacking::run::{EvalSummary, RunError, RunReport, Spread};
+use reach_stacking::scene::SceneConfig;
+
+/// The seed report's static phase in simulation (s), for comparison.
+const SEED_STATIC_S: f64 = 167.7;
+
+/// A match: one line per phase, then what the ground truth says.
+pub(crate) fn print_run(scene: &SceneConfig, report: &RunReport) {
+    let s = &report.summary;
+    println!(
+        "reach-stacking: static task, seed {}, {} robot, {} static blocks",
+        s.seed,
+        scene.robots.first().map_or("no", |t| t.name()),
+        scene.blocks.static_per_team
+    );
+    println!(
+        "{:<9} {:>5} {:>8} {:>8} {:>7} {:>8}  note",
+        "phase", "block", "start s", "end s", "took s", "plan ms"
+    );
+    for p in &report.log.phases {
+        let block = p.block.map_or("-".to_string(), |b| b.to_string());
+        println!(
+            "{:<9} {:>5} {:>8.3} {:>8.3} {:>7.3} {:>8.3}  {}",
+            p.phase.name(),
+            block,
+            p.start,
+            p.end,
+            p.end - p.start,
+            p.plan_ms,
+            p.note
+        );
+    }
+    if let Some(why) = &report.stopped {
+        println!("stopped early: {why}");
+    }
+    print_phase_totals(report);
+    print_summary(scene, report);
+}
+
+fn print_phase_totals(report: &RunReport) {
+    println!();
+    println!(
+        "{:<9} {:>5} {:>9} {:>9} {:>9}",
+        "phase", "count", "total s", "mean s", "plan ms"
+    );
+    for (phase, count, seconds, ms) in report.log.per_phase() {
+        println!(
+            "{:<9} {:>5} {:>9.3} {:>9.3} {:>9.3}",
+            phase.name(),
+            count,
+            seconds,
+            seconds / count as f64,
+            ms
+        );
+    }
+}
+
+fn print_summary(scene: &SceneConfig, report: &RunReport) {
+    let s = &report.summary;
+    let rows: Vec<(&str, String)> = vec![
+        (
+            "static blocks stacked (ground truth)",
+            format!("{} of {}", s.static_stacked, scene.blocks.static_per_team),
+        ),
+        ("dynamic blocks stacked", s.dynamic_stacked.to_string()),
+        ("tower height", format!("{:.4} m", s.tower_height_m)),
+        ("score", format!("{:.0}", s.score)),
+        (
+            "static phase (sim time)",
+            format!("{:.2} s (the seed: {SEED_STATIC_S} s)", s.static_phase_s),
+        ),
+        ("sim time", format!("{:.2} s", s.sim_time_s)),
+        (
+            "wall time",
+            format!("{:.2} s ({:.0} x real time)", s.wall_time_s, report.speed),
+        ),
+        (
+            "grasps",
+            format!("{} of {} held", s.grasp_successes, s.grasp_attempts),
+        ),
+        (
+            "mean place error",
+            s.mean_place_error_m
+                .map_or("-".into(), |e| format!("{:.2} mm", 1e3 * e)),
+        ),
+        ("longest planning", format!("{:.3} ms", s.max_plan_ms)),
+        ("env collisions", s.env_collisions.to_string()),
+    ];
+    println!();
+    for (what, value) in rows {
+        println!("{what:<38} {value}");
+    }
+    for c in report.contacts.iter().take(5) {
+        println!(
+            "  env collision at {:.2} s: {} touched {:?}",
+            c.time, c.robot_part, c.part
+        );
+    }
+}
+
+/// An evaluation: rates, then means and spreads, then the failures.
+pub(crate) fn print_eval(
+    scene: &SceneConfig,
+    e: &EvalSummary,
+    reports: &[Result<RunReport, RunError>],
+    wall: f64,
+) {
+    println!(
+        "reach-stacking eval: {} matches, {} static blocks each, {wall:.1} s wall on {} threads",
+        e.runs,
+        scene.blocks.static_per_team,
+        rayon::current_num_threads()
+    );
+    let pct = |x: f64| format!("{:.1} %", 100.0 * x);
+    println!(
+        "{:<40} {}",
+        "all static blocks stacked",
+        pct(e.static_success_rate)
+    );
+    println!(
+        "{:<40} {}",
+        "... and no env collision",
+        pct(e.clean_success_rate)
+    );
+    println!(
+        "{:<40} {:.2}",
+        "mean static blocks stacked", e.mean_static_stacked
+    );
+    println!("{:<40} {}", "grasps held", pct(e.grasp_success_rate));
+    println!(
+        "{:<40} {} in {} matches",
+        "env collisions", e.env_collisions, e.runs_with_env_collisions
+    );
+    println!("{:<40} {:.0}", "mean score", e.mean_score);
+    println!(
+        "{:<40} {:.0} x real time",
+        "simulation speed per thread", e.sim_speed
+    );
+    println!();
+    println!("{:<28} {:>10} {:>10} {:>10}", "", "mean", "p5", "p95");
+    let row = |what: &str, s: &Spread, scale: f64, unit: &str| {
+        println!(
+            "{:<28} {:>10.3} {:>10.3} {:>10.3}  {unit}",
+            what,
+            s.mean * scale,
+            s.p5 * scale,
+            s.p95 * scale
+        );
+    };
+    row("static phase (sim)", &e.static_phase_s, 1.0, "s");
+    row("wall time per match", &e.wall_time_s, 1.0, "s");
+    row("mean place error", &e.place_error_m, 1e3, "mm");
+    row("longest planning", &e.max_plan_ms, 1.0, "ms");
+    if !e.failed_seeds.is_empty() {
+        println!();
+        println!(
+            "seeds not fully stacked or touching the environment: {:?}",
+            e.failed_seeds
+        );
+        for r in reports.iter().filter_map(|r| r.as_ref().ok()) {
+            if e.failed_seeds.contains(&r.summary.seed) {
+                println!(
+                    "  seed {}: {} stacked, {} env collisions{}",
+                    r.summary.seed,
+                    r.summary.static_stacked,
+                    r.summary.env_collisions,
+                    r.stopped
+                        .as_ref()
+                        .map_or(String::new(), |w| format!(", stopped: {w}"))
+                );
+            }
+        }
+    }
+    for error in &e.errors {
+        println!("could not run: {error}");
+    }
+}

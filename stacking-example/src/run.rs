@@ -1,0 +1,329 @@
+//! Seeded matches on the simulator, judged from its ground truth, one at a time
+//! ([`run_match`]) or many in parallel ([`evaluate`]).
+//!
+//! The strategy runs against the simulated hardware traits only; once it is done (or the
+//! time limit stops it) the tower is left to settle and then judged from the physics:
+//! which blocks rest on the goal platform, one on another, upright. What the strategy
+//! believes is reported beside it, never counted.
+//!
+//! ```no_run
+//! use reach_stacking::{run::{run_match, RunOptions}, scene::SceneConfig};
+//! let report = run_match(&SceneConfig::default(), 3, &RunOptions::default())?;
+//! assert_eq!(report.summary.static_stacked, 4);
+//! assert_eq!(report.summary.env_collisions, 0);
+//! # Ok::<(), reach_stacking::run::RunError>(())
+//! ```
+
+use crate::hardware::BlockDetector;
+use crate::scene::{SceneConfig, Team};
+use crate::sim::{EnvContact, SimError, Simulation, World};
+use crate::spawn::BlockKind;
+use crate::strategy::{Layout, Player, PlayerOptions, TaskError, TaskLog};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why a match could not be set up (a strategy that stops midway is not an error: the
+/// match is judged as it stands).
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The simulation could not be built.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The strategy could not be built.
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    /// The scene has no robot to play.
+    #[error("the scene has no robot")]
+    NoRobot,
+}
+
+/// How to run a match.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Simulated seconds after which every wait ends (the match's time limit).
+    pub time_limit: Option<f64>,
+    /// The strategy's settings.
+    pub player: PlayerOptions,
+    /// Simulated seconds the tower is left alone before it is judged.
+    pub settle: f64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            time_limit: None,
+            player: PlayerOptions::default(),
+            settle: 0.5,
+        }
+    }
+}
+
+/// One match in figures, as `--json` prints it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// The seed of the spawn and of the camera noise.
+    pub seed: u64,
+    /// Static blocks in the tower, upright (ground truth).
+    pub static_stacked: usize,
+    /// Dynamic blocks in the tower, upright (ground truth).
+    pub dynamic_stacked: usize,
+    /// Height of the tower's highest point above the platform (m).
+    pub tower_height_m: f64,
+    /// The competition's score of the tower (Value x Altitude in mm).
+    pub score: f64,
+    /// Simulated time at the end, settling included (s).
+    pub sim_time_s: f64,
+    /// Simulated time when the static phase ended (s).
+    pub static_phase_s: f64,
+    /// Wall time of the whole match, planning included (s).
+    pub wall_time_s: f64,
+    /// Grasps closed on a block.
+    pub grasp_attempts: usize,
+    /// Grasps the width check accepted.
+    pub grasp_successes: usize,
+    /// Mean horizontal distance between each tower block's true centre and where the
+    /// strategy meant to put it (m); `null` with no block placed.
+    pub mean_place_error_m: Option<f64>,
+    /// The longest planning of one phase (ms).
+    pub max_plan_ms: f64,
+    /// Robot contacts with tables, platforms or the turntable.
+    pub env_collisions: usize,
+}
+
+/// One match in full.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// The figures.
+    pub summary: RunSummary,
+    /// What the strategy did.
+    pub log: TaskLog,
+    /// Why the strategy stopped early, if it did.
+    pub stopped: Option<String>,
+    /// Every env collision.
+    pub contacts: Vec<EnvContact>,
+    /// Simulated seconds per wall second over the match.
+    pub speed: f64,
+}
+
+/// Plays the static task of `scene`'s first robot on the world of `seed` and judges it.
+///
+/// # Errors
+/// [`RunError`] if the world or the strategy cannot be built.
+pub fn run_match(
+    scene: &SceneConfig,
+    seed: u64,
+    options: &RunOptions,
+) -> Result<RunReport, RunError> {
+    let wall = Instant::now();
+    let team = *scene.robots.first().ok_or(RunError::NoRobot)?;
+    let sim = Simulation::new(scene, seed)?;
+    sim.set_time_limit(options.time_limit)?;
+    let mut robot = sim.robot(team)?;
+    let layout = Layout::new(scene, team)?;
+    let mut player_options = options.player.clone();
+    player_options.motion.seed = seed;
+    let ee_from_camera = robot.detector.ee_from_camera();
+    let mut player = Player::new(layout, &ee_from_camera, player_options)?;
+    let stopped = player.run_static(&mut robot).err().map(|e| e.to_string());
+    // The time limit, if it ended the match, ends this wait at once.
+    let _ = crate::hardware::Clock::wait(&mut robot.clock, options.settle);
+    drop(robot);
+    let log = player.into_log();
+    let world = sim.world();
+    let wall = wall.elapsed().as_secs_f64();
+    Ok(judge(&world, team, seed, log, stopped, wall))
+}
+
+/// The match's figures from the world's ground truth and the strategy's log.
+fn judge(
+    world: &World,
+    team: Team,
+    seed: u64,
+    log: TaskLog,
+    stopped: Option<String>,
+    wall: f64,
+) -> RunReport {
+    let tower = world.tower(team);
+    let upright = |kind: fn(BlockKind) -> bool| {
+        tower
+            .blocks
+            .iter()
+            .filter(|b| b.upright && kind(b.kind))
+            .count()
+    };
+    let errors: Vec<f64> = tower
+        .blocks
+        .iter()
+        .filter_map(|b| {
+            let (_, target) = log.place_targets.iter().find(|(id, _)| *id == b.id)?;
+            let truth = world.block(b.id)?.pose.translation.vector;
+            Some(((truth.x - target[0]).powi(2) + (truth.y - target[1]).powi(2)).sqrt())
+        })
+        .collect();
+    let contacts = world
+        .env_contacts(team)
+        .map(<[_]>::to_vec)
+        .unwrap_or_default();
+    let time = world.time();
+    let summary = RunSummary {
+        seed,
+        static_stacked: upright(|k| matches!(k, BlockKind::Static(_))),
+        dynamic_stacked: upright(|k| k == BlockKind::Dynamic),
+        tower_height_m: tower.height,
+        score: tower.score,
+        sim_time_s: time,
+        static_phase_s: log.static_end.unwrap_or(time),
+        wall_time_s: wall,
+        grasp_attempts: log.grasp_attempts,
+        grasp_successes: log.grasp_successes,
+        mean_place_error_m: (!errors.is_empty())
+            .then(|| errors.iter().sum::<f64>() / errors.len() as f64),
+        max_plan_ms: log.max_plan_ms(),
+        env_collisions: contacts.len(),
+    };
+    RunReport {
+        summary,
+        log,
+        stopped,
+        contacts,
+        speed: time / wall.max(1e-9),
+    }
+}
+
+/// Mean and spread of one figure over runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Spread {
+    /// The mean.
+    pub mean: f64,
+    /// The 5th percentile (nearest rank).
+    pub p5: f64,
+    /// The 95th percentile (nearest rank).
+    pub p95: f64,
+}
+
+impl Spread {
+    /// The spread of `values` (all zero for none).
+    ///
+    /// ```
+    /// let s = reach_stacking::run::Spread::of(&[(1..=100).map(f64::from).collect::<Vec<_>>()][0]);
+    /// assert_eq!((s.mean, s.p5, s.p95), (50.5, 5.0, 95.0));
+    /// ```
+    pub fn of(values: &[f64]) -> Spread {
+        if values.is_empty() {
+            return Spread::default();
+        }
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let rank = |p: f64| {
+            let i = (p * sorted.len() as f64).ceil() as usize;
+            sorted[i.clamp(1, sorted.len()) - 1]
+        };
+        Spread {
+            mean: sorted.iter().sum::<f64>() / sorted.len() as f64,
+            p5: rank(0.05),
+            p95: rank(0.95),
+        }
+    }
+}
+
+/// Many matches in figures, as `eval --json` prints them.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EvalSummary {
+    /// Matches run.
+    pub runs: usize,
+    /// Fraction of matches with every static block in the tower.
+    pub static_success_rate: f64,
+    /// Fraction with every static block in the tower and no env collision.
+    pub clean_success_rate: f64,
+    /// Mean static blocks in the tower.
+    pub mean_static_stacked: f64,
+    /// Mean simulated duration of the static phase (s).
+    pub mean_static_phase_s: f64,
+    /// Mean score.
+    pub mean_score: f64,
+    /// Spread of the static phase's duration (s).
+    pub static_phase_s: Spread,
+    /// Spread of the matches' wall time (s).
+    pub wall_time_s: Spread,
+    /// Spread of the mean place error (m), over matches that placed a block.
+    pub place_error_m: Spread,
+    /// Spread of each match's longest planning (ms).
+    pub max_plan_ms: Spread,
+    /// Grasps accepted over grasps closed.
+    pub grasp_success_rate: f64,
+    /// Matches with at least one env collision.
+    pub runs_with_env_collisions: usize,
+    /// Total env collisions.
+    pub env_collisions: usize,
+    /// Simulated seconds per wall second per thread, over all matches.
+    pub sim_speed: f64,
+    /// Seeds whose match did not stack every static block, or touched the environment.
+    pub failed_seeds: Vec<u64>,
+    /// Matches that could not be set up, with why.
+    pub errors: Vec<String>,
+}
+
+/// Plays `seeds` in parallel (rayon), calling `progress(done, total)` after each match;
+/// returns the reports in seed order.
+pub fn evaluate(
+    scene: &SceneConfig,
+    seeds: &[u64],
+    options: &RunOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Vec<Result<RunReport, RunError>> {
+    let done = AtomicUsize::new(0);
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let report = run_match(scene, seed, options);
+            progress(done.fetch_add(1, Ordering::SeqCst) + 1, seeds.len());
+            report
+        })
+        .collect()
+}
+
+/// The figures of many matches; `static_blocks` is how many a full static phase stacks.
+pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) -> EvalSummary {
+    let ok: Vec<&RunReport> = reports.iter().filter_map(|r| r.as_ref().ok()).collect();
+    let n = ok.len().max(1) as f64;
+    let all = |f: fn(&RunSummary) -> f64| ok.iter().map(|r| f(&r.summary)).collect::<Vec<_>>();
+    let full = |r: &RunReport| r.summary.static_stacked >= static_blocks;
+    let clean = |r: &RunReport| full(r) && r.summary.env_collisions == 0;
+    let attempts: usize = ok.iter().map(|r| r.summary.grasp_attempts).sum();
+    let successes: usize = ok.iter().map(|r| r.summary.grasp_successes).sum();
+    let errors: Vec<f64> = ok
+        .iter()
+        .filter_map(|r| r.summary.mean_place_error_m)
+        .collect();
+    let sim: f64 = ok.iter().map(|r| r.summary.sim_time_s).sum();
+    let wall: f64 = ok.iter().map(|r| r.summary.wall_time_s).sum();
+    EvalSummary {
+        runs: reports.len(),
+        static_success_rate: ok.iter().filter(|r| full(r)).count() as f64 / n,
+        clean_success_rate: ok.iter().filter(|r| clean(r)).count() as f64 / n,
+        mean_static_stacked: all(|s| s.static_stacked as f64).iter().sum::<f64>() / n,
+        mean_static_phase_s: Spread::of(&all(|s| s.static_phase_s)).mean,
+        mean_score: all(|s| s.score).iter().sum::<f64>() / n,
+        static_phase_s: Spread::of(&all(|s| s.static_phase_s)),
+        wall_time_s: Spread::of(&all(|s| s.wall_time_s)),
+        place_error_m: Spread::of(&errors),
+        max_plan_ms: Spread::of(&all(|s| s.max_plan_ms)),
+        grasp_success_rate: successes as f64 / attempts.max(1) as f64,
+        runs_with_env_collisions: ok.iter().filter(|r| r.summary.env_collisions > 0).count(),
+        env_collisions: ok.iter().map(|r| r.summary.env_collisions).sum(),
+        sim_speed: sim / wall.max(1e-9),
+        failed_seeds: ok
+            .iter()
+            .filter(|r| !clean(r))
+            .map(|r| r.summary.seed)
+            .collect(),
+        errors: reports
+            .iter()
+            .filter_map(|r| r.as_ref().err().map(|e| e.to_string()))
+            .collect(),
+    }
+}

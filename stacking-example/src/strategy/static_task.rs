@@ -1,0 +1,340 @@
+//! The static task: the seed's Algorithm 3, done better.
+//!
+//! 1. Move to a search pose with the camera over the static platform and detect.
+//! 2. Sequencing: every block and each of its four grasp yaws (from whichever of its axes
+//!    are horizontal), costed with the seed's `mu * 0.5 * |q_current - q_target|` and
+//!    checked twice, with the seed's 2-D gripper circles and with the 3-D model; the
+//!    cheapest collision-free grasp whose straight descent is clear goes first.
+//! 3. Approach the pre-grasp pose (fingers opening on the way), descend in a straight line,
+//!    close, check the width (retry from a fresh detection when it says nothing is held).
+//! 4. Lift, transfer with the hybrid planner, descend to the tower's next layer, release,
+//!    retreat ([`Player::place_held`]).
+//! 5. Back to the search pose and detect again (a neighbour may have been nudged), until no
+//!    block is left on the platform.
+
+use crate::hardware::{ARM_DOF, Arm, BlockDetector, Clock, Gripper, Robot};
+use crate::strategy::log::Phase;
+use crate::strategy::motion::{BlockObstacle, above, largest_step};
+use crate::strategy::perception::{BlockEstimate, estimates, face_yaw, grasp_yaws, top_down};
+use crate::strategy::player::{Held, block_name, block_obstacle};
+use crate::strategy::sequencing::{
+    GraspCandidate, circle_hits, neighbour_circles, rank, sequencing_cost,
+};
+use crate::strategy::{Player, TaskError, device};
+use crate::trajectory::WaypointTrajectory;
+use nalgebra::Isometry3;
+use reach_collision::GripperCircles;
+use std::f64::consts::FRAC_PI_2;
+
+/// A pre-grasp and a grasp further apart than this (rad, any joint) are on different IK
+/// branches: the straight descent between them would not be straight.
+const BRANCH_JUMP: f64 = 0.8;
+
+/// The grasp the sequencing chose, with its descent planned.
+#[derive(Debug)]
+struct Choice {
+    candidate: GraspCandidate,
+    estimate: BlockEstimate,
+    descent: WaypointTrajectory,
+}
+
+impl Player {
+    /// The static task on `robot`: every block on the team's static platform onto the
+    /// tower. Ends when no block is left there (or every one left failed
+    /// [`PlayerOptions::max_attempts`](crate::strategy::PlayerOptions) grasps).
+    ///
+    /// # Errors
+    /// [`TaskError`] when a device fails (a time limit, a refused trajectory) or a step has
+    /// no collision-free motion.
+    pub fn run_static<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+    ) -> Result<(), TaskError> {
+        let ee_from_camera = robot.detector.ee_from_camera();
+        let q_search = self.search_pose(&ee_from_camera)?;
+        let mut failures: Vec<usize> = Vec::new();
+        loop {
+            self.move_to(
+                robot,
+                Phase::Search,
+                None,
+                &q_search,
+                Some(self.options.open_width),
+            )?;
+            let blocks = self.detect(robot, &ee_from_camera)?;
+            let tried_out: Vec<usize> = blocks
+                .iter()
+                .map(|b| b.id)
+                .filter(|id| {
+                    failures.iter().filter(|f| *f == id).count() >= self.options.max_attempts
+                })
+                .collect();
+            let Some(choice) = self.sequence(robot, &blocks, &tried_out)? else {
+                break;
+            };
+            let id = choice.candidate.block;
+            let placed = match self.pick(robot, choice)? {
+                Some(held) => self.place_held(robot, &held)?,
+                None => false,
+            };
+            if !placed {
+                failures.push(id);
+            }
+            let left: Vec<BlockObstacle> = blocks
+                .iter()
+                .filter(|b| b.id != id)
+                .map(|b| block_obstacle(b.id, &b.pose))
+                .collect();
+            self.set_obstacles(&left)?;
+            if placed && left.is_empty() {
+                break;
+            }
+        }
+        self.log.static_end = Some(robot.clock.now());
+        Ok(())
+    }
+
+    /// Joints with the camera `search_height` above the static blocks' centres, over the
+    /// platform's centre.
+    fn search_pose(
+        &mut self,
+        ee_from_camera: &Isometry3<f64>,
+    ) -> Result<[f64; ARM_DOF], TaskError> {
+        let c = self.layout.static_platform;
+        let z = self.layout.layer_z(0) + self.options.search_height;
+        let camera = nalgebra::Vector3::new(c.x, c.y, z);
+        for k in [0.0, 1.0, -1.0, 2.0] {
+            let yaw = k * FRAC_PI_2;
+            let turn = top_down(&nalgebra::Vector3::zeros(), yaw).rotation;
+            let tool = camera - turn * ee_from_camera.translation.vector;
+            if let Some(q) = self.motion.solve_top_down(&top_down(&tool, yaw))
+                && self.motion.is_free(&q)
+            {
+                return Ok(q);
+            }
+        }
+        Err(TaskError::Unreachable {
+            what: "search pose",
+        })
+    }
+
+    /// The blocks the camera sees on the static platform, in the world.
+    fn detect<A: Arm, G, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        ee_from_camera: &Isometry3<f64>,
+    ) -> Result<Vec<BlockEstimate>, TaskError> {
+        let mut phase = self.begin(&robot.clock);
+        let q = Self::joints(&mut robot.arm)?;
+        let detections = robot.detector.detections().map_err(device("detector"))?;
+        let world_from_ee = self.motion.tool_pose(&q)?;
+        let top = self.layout.platform_top;
+        let size = self.layout.block_size;
+        let blocks: Vec<BlockEstimate> = Self::compute(&mut phase, || {
+            estimates(&world_from_ee, ee_from_camera, &detections)
+                .into_iter()
+                .filter(|b| {
+                    let p = b.pose.translation.vector;
+                    self.layout.over_static_platform(&p, 0.5 * size) && p.z < top + 2.0 * size
+                })
+                .collect()
+        });
+        let note = format!(
+            "{} on the platform: {:?}",
+            blocks.len(),
+            blocks.iter().map(|b| b.id).collect::<Vec<_>>()
+        );
+        self.end(&robot.clock, phase, Phase::Detect, None, note);
+        Ok(blocks)
+    }
+
+    /// The seed's sequencing: the best grasp whose descent is clear, or `None` if no block
+    /// (other than those in `skip`) has one.
+    fn sequence<A: Arm, G, D, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        blocks: &[BlockEstimate],
+        skip: &[usize],
+    ) -> Result<Option<Choice>, TaskError> {
+        let mut phase = self.begin(&robot.clock);
+        let q_now = Self::joints(&mut robot.arm)?;
+        let choice = Self::compute(&mut phase, || self.choose(&q_now, blocks, skip))?;
+        let note = match &choice {
+            Some((c, n, free)) => format!(
+                "{n} grasps, {free} collision free; yaw {:.0} deg, cost {:.3}",
+                c.candidate.yaw.to_degrees(),
+                c.candidate.cost
+            ),
+            None => "no grasp left".to_string(),
+        };
+        let block = choice.as_ref().map(|(c, ..)| c.candidate.block);
+        self.end(&robot.clock, phase, Phase::Sequence, block, note);
+        Ok(choice.map(|(c, ..)| c))
+    }
+
+    /// Ranks every grasp, then takes the first whose straight descent plans clear. Returns
+    /// it with the number of grasps and of collision-free ones. Leaves the chosen block out
+    /// of the collision model (the fingers go around it).
+    fn choose(
+        &mut self,
+        q_now: &[f64; ARM_DOF],
+        blocks: &[BlockEstimate],
+        skip: &[usize],
+    ) -> Result<Option<(Choice, usize, usize)>, TaskError> {
+        let obstacles: Vec<BlockObstacle> = blocks
+            .iter()
+            .map(|b| block_obstacle(b.id, &b.pose))
+            .collect();
+        self.set_obstacles(&obstacles)?;
+        let candidates = self.candidates(q_now, blocks, skip)?;
+        let free = candidates.iter().filter(|c| c.collision_free()).count();
+        for candidate in candidates.iter().filter(|c| c.clear_3d) {
+            let Some(estimate) = blocks.iter().find(|b| b.id == candidate.block) else {
+                continue;
+            };
+            let name = block_name(candidate.block);
+            self.motion.set_enabled(&name, false)?;
+            let grasp = self.grasp_pose(estimate, candidate.yaw);
+            let line = self.options.line;
+            match self
+                .motion
+                .plan_line(&candidate.q_pregrasp, &grasp, line, "descent")
+            {
+                Ok(descent) => {
+                    let choice = Choice {
+                        candidate: *candidate,
+                        estimate: *estimate,
+                        descent,
+                    };
+                    return Ok(Some((choice, candidates.len(), free)));
+                }
+                Err(_) => self.motion.set_enabled(&name, true)?,
+            }
+        }
+        Ok(None)
+    }
+
+    /// The tool at a block for a grasp at `yaw`.
+    fn grasp_pose(&self, block: &BlockEstimate, yaw: f64) -> Isometry3<f64> {
+        let centre = block.pose.translation.vector;
+        top_down(&above(&centre, self.options.grasp_offset), yaw)
+    }
+
+    /// Every block's four grasps: IK of the grasp and the pre-grasp above it, the seed's
+    /// circle check against the neighbours, the 3-D check of both poses and the line
+    /// between, and the seed's cost from `q_now`; ranked best first.
+    fn candidates(
+        &mut self,
+        q_now: &[f64; ARM_DOF],
+        blocks: &[BlockEstimate],
+        skip: &[usize],
+    ) -> Result<Vec<GraspCandidate>, TaskError> {
+        let gripper = GripperCircles::panda(self.options.open_width)?;
+        let footprints: Vec<(usize, [f64; 2], f64)> = blocks
+            .iter()
+            .map(|b| {
+                let p = b.pose.translation.vector;
+                (b.id, [p.x, p.y], face_yaw(&b.pose.rotation))
+            })
+            .collect();
+        let mut out = Vec::new();
+        for block in blocks.iter().filter(|b| !skip.contains(&b.id)) {
+            let name = block_name(block.id);
+            self.motion.set_enabled(&name, false)?;
+            let neighbours = neighbour_circles(&footprints, self.layout.block_size, block.id);
+            for yaw in grasp_yaws(&block.pose.rotation) {
+                let grasp = self.grasp_pose(block, yaw);
+                let pre = top_down(
+                    &above(&grasp.translation.vector, self.options.approach_height),
+                    yaw,
+                );
+                let (Some(q_grasp), Some(q_pregrasp)) = (
+                    self.motion.solve_top_down(&grasp),
+                    self.motion.solve_top_down(&pre),
+                ) else {
+                    continue;
+                };
+
+                if largest_step(&q_grasp, &q_pregrasp) > BRANCH_JUMP {
+                    continue;
+                }
+                let p = grasp.translation.vector;
+                let hits = circle_hits(&gripper, p.x, p.y, yaw, &neighbours);
+                let clear_3d = self.motion.is_free(&q_pregrasp)
+                    && self.motion.is_free(&q_grasp)
+                    && self.motion.line_is_free(&q_pregrasp, &q_grasp);
+                out.push(GraspCandidate {
+                    block: block.id,
+                    yaw,
+                    q_pregrasp,
+                    q_grasp,
+                    circle_hits: hits,
+                    clear_3d,
+                    cost: sequencing_cost(q_now, &q_grasp, hits == 0 && clear_3d),
+                });
+            }
+            self.motion.set_enabled(&name, true)?;
+        }
+        rank(&mut out);
+        Ok(out)
+    }
+
+    /// Approach, descend, close and check the width. `Some` with what is held, or `None`
+    /// when the width says the fingers missed (the hand is back at the pre-grasp pose,
+    /// open).
+    fn pick<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        choice: Choice,
+    ) -> Result<Option<Held>, TaskError> {
+        let id = choice.candidate.block;
+        let block = Some(id);
+        let open = Some(self.options.open_width);
+        self.move_to(
+            robot,
+            Phase::Approach,
+            block,
+            &choice.candidate.q_pregrasp,
+            open,
+        )?;
+        let phase = self.begin(&robot.clock);
+        let note = format!(
+            "{:.2} s",
+            crate::trajectory::JointTrajectory::duration(&choice.descent)
+        );
+        Self::run_motion(robot, Box::new(choice.descent), None)?;
+        self.end(&robot.clock, phase, Phase::Descend, block, note);
+
+        let phase = self.begin(&robot.clock);
+        let width = robot
+            .gripper
+            .grasp(self.layout.block_size, self.options.grasp_force)
+            .map_err(device("gripper"))?
+            .width();
+        self.log.grasp_attempts += 1;
+        let [lo, hi] = self.options.held_width;
+        let held = (lo..=hi).contains(&width);
+        let note = format!(
+            "width {:.1} mm: {}",
+            1e3 * width,
+            if held { "held" } else { "missed" }
+        );
+        self.end(&robot.clock, phase, Phase::Grasp, block, note);
+        let q = Self::joints(&mut robot.arm)?;
+        let tool = self.motion.tool_pose(&q)?;
+        if held {
+            self.log.grasp_successes += 1;
+            return Ok(Some(Held::new(id, &tool, &choice.estimate.pose)));
+        }
+        robot
+            .gripper
+            .open(self.options.open_width)
+            .map_err(device("gripper"))?;
+        let up = Isometry3::from_parts(
+            above(&tool.translation.vector, self.options.approach_height).into(),
+            tool.rotation,
+        );
+        self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
+        Ok(None)
+    }
+}
