@@ -16,7 +16,7 @@
 
 use crate::hardware::BlockDetector;
 use crate::scene::{SceneConfig, Team};
-use crate::sim::{EnvContact, SimError, Simulation, World};
+use crate::sim::{BlockState, EnvContact, SimError, Simulation, Tower, World};
 use crate::spawn::BlockKind;
 use crate::strategy::{Layout, Player, PlayerOptions, TaskError, TaskLog};
 use rayon::prelude::*;
@@ -105,6 +105,10 @@ pub struct RunReport {
     pub stopped: Option<String>,
     /// Every env collision.
     pub contacts: Vec<EnvContact>,
+    /// The tower at the end (ground truth).
+    pub tower: Tower,
+    /// Every block at the end (ground truth).
+    pub blocks: Vec<BlockState>,
     /// Simulated seconds per wall second over the match.
     pub speed: f64,
 }
@@ -190,6 +194,8 @@ fn judge(
         log,
         stopped,
         contacts,
+        tower,
+        blocks: world.blocks(),
         speed: time / wall.max(1e-9),
     }
 }

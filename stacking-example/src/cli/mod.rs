@@ -95,6 +95,27 @@ fn print_summary(scene: &SceneConfig, report: &RunReport) {
     for (what, value) in rows {
         println!("{what:<38} {value}");
     }
+    for b in &report.tower.blocks {
+        let target = report.log.place_targets.iter().find(|(id, _)| *id == b.id);
+        let truth = report.blocks.iter().find(|s| s.id == b.id);
+        let off = match (target, truth) {
+            (Some((_, t)), Some(s)) => {
+                let p = s.pose.translation.vector;
+                format!(
+                    ", {:.2} mm from its target",
+                    1e3 * (p.xy() - nalgebra::Vector2::new(t[0], t[1])).norm()
+                )
+            }
+            _ => String::new(),
+        };
+        println!(
+            "  layer {}: block {} at {:.1} mm{}{off}",
+            b.layer,
+            b.id,
+            b.altitude_mm,
+            if b.upright { "" } else { ", not upright" }
+        );
+    }
     for c in report.contacts.iter().take(5) {
         println!(
             "  env collision at {:.2} s: {} touched {:?}",

@@ -264,7 +264,8 @@ impl SimPanda {
                 continue;
             };
             if let Some(body) = bodies.get_mut(link.body) {
-                body.set_next_kinematic_position(convert::pose_from_matrix(&pose));
+                let next = convert::pose_from_matrix(&pose);
+                body.set_next_kinematic_position(same_hemisphere(next, body.position()));
             }
         }
     }
@@ -422,6 +423,18 @@ impl SimPanda {
     pub(crate) fn finger_colliders(&self) -> [ColliderHandle; 2] {
         [self.fingers[0].collider, self.fingers[1].collider]
     }
+}
+
+/// `next` with its quaternion on the same side as `current`'s. A rotation has two
+/// quaternions, q and -q; rapier derives a kinematic body's velocity from the quaternion
+/// between its poses as given, so a sign flip between two steps reads as a full turn in one
+/// step (the hand "spins" at 3000 rad/s for a step and flings the block it holds). A
+/// downward tool sits exactly where the conversion from a matrix flips the sign.
+fn same_hemisphere(mut next: Pose, current: &Pose) -> Pose {
+    if next.rotation.dot(current.rotation) < 0.0 {
+        next.rotation = -next.rotation;
+    }
+    next
 }
 
 /// A kinematic body for one link, at its forward-kinematics pose, with its shapes.
