@@ -147,3 +147,48 @@ fn closing_on_nothing_reads_a_closed_hand_and_opening_reads_open() -> Result<(),
     assert!(robot.gripper.grasp(0.05, f64::NAN).is_err());
     Ok(())
 }
+
+/// A downward hand passing -90 degrees of yaw crosses the point where converting its
+/// rotation matrix to a quaternion flips the sign; the simulator keeps each link's
+/// quaternion on the side of its last one, else rapier reads the flip as a full turn in one
+/// step and the "spinning" hand flings the block 0.35 m (found by the static task's
+/// evaluation: a placement ending at that yaw lost its block).
+#[test]
+fn a_block_held_through_minus_ninety_degrees_of_yaw_stays_in_the_hand() -> Result<(), SimError> {
+    let scene = empty_scene();
+    let sim = Simulation::new(&scene, 0)?;
+    let [x, y] = scene.blue.goal_platform;
+    let id = sim.world().add_block(
+        &Isometry3::new(Vector3::new(x, y, 0.226), Vector3::z() * 0.4),
+        BlockKind::Static(Team::Blue),
+    );
+    let mut robot = sim.robot(Team::Blue)?;
+    robot.clock.wait(0.3)?;
+    let chain = robots::panda().with_base(Isometry3::translation(0.0, 0.99, 0.0))?;
+    let mut data = chain.new_data();
+    let block = sim.world().block(id).unwrap().pose.translation.vector;
+    // Grasped a little off the yaw, then turned through it on the way up.
+    let yaw = -std::f64::consts::FRAC_PI_2;
+    let up = Vector3::z() * 0.1;
+    let (over, grasp) = (down(block + up, yaw + 0.4), down(block, yaw + 0.4));
+    let above = down(block + up, yaw - 0.3);
+    let q0 = robot.arm.state()?.position;
+    let q_over = ik(&chain, &mut data, &over, q0);
+    robot
+        .arm
+        .execute(Box::new(WaypointTrajectory::timed(&[q0, q_over], 0.5)?))?;
+    robot
+        .arm
+        .execute(Box::new(line(&chain, &over, &grasp, q_over, 0.2)))?;
+    let width = robot.gripper.grasp(0.0508, 40.0)?.width();
+    assert!((0.038..=0.051).contains(&width), "width {width}");
+    let held = in_hand(&sim, id);
+    let q = robot.arm.state()?.position;
+    robot
+        .arm
+        .execute(Box::new(line(&chain, &grasp, &above, q, 0.3)))?;
+    robot.clock.wait(0.3)?;
+    let (moved, turned) = slip(&held, &in_hand(&sim, id));
+    assert!(moved < 1e-3 && turned < 1.0, "slip {moved} m, {turned} deg");
+    Ok(())
+}
