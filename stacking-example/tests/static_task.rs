@@ -52,8 +52,10 @@ fn the_static_task_stacks_four_of_four_on_several_seeds() {
 
 #[test]
 fn the_red_robot_stacks_on_its_own_side() {
-    let mut scene = SceneConfig::default();
-    scene.robots = vec![Team::Red];
+    let mut scene = SceneConfig {
+        robots: vec![Team::Red],
+        ..SceneConfig::default()
+    };
     scene.blocks.dynamic_count = 0;
     stacks_all_four(&scene, 5);
 }
