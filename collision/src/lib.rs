@@ -29,3 +29,13 @@ pub use segments::{
 pub use shape::{Primitive, Shape};
 pub use spheres::{SphereChecker, SphereOptions};
 pub use stacking::{StackingFrame, StackingWorld, stacking_scene};
+
+/// The linear-algebra crate whose types appear in this crate's signatures (poses, points).
+pub use nalgebra;
+/// The kinematics crate whose [`Chain`](reach_kinematics::Chain) and
+/// [`ChainData`](reach_kinematics::ChainData) a [`RobotChecker`] owns and a [`Backend`] reads.
+pub use reach_kinematics;
+/// The planning crate whose [`StateValidityChecker`](reach_planning::StateValidityChecker)
+/// [`RobotChecker`] implements (feature `planning`).
+#[cfg(feature = "planning")]
+pub use reach_planning;

@@ -29,3 +29,8 @@ pub use restarts::{RestartOptions, Restarts};
 pub use solver::{IkReport, IkSolver, Tolerance, target_from_matrix};
 pub use tasks::{JointCentring, ManipulabilityGradient, ReferenceConfiguration, SecondaryTask};
 pub use velocity::{VelocityIk, VelocityMethod, VelocityTarget};
+
+/// The linear-algebra crate whose types appear in this crate's signatures (poses, Jacobians).
+pub use nalgebra;
+/// The kinematics crate whose [`Chain`](reach_kinematics::Chain) every solver owns.
+pub use reach_kinematics;
