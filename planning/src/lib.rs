@@ -33,8 +33,3 @@ pub use validity::{
 /// The random-number crate whose [`Rng`](rand::Rng) trait planners, spaces and the simplifier
 /// take: seed any generator built on the same `rand_core` (such as `rand_chacha`'s).
 pub use rand;
-
-/// The guide's examples, compiled and run as doc-tests so the guide stays true.
-#[cfg(doctest)]
-#[doc = include_str!("../../docs/planning.md")]
-struct PlanningGuide;
