@@ -6,7 +6,7 @@
 //! which blocks rest on the goal platform, one on another, upright. What the strategy
 //! believes is reported beside it, never counted.
 //!
-//! ```no_run
+//! ```
 //! use reach_stacking::{run::{run_match, RunOptions}, scene::SceneConfig};
 //! let report = run_match(&SceneConfig::default(), 3, &RunOptions::default())?;
 //! assert_eq!(report.summary.static_stacked, 4);

@@ -9,7 +9,7 @@
 //! block; the phases a block goes through after it is held (lift, transfer, place, release,
 //! retreat) are [`Player::place_held`], which the dynamic task reuses.
 //!
-//! ```no_run
+//! ```
 //! use reach_stacking::{scene::{SceneConfig, Team}, sim::Simulation};
 //! use reach_stacking::strategy::{Layout, Player, PlayerOptions};
 //! let scene = SceneConfig::default();

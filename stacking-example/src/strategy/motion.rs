@@ -214,14 +214,19 @@ impl Motion {
         self.checker.scene().object(name).is_some()
     }
 
-    /// Adds the held block to the robot, at `tool_from_block`.
+    /// Puts the held block on the robot: a box of `half_extents` at `tool_from_box`,
+    /// replacing the one held before, if any.
     ///
     /// # Errors
-    /// [`TaskError::Collision`] for a bad pose or a block already held.
-    pub fn attach_block(&mut self, tool_from_block: &Isometry3<f64>) -> Result<(), TaskError> {
+    /// [`TaskError::Collision`] for a bad pose or size.
+    pub fn attach_block(
+        &mut self,
+        tool_from_box: &Isometry3<f64>,
+        half_extents: [f64; 3],
+    ) -> Result<(), TaskError> {
+        self.detach_block()?;
         let hand_from_tool = Isometry3::translation(0.0, 0.0, robots::PANDA_TCP_OFFSET);
-        let half = 0.5 * self.block_size;
-        let block = Primitive::new(Shape::cuboid([half; 3])?, hand_from_tool * tool_from_block);
+        let block = Primitive::new(Shape::cuboid(half_extents)?, hand_from_tool * tool_from_box);
         self.checker.attach(HELD, "panda_hand", vec![block], &[])?;
         Ok(())
     }

@@ -39,6 +39,10 @@ pub struct PlayerOptions {
     pub place_gap: f64,
     /// How far the hand goes straight up after a release (m).
     pub retreat_height: f64,
+    /// How much of the held block's bottom the collision model leaves out on the vertical
+    /// lift and place lines (m): more than the model's padding and sphere overshoot, so the
+    /// block may leave and meet its surfaces.
+    pub vertical_trim: f64,
     /// Straight lines with the hand empty or around a block.
     pub line: LineSpeed,
     /// Straight lines carrying a block down onto the tower.
@@ -61,6 +65,7 @@ impl Default for PlayerOptions {
             preplace_height: 0.05,
             place_gap: 0.001,
             retreat_height: 0.06,
+            vertical_trim: 0.02,
             line: LineSpeed {
                 speed: 0.5,
                 acceleration: 5.0,
@@ -98,6 +103,21 @@ impl Held {
             tool_from_block: world_from_tool.inverse() * world_from_block,
             face_offset: quarter_offset(face_yaw(&world_from_block.rotation) - tool_yaw),
         }
+    }
+}
+
+impl Held {
+    /// The held block as a box in the tool frame, its sides turned with the block's, its
+    /// bottom `trim` higher than the block's (the tool points down, so up is -z): on a
+    /// straight vertical line the trimmed box stays clear of the surface the block leaves
+    /// or is set on, while its full width still meets anything beside the block.
+    pub(crate) fn tool_from_box(&self, size: f64, trim: f64) -> (Isometry3<f64>, [f64; 3]) {
+        let half = 0.5 * size;
+        let centre = self.tool_from_block.translation.vector - Vector3::z() * (0.5 * trim);
+        // A yaw in the world is the opposite turn about the downward tool's z.
+        let turn = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -self.face_offset);
+        let pose = Isometry3::from_parts(centre.into(), turn);
+        (pose, [half, half, half - 0.5 * trim])
     }
 }
 
@@ -294,6 +314,7 @@ impl Player {
             above(&grasp.translation.vector, self.options.lift_height).into(),
             grasp.rotation,
         );
+        self.hold(held, self.options.vertical_trim)?;
         self.line_to(robot, Phase::Lift, block, &lifted, self.options.line)?;
         if !self.still_held(robot)? {
             return Ok(false);
@@ -305,12 +326,9 @@ impl Player {
         let note = format!("layer {}, {:.2} s", self.tower.len(), trajectory.duration());
         Self::run_motion(robot, Box::new(trajectory), None)?;
         self.end(&robot.clock, phase, Phase::Transfer, block, note);
-        self.motion.detach_block()?;
-        let top = self.tower.last().map(|b| b.name.clone());
-        if let Some(name) = &top {
-            self.motion.set_enabled(name, false)?;
-        }
+        self.hold(held, self.options.vertical_trim)?;
         self.line_to(robot, Phase::Place, block, &place, self.options.place_line)?;
+        self.motion.detach_block()?;
         self.release(robot, held.block)?;
         let up = Isometry3::from_parts(
             above(&place.translation.vector, self.options.retreat_height).into(),
@@ -324,6 +342,12 @@ impl Player {
         self.log.placed.push(held.block);
         self.log.place_targets.push((held.block, centre.into()));
         Ok(true)
+    }
+
+    /// Puts `held` in the collision model, its bottom trimmed by `trim`.
+    fn hold(&mut self, held: &Held, trim: f64) -> Result<(), TaskError> {
+        let (pose, half) = held.tool_from_box(self.layout.block_size, trim);
+        self.motion.attach_block(&pose, half)
     }
 
     /// Whether the fingers still hold something, by their width.
@@ -368,7 +392,7 @@ impl Player {
             g.y,
             self.layout.layer_z(layer) + self.options.place_gap,
         );
-        self.motion.attach_block(&held.tool_from_block)?;
+        self.hold(held, 0.0)?;
         let mut best: Option<(f64, [f64; ARM_DOF], Isometry3<f64>)> = None;
         for k in 0..4 {
             let yaw = wrap_angle(k as f64 * FRAC_PI_2 - held.face_offset);
