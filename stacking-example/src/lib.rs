@@ -14,6 +14,8 @@
 //! - [`spawn`]: the seeded spawn of the blocks.
 //! - [`trajectory`]: timed joint trajectories, what the arm executes.
 //! - [`sim`]: the rapier world, the simulated Panda, camera and ground truth.
+//! - [`strategy`]: the static task (the seed's Algorithm 3) against the hardware traits.
+//! - [`run`]: seeded matches on the simulator judged from ground truth, one or many.
 //!
 //! Units are SI throughout (m, kg, s, N, rad), except fields named `_deg`.
 //!

@@ -18,7 +18,7 @@ use crate::hardware::BlockDetector;
 use crate::scene::{SceneConfig, Team};
 use crate::sim::{BlockState, EnvContact, SimError, Simulation, Tower, World};
 use crate::spawn::BlockKind;
-use crate::strategy::{Layout, Player, PlayerOptions, TaskError, TaskLog};
+use crate::strategy::{Layout, Phase, Player, PlayerOptions, TaskError, TaskLog};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -267,10 +267,58 @@ pub struct EvalSummary {
     pub env_collisions: usize,
     /// Simulated seconds per wall second per thread, over all matches.
     pub sim_speed: f64,
+    /// Each phase's share: sim time per match, per occurrence, and its longest planning.
+    pub phases: Vec<PhaseFigures>,
     /// Seeds whose match did not stack every static block, or touched the environment.
     pub failed_seeds: Vec<u64>,
     /// Matches that could not be set up, with why.
     pub errors: Vec<String>,
+}
+
+/// One phase over many matches.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PhaseFigures {
+    /// The phase.
+    pub phase: Phase,
+    /// How often it ran per match, on average.
+    pub per_match: f64,
+    /// Simulated seconds it took per match, on average.
+    pub seconds_per_match: f64,
+    /// Simulated seconds of one occurrence, on average.
+    pub mean_s: f64,
+    /// The longest planning of one occurrence (ms).
+    pub max_plan_ms: f64,
+}
+
+/// Each phase's figures over `reports`, in the order the phases first appear.
+fn phase_figures(reports: &[&RunReport]) -> Vec<PhaseFigures> {
+    let mut out: Vec<PhaseFigures> = Vec::new();
+    let n = reports.len().max(1) as f64;
+    for p in reports.iter().flat_map(|r| &r.log.phases) {
+        let index = match out.iter().position(|f| f.phase == p.phase) {
+            Some(i) => i,
+            None => {
+                out.push(PhaseFigures {
+                    phase: p.phase,
+                    per_match: 0.0,
+                    seconds_per_match: 0.0,
+                    mean_s: 0.0,
+                    max_plan_ms: 0.0,
+                });
+                out.len() - 1
+            }
+        };
+        let f = &mut out[index];
+        f.per_match += 1.0;
+        f.seconds_per_match += p.end - p.start;
+        f.max_plan_ms = f.max_plan_ms.max(p.plan_ms);
+    }
+    for f in &mut out {
+        f.mean_s = f.seconds_per_match / f.per_match.max(1.0);
+        f.per_match /= n;
+        f.seconds_per_match /= n;
+    }
+    out
 }
 
 /// Plays `seeds` in parallel (rayon), calling `progress(done, total)` after each match;
@@ -322,6 +370,7 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
         runs_with_env_collisions: ok.iter().filter(|r| r.summary.env_collisions > 0).count(),
         env_collisions: ok.iter().map(|r| r.summary.env_collisions).sum(),
         sim_speed: sim / wall.max(1e-9),
+        phases: phase_figures(&ok),
         failed_seeds: ok
             .iter()
             .filter(|r| !clean(r))

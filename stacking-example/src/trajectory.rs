@@ -1,8 +1,9 @@
 //! Timed joint trajectories: what a strategy hands to [`crate::hardware::Arm::execute`].
 //!
 //! Anything that can say where the joints should be at time `t` is a [`JointTrajectory`]; the
-//! planners' time-parameterised paths will implement it, and [`WaypointTrajectory`] is a
-//! small one of our own (timed waypoints, linear or smooth between them).
+//! planners' time-parameterised paths (`reach_planning::Trajectory`) are one, and
+//! [`WaypointTrajectory`] is a small one of our own (timed waypoints, linear or smooth
+//! between them).
 //!
 //! ```
 //! use reach_stacking::trajectory::{JointTrajectory, WaypointTrajectory};

@@ -177,6 +177,21 @@ pub(crate) fn print_eval(
     row("wall time per match", &e.wall_time_s, 1.0, "s");
     row("mean place error", &e.place_error_m, 1e3, "mm");
     row("longest planning", &e.max_plan_ms, 1.0, "ms");
+    println!();
+    println!(
+        "{:<10} {:>10} {:>14} {:>12} {:>14}",
+        "phase", "per match", "s per match", "mean s", "max plan ms"
+    );
+    for f in &e.phases {
+        println!(
+            "{:<10} {:>10.2} {:>14.3} {:>12.3} {:>14.3}",
+            f.phase.name(),
+            f.per_match,
+            f.seconds_per_match,
+            f.mean_s,
+            f.max_plan_ms
+        );
+    }
     if !e.failed_seeds.is_empty() {
         println!();
         println!(

@@ -323,7 +323,11 @@ impl Player {
         let q_lift = Self::joints(&mut robot.arm)?;
         let plan = Self::compute(&mut phase, || self.plan_transfer(&q_lift, held))?;
         let (trajectory, place, centre) = plan;
-        let note = format!("layer {}, {:.2} s", self.tower.len(), trajectory.duration());
+        let note = format!(
+            "to layer {}, {:.2} s",
+            self.tower.len() + 1,
+            trajectory.duration()
+        );
         Self::run_motion(robot, Box::new(trajectory), None)?;
         self.end(&robot.clock, phase, Phase::Transfer, block, note);
         self.hold(held, self.options.vertical_trim)?;
