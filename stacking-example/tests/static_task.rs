@@ -59,3 +59,19 @@ fn the_red_robot_stacks_on_its_own_side() {
     scene.blocks.dynamic_count = 0;
     stacks_all_four(&scene, 5);
 }
+
+#[test]
+fn the_same_seed_plays_the_same_match() {
+    let scene = SceneConfig::default();
+    let play = || run_match(&scene, 2, &RunOptions::default()).unwrap();
+    let (a, b) = (play(), play());
+    let times = |r: &reach_stacking::run::RunReport| {
+        r.log
+            .phases
+            .iter()
+            .map(|p| (p.phase, p.block, p.start, p.end))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(times(&a), times(&b));
+    assert_eq!(a.blocks, b.blocks, "every block where it was, to the bit");
+}

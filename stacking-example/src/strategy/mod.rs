@@ -76,6 +76,9 @@ pub enum TaskError {
         /// Which line.
         what: &'static str,
     },
+    /// The arm still moved well after its trajectory should have ended.
+    #[error("the arm did not stop at the end of its trajectory")]
+    StillMoving,
     /// No pose the arm can reach, collision free, for this step.
     #[error("no reachable collision-free pose for the {what}")]
     Unreachable {

@@ -255,9 +255,7 @@ impl Player {
             }
             robot.clock.wait(0.002).map_err(device("clock"))?;
         }
-        Err(TaskError::Unreachable {
-            what: "end of a motion",
-        })
+        Err(TaskError::StillMoving)
     }
 
     /// A logged joint-space move to `goal` (planned from where the arm is).
@@ -317,6 +315,7 @@ impl Player {
         self.hold(held, self.options.vertical_trim)?;
         self.line_to(robot, Phase::Lift, block, &lifted, self.options.line)?;
         if !self.still_held(robot)? {
+            self.motion.detach_block()?;
             return Ok(false);
         }
         let mut phase = self.begin(&robot.clock);
