@@ -132,10 +132,15 @@ pub(crate) fn print_eval(
     wall: f64,
 ) {
     println!(
-        "reach-stacking eval: {} matches, {} static blocks each, {wall:.1} s wall on {} threads",
+        "reach-stacking eval: {} matches, {} static blocks each, {wall:.1} s wall on {} thread{}",
         e.runs,
         scene.blocks.static_per_team,
-        rayon::current_num_threads()
+        rayon::current_num_threads(),
+        if rayon::current_num_threads() == 1 {
+            ""
+        } else {
+            "s"
+        }
     );
     let pct = |x: f64| format!("{:.1} %", 100.0 * x);
     println!(
