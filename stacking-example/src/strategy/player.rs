@@ -329,22 +329,37 @@ impl Player {
         );
         Self::run_motion(robot, Box::new(trajectory), None)?;
         self.end(&robot.clock, phase, Phase::Transfer, block, note);
+        self.set_down(robot, held, &place, &centre)?;
+        Ok(true)
+    }
+
+    /// From above the tower: straight down to `place` (the block's centre at `centre`),
+    /// release, straight up; the block joins the tower the strategy believes in.
+    fn set_down<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        held: &Held,
+        place: &Isometry3<f64>,
+        centre: &Vector3<f64>,
+    ) -> Result<(), TaskError> {
+        let block = Some(held.block);
         self.hold(held, self.options.vertical_trim)?;
-        self.line_to(robot, Phase::Place, block, &place, self.options.place_line)?;
+        self.line_to(robot, Phase::Place, block, place, self.options.place_line)?;
         self.motion.detach_block()?;
         self.release(robot, held.block)?;
         let up = Isometry3::from_parts(
             above(&place.translation.vector, self.options.retreat_height).into(),
             place.rotation,
         );
+        // The released block is not an obstacle yet: the open fingers still stand around it.
         self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
         self.tower.push(BlockObstacle {
             name: format!("tower_{}", self.tower.len()),
             pose: Isometry3::translation(centre.x, centre.y, centre.z - self.options.place_gap),
         });
         self.log.placed.push(held.block);
-        self.log.place_targets.push((held.block, centre.into()));
-        Ok(true)
+        self.log.place_targets.push((held.block, (*centre).into()));
+        Ok(())
     }
 
     /// Puts `held` in the collision model, its bottom trimmed by `trim`.
