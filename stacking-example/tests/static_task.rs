@@ -75,3 +75,14 @@ fn the_same_seed_plays_the_same_match() {
     assert_eq!(times(&a), times(&b));
     assert_eq!(a.blocks, b.blocks, "every block where it was, to the bit");
 }
+
+/// A detector that drops three detections in ten: blocks seen once are remembered and
+/// looked for again, so none is left behind.
+#[test]
+fn dropped_detections_leave_no_block_behind() {
+    let mut scene = SceneConfig::default();
+    scene.noise.dropout = 0.3;
+    for seed in [4, 6] {
+        stacks_all_four(&scene, seed);
+    }
+}

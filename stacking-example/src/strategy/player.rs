@@ -18,6 +18,13 @@ use std::time::Instant;
 pub struct PlayerOptions {
     /// Height of the camera above the static blocks' centres at the search pose (m).
     pub search_height: f64,
+    /// Camera frames merged at the first detection (later ones take one unless a block
+    /// seen before is missing).
+    pub first_frames: usize,
+    /// Most camera frames merged in one detection.
+    pub max_frames: usize,
+    /// Time between two camera frames (s).
+    pub frame_interval: f64,
     /// Height of the pre-grasp pose above the grasp (m).
     pub approach_height: f64,
     /// Height of the grasp above the block's centre (m): keeps the fingertips off the
@@ -55,6 +62,9 @@ impl Default for PlayerOptions {
     fn default() -> Self {
         PlayerOptions {
             search_height: 0.30,
+            first_frames: 3,
+            max_frames: 5,
+            frame_interval: 0.03,
             approach_height: 0.07,
             grasp_offset: 0.003,
             open_width: 0.08,

@@ -22,7 +22,7 @@ use crate::strategy::sequencing::{
 };
 use crate::strategy::{Player, TaskError, device};
 use crate::trajectory::WaypointTrajectory;
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 use reach_collision::GripperCircles;
 use std::f64::consts::FRAC_PI_2;
 
@@ -40,8 +40,9 @@ struct Choice {
 
 impl Player {
     /// The static task on `robot`: every block on the team's static platform onto the
-    /// tower. Ends when no block is left there (or every one left failed
-    /// [`PlayerOptions::max_attempts`](crate::strategy::PlayerOptions) grasps).
+    /// tower. Ends when every block seen there has been placed (or has failed
+    /// [`PlayerOptions::max_attempts`](crate::strategy::PlayerOptions) grasps), or when none
+    /// is left in view.
     ///
     /// # Errors
     /// [`TaskError`] when a device fails (a time limit, a refused trajectory) or a step has
@@ -52,24 +53,15 @@ impl Player {
     ) -> Result<(), TaskError> {
         let ee_from_camera = robot.detector.ee_from_camera();
         let q_search = self.search_pose(&ee_from_camera)?;
-        let mut failures: Vec<usize> = Vec::new();
+        let mut books = Books::default();
         loop {
-            self.move_to(
-                robot,
-                Phase::Search,
-                None,
-                &q_search,
-                Some(self.options.open_width),
-            )?;
-            let blocks = self.detect(robot, &ee_from_camera)?;
-            let tried_out: Vec<usize> = blocks
-                .iter()
-                .map(|b| b.id)
-                .filter(|id| {
-                    failures.iter().filter(|f| *f == id).count() >= self.options.max_attempts
-                })
-                .collect();
-            let Some(choice) = self.sequence(robot, &blocks, &tried_out)? else {
+            let open = Some(self.options.open_width);
+            self.move_to(robot, Phase::Search, None, &q_search, open)?;
+            let expected = books.pending(self.options.max_attempts);
+            let blocks = self.detect(robot, &ee_from_camera, &expected)?;
+            books.seen(&blocks);
+            let skip = books.tried_out(self.options.max_attempts);
+            let Some(choice) = self.sequence(robot, &blocks, &skip)? else {
                 break;
             };
             let id = choice.candidate.block;
@@ -77,16 +69,14 @@ impl Player {
                 Some(held) => self.place_held(robot, &held)?,
                 None => false,
             };
-            if !placed {
-                failures.push(id);
-            }
+            books.tried(id, placed);
             let left: Vec<BlockObstacle> = blocks
                 .iter()
                 .filter(|b| b.id != id)
                 .map(|b| block_obstacle(b.id, &b.pose))
                 .collect();
             self.set_obstacles(&left)?;
-            if placed && left.is_empty() {
+            if books.pending(self.options.max_attempts).is_empty() {
                 break;
             }
         }
@@ -118,34 +108,55 @@ impl Player {
         })
     }
 
-    /// The blocks the camera sees on the static platform, in the world.
+    /// The blocks the camera sees on the static platform, in the world: the positions of
+    /// a few frames averaged, more frames (up to the options' most) while a block seen
+    /// before and still `expected` there is missing, since detectors drop blocks.
     fn detect<A: Arm, G, D: BlockDetector, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
         ee_from_camera: &Isometry3<f64>,
+        expected: &[usize],
     ) -> Result<Vec<BlockEstimate>, TaskError> {
         let mut phase = self.begin(&robot.clock);
         let q = Self::joints(&mut robot.arm)?;
-        let detections = robot.detector.detections().map_err(device("detector"))?;
         let world_from_ee = self.motion.tool_pose(&q)?;
-        let top = self.layout.platform_top;
-        let size = self.layout.block_size;
-        let blocks: Vec<BlockEstimate> = Self::compute(&mut phase, || {
-            estimates(&world_from_ee, ee_from_camera, &detections)
-                .into_iter()
-                .filter(|b| {
-                    let p = b.pose.translation.vector;
-                    self.layout.over_static_platform(&p, 0.5 * size) && p.z < top + 2.0 * size
-                })
-                .collect()
-        });
+        let mut frames = FrameAverage::default();
+        let first = expected.is_empty();
+        for frame in 0..self.options.max_frames.max(1) {
+            let enough = frame >= self.options.first_frames || !first;
+            if frame > 0 && enough && expected.iter().all(|id| frames.has(*id)) {
+                break;
+            }
+            if frame > 0 {
+                robot
+                    .clock
+                    .wait(self.options.frame_interval)
+                    .map_err(device("clock"))?;
+            }
+            let detections = robot.detector.detections().map_err(device("detector"))?;
+            let seen = estimates(&world_from_ee, ee_from_camera, &detections);
+            Self::compute(&mut phase, || {
+                frames.add(seen.iter().filter(|b| self.on_platform(b)))
+            });
+        }
+        let blocks = frames.estimates();
         let note = format!(
-            "{} on the platform: {:?}",
+            "{} on the platform in {} frame{}: {:?}",
             blocks.len(),
+            frames.count,
+            if frames.count == 1 { "" } else { "s" },
             blocks.iter().map(|b| b.id).collect::<Vec<_>>()
         );
         self.end(&robot.clock, phase, Phase::Detect, None, note);
         Ok(blocks)
+    }
+
+    /// Whether a block is on the static platform (or overhangs it a little), resting or low.
+    fn on_platform(&self, block: &BlockEstimate) -> bool {
+        let p = block.pose.translation.vector;
+        let size = self.layout.block_size;
+        self.layout.over_static_platform(&p, 0.5 * size)
+            && p.z < self.layout.platform_top + 2.0 * size
     }
 
     /// The seed's sequencing: the best grasp whose descent is clear, or `None` if no block
@@ -336,5 +347,91 @@ impl Player {
         );
         self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
         Ok(None)
+    }
+}
+
+/// What the static task knows of the platform's blocks: which it has seen, placed, and how
+/// often each grasp failed.
+#[derive(Debug, Default)]
+struct Books {
+    seen: Vec<usize>,
+    placed: Vec<usize>,
+    failures: Vec<(usize, usize)>,
+}
+
+impl Books {
+    fn seen(&mut self, blocks: &[BlockEstimate]) {
+        for b in blocks {
+            if !self.seen.contains(&b.id) {
+                self.seen.push(b.id);
+            }
+        }
+    }
+
+    fn tried(&mut self, id: usize, placed: bool) {
+        if placed {
+            self.placed.push(id);
+        } else if let Some((_, n)) = self.failures.iter_mut().find(|(b, _)| *b == id) {
+            *n += 1;
+        } else {
+            self.failures.push((id, 1));
+        }
+    }
+
+    /// Blocks whose grasp failed `max_attempts` times.
+    fn tried_out(&self, max_attempts: usize) -> Vec<usize> {
+        self.failures
+            .iter()
+            .filter(|(_, n)| *n >= max_attempts)
+            .map(|(id, _)| *id)
+            .collect()
+    }
+
+    /// Blocks seen on the platform and neither placed nor given up.
+    fn pending(&self, max_attempts: usize) -> Vec<usize> {
+        let given_up = self.tried_out(max_attempts);
+        self.seen
+            .iter()
+            .copied()
+            .filter(|id| !self.placed.contains(id) && !given_up.contains(id))
+            .collect()
+    }
+}
+
+/// Detections of several frames merged: each block's position averaged over the frames that
+/// saw it, its rotation from the first.
+#[derive(Debug, Default)]
+struct FrameAverage {
+    blocks: Vec<(BlockEstimate, Vector3<f64>, usize)>,
+    count: usize,
+}
+
+impl FrameAverage {
+    fn add<'a>(&mut self, frame: impl Iterator<Item = &'a BlockEstimate>) {
+        self.count += 1;
+        for b in frame {
+            let p = b.pose.translation.vector;
+            match self.blocks.iter_mut().find(|(e, ..)| e.id == b.id) {
+                Some((_, sum, n)) => {
+                    *sum += p;
+                    *n += 1;
+                }
+                None => self.blocks.push((*b, p, 1)),
+            }
+        }
+    }
+
+    fn has(&self, id: usize) -> bool {
+        self.blocks.iter().any(|(e, ..)| e.id == id)
+    }
+
+    fn estimates(&self) -> Vec<BlockEstimate> {
+        self.blocks
+            .iter()
+            .map(|(first, sum, n)| BlockEstimate {
+                id: first.id,
+                pose: Isometry3::from_parts((sum / *n as f64).into(), first.pose.rotation),
+            })
+            .collect()
     }
 }
