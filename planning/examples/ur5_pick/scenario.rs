@@ -158,25 +158,10 @@ pub(crate) fn pick(robot: &Robot) -> Result<Pick, Box<dyn Error>> {
 
     let chain = &robot.chain;
     let space = JointSpace::new(chain.lower_limits().to_vec(), chain.upper_limits().to_vec())?;
-    let straight_line_free = {
-        let states = (space.distance(&START, &goal) / RESOLUTION).ceil() as usize;
-        checker.edge_is_free(&START, &goal, states)
-    };
+    let states = (space.distance(&START, &goal) / RESOLUTION).ceil() as usize;
+    let straight_line_free = checker.edge_is_free(&START, &goal, states);
     let problem = Problem::new(space, START.to_vec(), goal.clone())?;
-    // Random shortcuts after RRT-Connect's vertex reduction shorten the detour; a second
-    // vertex reduction then drops the waypoints they leave behind, and with them the stops
-    // the trajectory makes at each.
-    let options = RrtConnectOptions {
-        shortcut_attempts: 50,
-        ..Default::default()
-    };
-    let mut motion = DiscreteMotionValidator::new(RESOLUTION)?;
-    let mut planner = RrtConnect::new(options)?.with_motion_validator(motion.clone());
-    let mut validity = |q: &[f64]| checker.is_free(q);
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let mut stop = Termination::iterations(20_000);
-    let mut path = planner.solve(&problem, &mut validity, &mut rng, &mut stop)?;
-    Simplifier::new().reduce_vertices(&mut path, problem.space(), &mut validity, &mut motion);
+    let path = plan(&problem, &mut |q| checker.is_free(q))?;
     let trajectory = Trajectory::new(&path, &robot.velocity_limits()?, &ACCELERATION)?;
     Ok(Pick {
         target,
@@ -186,6 +171,27 @@ pub(crate) fn pick(robot: &Robot) -> Result<Pick, Box<dyn Error>> {
         path,
         trajectory,
     })
+}
+
+/// RRT-Connect with edges checked at `RESOLUTION`, then shortened. Random shortcuts after
+/// RRT-Connect's vertex reduction shorten the detour; a second vertex reduction drops the
+/// waypoints they leave behind, and with them the stops the trajectory makes at each.
+fn plan(
+    problem: &Problem,
+    validity: &mut dyn FnMut(&[f64]) -> bool,
+) -> Result<Path, Box<dyn Error>> {
+    let options = RrtConnectOptions {
+        shortcut_attempts: 50,
+        ..Default::default()
+    };
+    let mut motion = DiscreteMotionValidator::new(RESOLUTION)?;
+    let mut planner = RrtConnect::new(options)?.with_motion_validator(motion.clone());
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut stop = Termination::iterations(20_000);
+    let mut validity = |q: &[f64]| validity(q);
+    let mut path = planner.solve(problem, &mut validity, &mut rng, &mut stop)?;
+    Simplifier::new().reduce_vertices(&mut path, problem.space(), &mut validity, &mut motion);
+    Ok(path)
 }
 
 /// IK to 1e-9 m and 1e-9 rad, seeded first from the start configuration (the nearest
