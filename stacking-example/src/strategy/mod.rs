@@ -7,7 +7,7 @@
 //! Algorithm 3, [`Player::run_static`]) searches the static platform, detects, ranks every
 //! block and grasp yaw with the seed's sequencing cost, and picks and places block after
 //! block; the phases a block goes through after it is held (lift, transfer, place, release,
-//! retreat) are [`Player::place_held`], which the dynamic task reuses.
+//! retreat) are one shared step (`Player::place_held`), which the dynamic task will reuse.
 //!
 //! ```
 //! use reach_stacking::{scene::{SceneConfig, Team}, sim::Simulation};

@@ -247,7 +247,8 @@ impl Motion {
         self.checker.is_free(q)
     }
 
-    /// Whether the joint-space line `from -> to` is free, checked every [`CHECK_STEP`].
+    /// Whether the joint-space line `from -> to` is free, checked at states at most 0.01 rad
+    /// apart.
     pub fn line_is_free(&mut self, from: &[f64], to: &[f64]) -> bool {
         let longest = from
             .iter()
