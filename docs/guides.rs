@@ -11,3 +11,18 @@ struct GettingStarted;
 #[cfg(doctest)]
 #[doc = include_str!("planning.md")]
 struct PlanningGuide;
+
+/// `docs/kinematics.md`: reach-kinematics' conventions.
+#[cfg(doctest)]
+#[doc = include_str!("kinematics.md")]
+struct KinematicsGuide;
+
+/// `docs/ik.md`: reach-ik's guide.
+#[cfg(doctest)]
+#[doc = include_str!("ik.md")]
+struct IkGuide;
+
+/// `docs/collision.md`: reach-collision's guide.
+#[cfg(doctest)]
+#[doc = include_str!("collision.md")]
+struct CollisionGuide;
