@@ -31,6 +31,64 @@ pub struct Layout {
     /// The fixed obstacles (tables, platforms, turntable, the zone below the handling
     /// height in front of the robot), world frame.
     pub obstacles: Scene,
+    /// The turntable as the team measured it before the match (the tracker estimates it
+    /// again from the camera).
+    pub turntable: TurntableLayout,
+    /// The wrist camera's intrinsics.
+    pub camera: CameraModel,
+}
+
+/// The turntable's nominal geometry and rate (world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurntableLayout {
+    /// Centre of the disc (x, y).
+    pub centre: Vector2<f64>,
+    /// Radius of the disc.
+    pub radius: f64,
+    /// Height of its top face.
+    pub top: f64,
+    /// Its nominal rate about +z (rad/s), as measured in the lab.
+    pub rate: f64,
+}
+
+/// A pinhole camera with square pixels: which points it sees.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraModel {
+    /// Focal length (px).
+    pub focal: f64,
+    /// Image width (px).
+    pub width: f64,
+    /// Image height (px).
+    pub height: f64,
+    /// Half size of the square around a block's centre that must be in the image (m).
+    pub margin: f64,
+}
+
+impl CameraModel {
+    /// Whether a block centred at `p` (camera frame) is in view with `inset` pixels to spare
+    /// at every edge (0: the detector's own rule).
+    ///
+    /// ```
+    /// use reach_stacking::strategy::layout::CameraModel;
+    /// let c = CameraModel { focal: 494.0, width: 800.0, height: 448.0, margin: 0.025 };
+    /// assert!(c.sees(&nalgebra::Vector3::new(0.0, 0.0, 0.3), 0.0));
+    /// assert!(!c.sees(&nalgebra::Vector3::new(0.0, 0.0, -0.3), 0.0));
+    /// ```
+    pub fn sees(&self, p: &Vector3<f64>, inset: f64) -> bool {
+        // Behind the camera, in its plane, or NaN: not seen.
+        if p.z.is_nan() || p.z <= 0.0 {
+            return false;
+        }
+        let (cx, cy) = (0.5 * self.width, 0.5 * self.height);
+        [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+            .iter()
+            .all(|(sx, sy)| {
+                let u = self.focal * (p.x + sx * self.margin) / p.z + cx;
+                let v = self.focal * (p.y + sy * self.margin) / p.z + cy;
+                (inset..=self.width - inset).contains(&u)
+                    && (inset..=self.height - inset).contains(&v)
+            })
+    }
 }
 
 impl Layout {
@@ -60,7 +118,25 @@ impl Layout {
             platform_top: top,
             block_size: scene.blocks.size,
             obstacles: obstacles(scene, team)?,
+            turntable: TurntableLayout {
+                centre: Vector2::from(scene.turntable.center),
+                radius: scene.turntable.radius,
+                top: scene.turntable.top_z,
+                rate: scene.turntable.rate,
+            },
+            camera: camera_model(scene),
         })
+    }
+
+    /// Height of the centre of a block resting on the turntable.
+    pub fn turntable_rest_z(&self) -> f64 {
+        self.turntable.top + 0.5 * self.block_size
+    }
+
+    /// Whether a point lies over the goal platform (within `margin` of its edges).
+    pub fn over_goal_platform(&self, p: &Vector3<f64>, margin: f64) -> bool {
+        let d = p.xy() - self.goal_platform;
+        d.x.abs() <= self.platform_half.x + margin && d.y.abs() <= self.platform_half.y + margin
     }
 
     /// Height of the centre of a block resting in tower layer `layer` (0 on the platform).
@@ -79,6 +155,16 @@ impl Layout {
     pub fn over_static_platform(&self, p: &Vector3<f64>, margin: f64) -> bool {
         let d = p.xy() - self.static_platform;
         d.x.abs() <= self.platform_half.x + margin && d.y.abs() <= self.platform_half.y + margin
+    }
+}
+
+fn camera_model(scene: &SceneConfig) -> CameraModel {
+    let c = &scene.camera;
+    CameraModel {
+        focal: 0.5 * c.width / (0.5 * c.hfov_deg.to_radians()).tan(),
+        width: c.width,
+        height: c.height,
+        margin: c.margin,
     }
 }
 

@@ -30,6 +30,18 @@ pub enum Phase {
     Release,
     /// Straight up, clear of the tower (or of a block missed).
     Retreat,
+    /// More camera frames of the chosen block from above it, before the descent.
+    Look,
+    /// Camera frames of the tower from above it: how many layers really stand.
+    Verify,
+    /// The slowed last centimetres of a place.
+    Guard,
+    /// Watching the turntable's blocks to track them.
+    Watch,
+    /// Waiting for a block to come into reach (still watching).
+    Wait,
+    /// Down around a moving block and along with it while the fingers close.
+    Follow,
 }
 
 impl Phase {
@@ -47,6 +59,12 @@ impl Phase {
             Phase::Place => "place",
             Phase::Release => "release",
             Phase::Retreat => "retreat",
+            Phase::Look => "look",
+            Phase::Verify => "verify",
+            Phase::Guard => "guard",
+            Phase::Watch => "watch",
+            Phase::Wait => "wait",
+            Phase::Follow => "follow",
         }
     }
 }
@@ -89,6 +107,15 @@ pub struct TaskLog {
     pub place_targets: Vec<(usize, [f64; 3])>,
     /// Match time when the static phase ended (s).
     pub static_end: Option<f64>,
+    /// Grasps closed on a turntable block.
+    pub dynamic_grasp_attempts: usize,
+    /// Of those, grasps that held the block through the lift.
+    pub dynamic_grasp_successes: usize,
+    /// Each dynamic block released on the tower: (block, match time its cycle began, match
+    /// time it ended, after the retreat).
+    pub dynamic_cycles: Vec<(usize, f64, f64)>,
+    /// What the strategy noticed and did about it (a lost block, a shorter tower).
+    pub events: Vec<(f64, String)>,
 }
 
 impl TaskLog {

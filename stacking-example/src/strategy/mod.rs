@@ -31,6 +31,7 @@ pub mod perception;
 mod player;
 pub mod sequencing;
 mod static_task;
+pub mod vision;
 
 pub use layout::Layout;
 pub use log::{Phase, PhaseRecord, TaskLog};

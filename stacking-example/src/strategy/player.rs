@@ -6,6 +6,7 @@ use crate::strategy::log::{Phase, PhaseRecord, TaskLog};
 use crate::strategy::motion::{BlockObstacle, LineSpeed, Motion, MotionOptions, above};
 use crate::strategy::perception::{face_yaw, top_down, wrap_angle};
 use crate::strategy::sequencing::sequencing_cost;
+use crate::strategy::vision::{FrameMerge, Vision};
 use crate::strategy::{Layout, TaskError, device};
 use crate::trajectory::JointTrajectory;
 use nalgebra::{Isometry3, Vector3};
@@ -34,8 +35,22 @@ pub struct PlayerOptions {
     pub open_width: f64,
     /// Squeeze of a grasp (N).
     pub grasp_force: f64,
-    /// Widths that mean a block is held (m; the seed's 0.038 to 0.051).
+    /// Widths that mean a block is held square in the fingers (m; the seed's 0.038 to
+    /// 0.051).
     pub held_width: [f64; 2],
+    /// Widths above the square band up to this (m) mean a block held a degree or two off
+    /// its faces (a cube pinched at an angle reads wider: 0.0508 (cos a + sin a)); such a
+    /// grasp counts once the lift shows the fingers still hold it.
+    pub off_square_width: f64,
+    /// Most camera frames taken of the tower before a place.
+    pub tower_frames: usize,
+    /// Height above the place where the descent slows down (m).
+    pub guard_height: f64,
+    /// The slowed last stretch of a place.
+    pub guard_line: LineSpeed,
+    /// Opening of the fingers at a release (m): wide enough to let go, narrow enough not
+    /// to sweep the block (they open fully on the next move).
+    pub release_width: f64,
     /// Grasps tried on one block before it is given up.
     pub max_attempts: usize,
     /// How high the block is lifted straight up before the transfer (m).
@@ -62,7 +77,7 @@ impl Default for PlayerOptions {
     fn default() -> Self {
         PlayerOptions {
             search_height: 0.30,
-            first_frames: 3,
+            first_frames: 6,
             max_frames: 5,
             frame_interval: 0.03,
             approach_height: 0.07,
@@ -70,6 +85,14 @@ impl Default for PlayerOptions {
             open_width: 0.08,
             grasp_force: 40.0,
             held_width: [0.038, 0.051],
+            off_square_width: 0.058,
+            tower_frames: 5,
+            guard_height: 0.012,
+            guard_line: LineSpeed {
+                speed: 0.05,
+                acceleration: 1.0,
+            },
+            release_width: 0.066,
             max_attempts: 3,
             lift_height: 0.08,
             preplace_height: 0.05,
@@ -148,9 +171,36 @@ pub struct Player {
     pub(crate) layout: Layout,
     pub(crate) options: PlayerOptions,
     pub(crate) motion: Motion,
-    /// The tower as placed, bottom first.
+    /// The tower as placed (and verified), bottom first.
     pub(crate) tower: Vec<BlockObstacle>,
+    /// Which block each layer of `tower` is.
+    pub(crate) tower_ids: Vec<usize>,
+    /// The camera, with the z error learnt so far.
+    pub(crate) vision: Vision,
+    /// Whether the turntable's blocks are being played (for the counters).
+    pub(crate) dynamic: bool,
     pub(crate) log: TaskLog,
+}
+
+/// A planned transfer: the motion to the look pose over the tower, that pose, and where
+/// the tool and the block's centre go at the place.
+#[derive(Debug)]
+pub(crate) struct Transfer {
+    trajectory: Trajectory,
+    look: Isometry3<f64>,
+    place: Isometry3<f64>,
+    centre: Vector3<f64>,
+}
+
+/// What became of a held block on its way to the tower.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Outcome {
+    /// Released on the tower.
+    Placed,
+    /// Not in the fingers after the lift: the grasp did not hold.
+    NotHeld,
+    /// Lost between the lift and the tower.
+    Lost,
 }
 
 /// When a phase began, in match time and wall time, and how long the strategy computed in
@@ -179,11 +229,15 @@ impl Player {
             layout.block_size,
             options.motion.clone(),
         )?;
+        let vision = Vision::new(ee_from_camera, layout.camera);
         Ok(Player {
             layout,
             options,
             motion,
             tower: Vec::new(),
+            tower_ids: Vec::new(),
+            vision,
+            dynamic: false,
             log: TaskLog::default(),
         })
     }
@@ -306,15 +360,16 @@ impl Player {
         Ok(())
     }
 
-    /// The held block's way onto the tower: straight up, the hybrid planner to above the
-    /// tower's next layer (the block part of the collision model), straight down, release,
-    /// straight up. Returns whether it was released on the tower (false: the width said the
-    /// block slipped out on the way).
+    /// The held block's way onto the tower: straight up (the width then tells whether the
+    /// grasp holds), the hybrid planner to above the tower's next layer (the block part of
+    /// the collision model), the width again (a block may slip out on the way), a look at
+    /// the tower (how many layers really stand), straight down with a slowed last stretch,
+    /// release, straight up.
     pub(crate) fn place_held<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
         held: &Held,
-    ) -> Result<bool, TaskError> {
+    ) -> Result<Outcome, TaskError> {
         let block = Some(held.block);
         let here = Self::joints(&mut robot.arm)?;
         let grasp = self.motion.tool_pose(&here)?;
@@ -326,12 +381,25 @@ impl Player {
         self.line_to(robot, Phase::Lift, block, &lifted, self.options.line)?;
         if !self.still_held(robot)? {
             self.motion.detach_block()?;
-            return Ok(false);
+            self.event(
+                &robot.clock,
+                format!("block {} not held after the lift", held.block),
+            );
+            return Ok(Outcome::NotHeld);
+        }
+        self.log.grasp_successes += 1;
+        if self.dynamic {
+            self.log.dynamic_grasp_successes += 1;
         }
         let mut phase = self.begin(&robot.clock);
         let q_lift = Self::joints(&mut robot.arm)?;
         let plan = Self::compute(&mut phase, || self.plan_transfer(&q_lift, held))?;
-        let (trajectory, place, centre) = plan;
+        let Transfer {
+            trajectory,
+            look,
+            place,
+            centre,
+        } = plan;
         let note = format!(
             "to layer {}, {:.2} s",
             self.tower.len() + 1,
@@ -339,12 +407,149 @@ impl Player {
         );
         Self::run_motion(robot, Box::new(trajectory), None)?;
         self.end(&robot.clock, phase, Phase::Transfer, block, note);
+        if !self.still_held(robot)? {
+            self.motion.detach_block()?;
+            self.event(
+                &robot.clock,
+                format!("block {} lost on the way", held.block),
+            );
+            return Ok(Outcome::Lost);
+        }
+        let believed = self.tower.len();
+        self.verify_tower(robot, held.block)?;
+        // A shorter (or taller) tower than believed: the same place, lower (or higher).
+        let drop = self.layout.block_size * (believed as f64 - self.tower.len() as f64);
+        let place = Isometry3::from_parts(
+            above(&place.translation.vector, -drop).into(),
+            place.rotation,
+        );
+        let centre = above(&centre, -drop);
+        let _ = look;
         self.set_down(robot, held, &place, &centre)?;
-        Ok(true)
+        Ok(Outcome::Placed)
     }
 
-    /// From above the tower: straight down to `place` (the block's centre at `centre`),
-    /// release, straight up; the block joins the tower the strategy believes in.
+    /// A note of something the strategy noticed (a block lost, a shorter tower).
+    pub(crate) fn event<C: Clock>(&mut self, clock: &C, what: String) {
+        self.log.events.push((clock.now(), what));
+    }
+
+    /// Looks at the tower from above it (the held block `held` aside) and makes the
+    /// tower the strategy believes in match what stands: the highest block seen over the
+    /// tower's axis gives the number of layers. Frames are taken until the believed top
+    /// block is seen at its height, at most the options' number.
+    fn verify_tower<A: Arm, G, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        held: usize,
+    ) -> Result<(), TaskError> {
+        let mut phase = self.begin(&robot.clock);
+        let q = Self::joints(&mut robot.arm)?;
+        let world_from_ee = self.motion.tool_pose(&q)?;
+        let mut frames = FrameMerge::default();
+        for frame in 0..self.options.tower_frames.max(1) {
+            if frame > 0 {
+                robot
+                    .clock
+                    .wait(self.options.frame_interval)
+                    .map_err(device("clock"))?;
+            }
+            let detections = robot.detector.detections().map_err(device("detector"))?;
+            Self::compute(&mut phase, || {
+                let seen = self.vision.sightings(&world_from_ee, &detections);
+                frames.next_frame();
+                for s in seen.iter().filter(|s| s.id != held) {
+                    let pose = self.vision.corrected(s);
+                    if self.on_tower_axis(&pose.translation.vector) {
+                        frames.add(s.id, &pose);
+                    }
+                }
+            });
+            if self.top_confirmed(&frames) {
+                break;
+            }
+        }
+        let believed = self.tower.len();
+        let seen = self.layers_seen(&frames);
+        let note = format!(
+            "{seen} layer{} seen in {} frame{} (believed {believed})",
+            if seen == 1 { "" } else { "s" },
+            frames.frames,
+            if frames.frames == 1 { "" } else { "s" }
+        );
+        self.end(&robot.clock, phase, Phase::Verify, Some(held), note);
+        if seen != believed {
+            self.event(
+                &robot.clock,
+                format!("tower has {seen} layers, not {believed}"),
+            );
+            self.rebuild_tower(&frames, seen);
+        }
+        Ok(())
+    }
+
+    /// Whether a point is over the tower's axis (the goal platform's centre), within a
+    /// block's width: a block knocked off the tower lies further out.
+    fn on_tower_axis(&self, p: &Vector3<f64>) -> bool {
+        (p.xy() - self.layout.goal_platform).norm() < 0.6 * self.layout.block_size
+            && p.z > self.layout.platform_top
+    }
+
+    /// Whether the top block the strategy believes in is seen at its layer's height.
+    fn top_confirmed(&self, frames: &FrameMerge) -> bool {
+        let Some(&top) = self.tower_ids.last() else {
+            return frames.frames > 0;
+        };
+        let layer = self.tower.len() - 1;
+        frames.estimates().iter().any(|b| {
+            b.id == top
+                && (b.pose.translation.z - self.layout.layer_z(layer)).abs()
+                    < 0.3 * self.layout.block_size
+        })
+    }
+
+    /// The layers the highest block seen over the tower's axis stands for (0: none seen).
+    fn layers_seen(&self, frames: &FrameMerge) -> usize {
+        let top = frames
+            .estimates()
+            .iter()
+            .map(|b| b.pose.translation.z)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !top.is_finite() {
+            return 0;
+        }
+        let above = (top - self.layout.layer_z(0)) / self.layout.block_size;
+        above.round().max(0.0) as usize + 1
+    }
+
+    /// The tower as `seen` layers: the believed layers up to that height, then what the
+    /// frames saw for any layers above them.
+    fn rebuild_tower(&mut self, frames: &FrameMerge, seen: usize) {
+        self.tower.truncate(seen);
+        self.tower_ids.truncate(seen);
+        let mut extra: Vec<_> = frames
+            .estimates()
+            .into_iter()
+            .filter(|b| !self.tower_ids.contains(&b.id))
+            .collect();
+        extra.sort_by(|a, b| a.pose.translation.z.total_cmp(&b.pose.translation.z));
+        for b in extra {
+            if self.tower.len() >= seen {
+                break;
+            }
+            let layer = self.tower.len();
+            let p = b.pose.translation.vector;
+            self.tower.push(BlockObstacle {
+                name: format!("tower_{layer}"),
+                pose: Isometry3::translation(p.x, p.y, self.layout.layer_z(layer)),
+            });
+            self.tower_ids.push(b.id);
+        }
+    }
+
+    /// From above the tower: straight down to `place` (the block's centre at `centre`), the
+    /// last stretch slowed, release, straight up; the block joins the tower the strategy
+    /// believes in.
     fn set_down<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
@@ -353,8 +558,18 @@ impl Player {
         centre: &Vector3<f64>,
     ) -> Result<(), TaskError> {
         let block = Some(held.block);
+        let guard = Isometry3::from_parts(
+            above(&place.translation.vector, self.options.guard_height).into(),
+            place.rotation,
+        );
+        // From the look pose the block comes down at a slant to the guard height above the
+        // tower (its bottom trimmed by that height in the model, so the model's box stops
+        // as far above the tower as the box of a vertical line does), then straight down
+        // (trimmed more, to meet the tower).
+        self.hold(held, self.options.guard_height)?;
+        self.line_to(robot, Phase::Place, block, &guard, self.options.place_line)?;
         self.hold(held, self.options.vertical_trim)?;
-        self.line_to(robot, Phase::Place, block, place, self.options.place_line)?;
+        self.line_to(robot, Phase::Guard, block, place, self.options.guard_line)?;
         self.motion.detach_block()?;
         self.release(robot, held.block)?;
         let up = Isometry3::from_parts(
@@ -367,6 +582,7 @@ impl Player {
             name: format!("tower_{}", self.tower.len()),
             pose: Isometry3::translation(centre.x, centre.y, centre.z - self.options.place_gap),
         });
+        self.tower_ids.push(held.block);
         self.log.placed.push(held.block);
         self.log.place_targets.push((held.block, (*centre).into()));
         Ok(())
@@ -379,13 +595,19 @@ impl Player {
     }
 
     /// Whether the fingers still hold something, by their width.
-    fn still_held<A, G: Gripper, D, C>(
+    pub(crate) fn still_held<A, G: Gripper, D, C>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
     ) -> Result<bool, TaskError> {
         let width = robot.gripper.state().map_err(device("gripper"))?.width();
-        let [lo, hi] = self.options.held_width;
-        Ok((lo..=hi).contains(&width))
+        Ok(self.grasp_holds(width))
+    }
+
+    /// Whether a width after closing can be a block in the fingers: the square band, or
+    /// a little above it (a block a degree or two off its faces).
+    pub(crate) fn grasp_holds(&self, width: f64) -> bool {
+        let [lo, _] = self.options.held_width;
+        (lo..=self.options.off_square_width).contains(&width)
     }
 
     fn release<A, G: Gripper, D, C: Clock>(
@@ -396,23 +618,23 @@ impl Player {
         let phase = self.begin(&robot.clock);
         let state = robot
             .gripper
-            .open(self.options.open_width)
+            .open(self.options.release_width)
             .map_err(device("gripper"))?;
         let note = format!("width {:.1} mm", 1e3 * state.width());
         self.end(&robot.clock, phase, Phase::Release, Some(block), note);
         Ok(())
     }
 
-    /// The transfer from `q_lift` to above the tower's next layer with the block attached
-    /// to the collision model: the place pose whose block faces line up with the platform's
-    /// sides, of the four, that the seed's cost says is cheapest from `q_lift` among the
-    /// collision-free ones. Returns the trajectory, the tool's place pose and the block
-    /// centre's target.
+    /// The transfer from `q_lift` to the look pose over the tower's next layer with the
+    /// block attached to the collision model: of the four place poses whose block faces line
+    /// up with the platform's sides, the one the seed's cost says is cheapest from `q_lift`
+    /// among the reachable, collision-free ones. The look pose is `preplace_height` above
+    /// the place, shifted so the camera is right over the tower. Returns the plan.
     fn plan_transfer(
         &mut self,
         q_lift: &[f64; ARM_DOF],
         held: &Held,
-    ) -> Result<(Trajectory, Isometry3<f64>, Vector3<f64>), TaskError> {
+    ) -> Result<Transfer, TaskError> {
         let g = self.layout.goal_platform;
         let layer = self.tower.len();
         let centre = Vector3::new(
@@ -421,7 +643,10 @@ impl Player {
             self.layout.layer_z(layer) + self.options.place_gap,
         );
         self.hold(held, 0.0)?;
-        let mut best: Option<(f64, [f64; ARM_DOF], Isometry3<f64>)> = None;
+        let camera = self.vision.ee_from_camera().translation.vector;
+        // (cost, joints at the look pose, the look pose, the place pose)
+        type Best = (f64, [f64; ARM_DOF], Isometry3<f64>, Isometry3<f64>);
+        let mut best: Option<Best> = None;
         for k in 0..4 {
             let yaw = wrap_angle(k as f64 * FRAC_PI_2 - held.face_offset);
             let turn = top_down(&Vector3::zeros(), yaw).rotation;
@@ -429,29 +654,36 @@ impl Player {
                 &(centre - turn * held.tool_from_block.translation.vector),
                 yaw,
             );
-            let pre = Isometry3::from_parts(
-                above(&place.translation.vector, self.options.preplace_height).into(),
-                place.rotation,
+            let offset = turn * camera;
+            let look = top_down(
+                &(above(&place.translation.vector, self.options.preplace_height)
+                    - Vector3::new(offset.x, offset.y, 0.0)),
+                yaw,
             );
-            let (Some(q_pre), Some(_)) = (
-                self.motion.solve_top_down(&pre),
+            let (Some(q_look), Some(_)) = (
+                self.motion.solve_top_down(&look),
                 self.motion.solve_top_down(&place),
             ) else {
                 continue;
             };
-            if !self.motion.is_free(&q_pre) {
+            if !self.motion.is_free(&q_look) {
                 continue;
             }
-            let cost = sequencing_cost(q_lift, &q_pre, true);
+            let cost = sequencing_cost(q_lift, &q_look, true);
             if best.as_ref().is_none_or(|(c, ..)| cost < *c) {
-                best = Some((cost, q_pre, place));
+                best = Some((cost, q_look, look, place));
             }
         }
-        let (_, q_pre, place) = best.ok_or(TaskError::Unreachable {
+        let (_, q_look, look, place) = best.ok_or(TaskError::Unreachable {
             what: "pre-place pose",
         })?;
-        let trajectory = self.motion.plan_joint(q_lift, &q_pre)?;
-        Ok((trajectory, place, centre))
+        let trajectory = self.motion.plan_joint(q_lift, &q_look)?;
+        Ok(Transfer {
+            trajectory,
+            look,
+            place,
+            centre,
+        })
     }
 
     /// Replaces the block obstacles with `blocks` and the tower.

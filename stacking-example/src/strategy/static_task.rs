@@ -15,14 +15,15 @@
 use crate::hardware::{ARM_DOF, Arm, BlockDetector, Clock, Gripper, Robot};
 use crate::strategy::log::Phase;
 use crate::strategy::motion::{BlockObstacle, above, largest_step};
-use crate::strategy::perception::{BlockEstimate, estimates, face_yaw, grasp_yaws, top_down};
-use crate::strategy::player::{Held, block_name, block_obstacle};
+use crate::strategy::perception::{BlockEstimate, face_yaw, grasp_yaws, top_down};
+use crate::strategy::player::{Held, Outcome, block_name, block_obstacle};
 use crate::strategy::sequencing::{
     GraspCandidate, circle_hits, neighbour_circles, rank, sequencing_cost,
 };
+use crate::strategy::vision::{FrameMerge, Sighting};
 use crate::strategy::{Player, TaskError, device};
 use crate::trajectory::WaypointTrajectory;
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::Isometry3;
 use reach_collision::GripperCircles;
 use std::f64::consts::FRAC_PI_2;
 
@@ -58,7 +59,8 @@ impl Player {
             let open = Some(self.options.open_width);
             self.move_to(robot, Phase::Search, None, &q_search, open)?;
             let expected = books.pending(self.options.max_attempts);
-            let blocks = self.detect(robot, &ee_from_camera, &expected)?;
+            let frames = self.detect(robot, &expected)?;
+            let blocks = books.merge(&frames, self.layout.block_size);
             books.seen(&blocks);
             let skip = books.tried_out(self.options.max_attempts);
             let Some(choice) = self.sequence(robot, &blocks, &skip)? else {
@@ -66,7 +68,7 @@ impl Player {
             };
             let id = choice.candidate.block;
             let placed = match self.pick(robot, choice)? {
-                Some(held) => self.place_held(robot, &held)?,
+                Some(held) => self.place_held(robot, &held)? == Outcome::Placed,
                 None => false,
             };
             books.tried(id, placed);
@@ -108,19 +110,20 @@ impl Player {
         })
     }
 
-    /// The blocks the camera sees on the static platform, in the world: the positions of
-    /// a few frames averaged, more frames (up to the options' most) while a block seen
-    /// before and still `expected` there is missing, since detectors drop blocks.
+    /// The blocks the camera sees on the static platform, in the world: each frame's
+    /// sightings through [`Vision`](crate::strategy::vision::Vision) (the z error learnt
+    /// from blocks at rest, x and y where the ray meets the platform's resting height), a
+    /// few frames merged, more (up to the options' most) while a block seen before and still
+    /// `expected` there is missing, since detectors drop blocks.
     fn detect<A: Arm, G, D: BlockDetector, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
-        ee_from_camera: &Isometry3<f64>,
         expected: &[usize],
-    ) -> Result<Vec<BlockEstimate>, TaskError> {
+    ) -> Result<FrameMerge, TaskError> {
         let mut phase = self.begin(&robot.clock);
         let q = Self::joints(&mut robot.arm)?;
         let world_from_ee = self.motion.tool_pose(&q)?;
-        let mut frames = FrameAverage::default();
+        let mut frames = FrameMerge::default();
         let first = expected.is_empty();
         for frame in 0..self.options.max_frames.max(1) {
             let enough = frame >= self.options.first_frames || !first;
@@ -134,26 +137,54 @@ impl Player {
                     .map_err(device("clock"))?;
             }
             let detections = robot.detector.detections().map_err(device("detector"))?;
-            let seen = estimates(&world_from_ee, ee_from_camera, &detections);
             Self::compute(&mut phase, || {
-                frames.add(seen.iter().filter(|b| self.on_platform(b)))
+                let seen = self.vision.sightings(&world_from_ee, &detections);
+                self.merge_platform(&mut frames, &seen);
             });
         }
         let blocks = frames.estimates();
         let note = format!(
-            "{} on the platform in {} frame{}: {:?}",
+            "{} on the platform in {} frame{}: {:?}; z offset {:+.1} mm",
             blocks.len(),
-            frames.count,
-            if frames.count == 1 { "" } else { "s" },
-            blocks.iter().map(|b| b.id).collect::<Vec<_>>()
+            frames.frames,
+            if frames.frames == 1 { "" } else { "s" },
+            blocks.iter().map(|b| b.id).collect::<Vec<_>>(),
+            1e3 * self.vision.z_offset()
         );
         self.end(&robot.clock, phase, Phase::Detect, None, note);
-        Ok(blocks)
+        Ok(frames)
     }
 
-    /// Whether a block is on the static platform (or overhangs it a little), resting or low.
-    fn on_platform(&self, block: &BlockEstimate) -> bool {
-        let p = block.pose.translation.vector;
+    /// Adds one frame's sightings of blocks over the static platform to `frames`: first
+    /// learns the z error from them (they rest at a known height), then puts each resting
+    /// one on that height along its ray.
+    pub(crate) fn merge_platform(&mut self, frames: &mut FrameMerge, seen: &[Sighting]) {
+        frames.next_frame();
+        let rest = self.layout.layer_z(0);
+        let over: Vec<&Sighting> = seen.iter().filter(|s| self.on_platform(s)).collect();
+        for s in &over {
+            self.vision.learn_rest(s, rest);
+        }
+        for s in over {
+            frames.add(s.id, &self.rest_pose(s, rest));
+        }
+    }
+
+    /// The pose of a sighted block: on the plane `rest` if it rests there (nothing lies
+    /// lower than the surface, so anything under half a block above it), else as detected
+    /// with the z error taken out (a block on another).
+    pub(crate) fn rest_pose(&self, s: &Sighting, rest: f64) -> Isometry3<f64> {
+        if self.vision.corrected(s).translation.z < rest + 0.5 * self.layout.block_size {
+            self.vision.on_plane(s, rest)
+        } else {
+            self.vision.corrected(s)
+        }
+    }
+
+    /// Whether a sighted block is on the static platform (or overhangs it a little),
+    /// resting or low.
+    fn on_platform(&self, s: &Sighting) -> bool {
+        let p = self.vision.corrected(s).translation.vector;
         let size = self.layout.block_size;
         self.layout.over_static_platform(&p, 0.5 * size)
             && p.z < self.layout.platform_top + 2.0 * size
@@ -290,9 +321,9 @@ impl Player {
         Ok(out)
     }
 
-    /// Approach, descend, close and check the width. `Some` with what is held, or `None`
-    /// when the width says the fingers missed (the hand is back at the pre-grasp pose,
-    /// open).
+    /// Approach, descend, close and check the width.
+    /// `Some` with what is held, or `None` when the width says the fingers missed (the hand
+    /// is back above the block, open).
     fn pick<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
@@ -308,34 +339,19 @@ impl Player {
             &choice.candidate.q_pregrasp,
             open,
         )?;
+        let (estimate, descent) = (choice.estimate, choice.descent);
         let phase = self.begin(&robot.clock);
         let note = format!(
             "{:.2} s",
-            crate::trajectory::JointTrajectory::duration(&choice.descent)
+            crate::trajectory::JointTrajectory::duration(&descent)
         );
-        Self::run_motion(robot, Box::new(choice.descent), None)?;
+        Self::run_motion(robot, Box::new(descent), None)?;
         self.end(&robot.clock, phase, Phase::Descend, block, note);
-
-        let phase = self.begin(&robot.clock);
-        let width = robot
-            .gripper
-            .grasp(self.layout.block_size, self.options.grasp_force)
-            .map_err(device("gripper"))?
-            .width();
-        self.log.grasp_attempts += 1;
-        let [lo, hi] = self.options.held_width;
-        let held = (lo..=hi).contains(&width);
-        let note = format!(
-            "width {:.1} mm: {}",
-            1e3 * width,
-            if held { "held" } else { "missed" }
-        );
-        self.end(&robot.clock, phase, Phase::Grasp, block, note);
+        let width = self.close_on(robot, id)?;
         let q = Self::joints(&mut robot.arm)?;
         let tool = self.motion.tool_pose(&q)?;
-        if held {
-            self.log.grasp_successes += 1;
-            return Ok(Some(Held::new(id, &tool, &choice.estimate.pose)));
+        if self.grasp_holds(width) {
+            return Ok(Some(Held::new(id, &tool, &estimate.pose)));
         }
         robot
             .gripper
@@ -348,6 +364,32 @@ impl Player {
         self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
         Ok(None)
     }
+
+    /// Closes on block `id`, logs the attempt, and returns the width.
+    pub(crate) fn close_on<A, G: Gripper, D, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        id: usize,
+    ) -> Result<f64, TaskError> {
+        let phase = self.begin(&robot.clock);
+        let width = robot
+            .gripper
+            .grasp(self.layout.block_size, self.options.grasp_force)
+            .map_err(device("gripper"))?
+            .width();
+        self.log.grasp_attempts += 1;
+        let [lo, hi] = self.options.held_width;
+        let verdict = if (lo..=hi).contains(&width) {
+            "held"
+        } else if self.grasp_holds(width) {
+            "held off square (the lift checks it)"
+        } else {
+            "missed"
+        };
+        let note = format!("width {:.1} mm: {verdict}", 1e3 * width);
+        self.end(&robot.clock, phase, Phase::Grasp, Some(id), note);
+        Ok(width)
+    }
 }
 
 /// What the static task knows of the platform's blocks: which it has seen, placed, and how
@@ -357,9 +399,41 @@ struct Books {
     seen: Vec<usize>,
     placed: Vec<usize>,
     failures: Vec<(usize, usize)>,
+    /// Each block's estimate so far and how many frames it merges.
+    known: Vec<(BlockEstimate, f64)>,
 }
 
+/// A block whose new estimate is further than this from its old one (in block sizes) has
+/// been moved: its old frames are forgotten.
+const MOVED: f64 = 0.2;
+
 impl Books {
+    /// This detection's blocks, each merged with the frames of earlier detections while it
+    /// has not moved (static blocks stay put, so their estimates sharpen over the phase).
+    fn merge(&mut self, frames: &FrameMerge, size: f64) -> Vec<BlockEstimate> {
+        let mut out = Vec::new();
+        for b in frames.estimates() {
+            let weight = frames.weight(b.id);
+            let Some((old, w)) = self.known.iter_mut().find(|(k, _)| k.id == b.id) else {
+                self.known.push((b, weight));
+                out.push(b);
+                continue;
+            };
+            let moved = (old.pose.translation.vector - b.pose.translation.vector).norm();
+            if moved > MOVED * size {
+                (*old, *w) = (b, weight);
+            } else {
+                let mut m = FrameMerge::default();
+                m.add_weighted(b.id, &old.pose, *w);
+                m.add_weighted(b.id, &b.pose, weight);
+                *old = m.estimates().first().copied().unwrap_or(b);
+                *w += weight;
+            }
+            out.push(*old);
+        }
+        out
+    }
+
     fn seen(&mut self, blocks: &[BlockEstimate]) {
         for b in blocks {
             if !self.seen.contains(&b.id) {
@@ -394,44 +468,6 @@ impl Books {
             .iter()
             .copied()
             .filter(|id| !self.placed.contains(id) && !given_up.contains(id))
-            .collect()
-    }
-}
-
-/// Detections of several frames merged: each block's position averaged over the frames that
-/// saw it, its rotation from the first.
-#[derive(Debug, Default)]
-struct FrameAverage {
-    blocks: Vec<(BlockEstimate, Vector3<f64>, usize)>,
-    count: usize,
-}
-
-impl FrameAverage {
-    fn add<'a>(&mut self, frame: impl Iterator<Item = &'a BlockEstimate>) {
-        self.count += 1;
-        for b in frame {
-            let p = b.pose.translation.vector;
-            match self.blocks.iter_mut().find(|(e, ..)| e.id == b.id) {
-                Some((_, sum, n)) => {
-                    *sum += p;
-                    *n += 1;
-                }
-                None => self.blocks.push((*b, p, 1)),
-            }
-        }
-    }
-
-    fn has(&self, id: usize) -> bool {
-        self.blocks.iter().any(|(e, ..)| e.id == id)
-    }
-
-    fn estimates(&self) -> Vec<BlockEstimate> {
-        self.blocks
-            .iter()
-            .map(|(first, sum, n)| BlockEstimate {
-                id: first.id,
-                pose: Isometry3::from_parts((sum / *n as f64).into(), first.pose.rotation),
-            })
             .collect()
     }
 }
