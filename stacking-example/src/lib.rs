@@ -16,6 +16,7 @@
 //! - [`sim`]: the rapier world, the simulated Panda, camera and ground truth.
 //! - [`strategy`]: the static task (the seed's Algorithm 3) against the hardware traits.
 //! - [`run`]: seeded matches on the simulator judged from ground truth, one or many.
+//! - [`record`]: the world's state at a fixed rate, as JSON lines.
 //!
 //! Units are SI throughout (m, kg, s, N, rad), except fields named `_deg`.
 //!
@@ -36,6 +37,7 @@
 //! ```
 
 pub mod hardware;
+pub mod record;
 pub mod run;
 pub mod scene;
 pub mod sim;

@@ -9,8 +9,8 @@ mod cli;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use reach_stacking::run::{RunOptions, evaluate, run_match, summarize};
-use reach_stacking::scene::SceneConfig;
+use reach_stacking::run::{DynamicStrategy, RunOptions, evaluate, run_match, summarize};
+use reach_stacking::scene::{SceneConfig, Team};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -30,14 +30,47 @@ struct Cli {
     /// Print one JSON object instead of the tables.
     #[arg(long, global = true)]
     json: bool,
-    /// End the match at this simulated time (s).
+    /// End the match at this simulated time (s; world.md's 180 by default, 0 for none).
+    #[arg(long, global = true, default_value_t = reach_stacking::run::MATCH_SECONDS)]
+    time_limit: f64,
+    /// What plays the turntable's blocks after the static ones: ours (tracking and
+    /// interception), seed (the seed's Algorithm 4), none (the static task alone).
+    #[arg(long, global = true, value_enum, default_value_t = DynamicArg::Ours)]
+    dynamic_strategy: DynamicArg,
+    /// Both robots in one world, sharing the turntable (each its own strategy and thread).
     #[arg(long, global = true)]
-    time_limit: Option<f64>,
+    two_team: bool,
+    /// Write the world's full state as JSON lines to this file (one match only).
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// Frames per second of the record.
+    #[arg(long, default_value_t = 20.0)]
+    record_rate: f64,
+    #[command(flatten)]
+    faults: cli::faults::FaultArgs,
     /// Print the scene (every field, TOML) and exit.
     #[arg(long)]
     print_scene: bool,
     #[command(subcommand)]
     command: Option<Command>,
+}
+
+/// The `--dynamic-strategy` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum DynamicArg {
+    Ours,
+    Seed,
+    None,
+}
+
+impl From<DynamicArg> for DynamicStrategy {
+    fn from(a: DynamicArg) -> Self {
+        match a {
+            DynamicArg::Ours => DynamicStrategy::Ours,
+            DynamicArg::Seed => DynamicStrategy::Seed,
+            DynamicArg::None => DynamicStrategy::None,
+        }
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -58,16 +91,23 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    let scene = match &cli.scene {
+    let mut scene = match &cli.scene {
         Some(path) => SceneConfig::load(path)?,
         None => SceneConfig::default(),
     };
+    if cli.two_team {
+        scene.robots = vec![Team::Blue, Team::Red];
+    }
+    cli.faults.apply(&mut scene);
+    scene.validate()?;
     if cli.print_scene {
         print!("{}", scene.to_toml_string());
         return Ok(());
     }
     let options = RunOptions {
-        time_limit: cli.time_limit,
+        time_limit: (cli.time_limit > 0.0).then_some(cli.time_limit),
+        dynamic: cli.dynamic_strategy.into(),
+        record_period: cli.record.as_ref().map(|_| 1.0 / cli.record_rate.max(1e-3)),
         ..RunOptions::default()
     };
     match cli.command {
@@ -82,8 +122,15 @@ fn main() -> anyhow::Result<()> {
 /// One match, printed phase by phase or as JSON.
 fn play(cli: &Cli, scene: &SceneConfig, options: &RunOptions) -> anyhow::Result<()> {
     let report = run_match(scene, cli.seed, options).context("setting up the match")?;
+    if let Some(path) = &cli.record {
+        let file =
+            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let mut out = std::io::BufWriter::new(file);
+        reach_stacking::record::write_lines(&report.record, &mut out)?;
+        out.flush()?;
+    }
     if cli.json {
-        println!("{}", serde_json::to_string(&report.summary)?);
+        println!("{}", cli::match_json(&report)?);
     } else {
         cli::print_run(scene, &report);
     }

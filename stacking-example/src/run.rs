@@ -7,8 +7,10 @@
 //! believes is reported beside it, never counted.
 //!
 //! ```
-//! use reach_stacking::{run::{run_match, RunOptions}, scene::SceneConfig};
-//! let report = run_match(&SceneConfig::default(), 3, &RunOptions::default())?;
+//! use reach_stacking::{run::{run_match, DynamicStrategy, RunOptions}, scene::SceneConfig};
+//! // The static task alone (a full match adds the turntable and lasts 180 s).
+//! let options = RunOptions { dynamic: DynamicStrategy::None, ..RunOptions::default() };
+//! let report = run_match(&SceneConfig::default(), 3, &options)?;
 //! assert_eq!(report.summary.static_stacked, 4);
 //! assert_eq!(report.summary.env_collisions, 0);
 //! # Ok::<(), reach_stacking::run::RunError>(())
@@ -16,11 +18,11 @@
 
 use crate::hardware::BlockDetector;
 use crate::scene::{SceneConfig, Team};
-use crate::sim::{BlockState, EnvContact, SimError, Simulation, Tower, World};
+use crate::sim::{BlockState, EnvContact, SimError, SimRobot, Simulation, Tower, World};
 use crate::spawn::BlockKind;
 use crate::strategy::{Layout, Phase, Player, PlayerOptions, TaskError, TaskLog};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use thiserror::Error;
@@ -41,32 +43,72 @@ pub enum RunError {
     NoRobot,
 }
 
-/// How to run a match.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunOptions {
-    /// Simulated seconds after which every wait ends (the match's time limit).
-    pub time_limit: Option<f64>,
-    /// The strategy's settings.
-    pub player: PlayerOptions,
-    /// Simulated seconds the tower is left alone before it is judged.
-    pub settle: f64,
+/// What plays the turntable's blocks once the static ones are stacked.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DynamicStrategy {
+    /// Tracking with Eq. 22 and intercepting with velocity IK
+    /// ([`Player::run_dynamic`]).
+    #[default]
+    Ours,
+    /// The seed's fallback, Algorithm 4 ([`Player::run_dynamic_seed`]).
+    Seed,
+    /// None: the static task alone.
+    None,
 }
 
-impl Default for RunOptions {
-    fn default() -> Self {
-        RunOptions {
-            time_limit: None,
-            player: PlayerOptions::default(),
-            settle: 0.5,
+impl DynamicStrategy {
+    /// `"ours"`, `"seed"` or `"none"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DynamicStrategy::Ours => "ours",
+            DynamicStrategy::Seed => "seed",
+            DynamicStrategy::None => "none",
         }
     }
 }
 
-/// One match in figures, as `--json` prints it.
+/// How to run a match.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Simulated seconds after which every wait ends (the match's time limit; world.md's
+    /// 3 minutes by default).
+    pub time_limit: Option<f64>,
+    /// The strategy's settings.
+    pub player: PlayerOptions,
+    /// What plays the dynamic blocks.
+    pub dynamic: DynamicStrategy,
+    /// Simulated seconds the tower is left alone before it is judged (cut short by the
+    /// time limit: only the final state counts).
+    pub settle: f64,
+    /// Record the world's state every this many seconds (`None`: no record).
+    pub record_period: Option<f64>,
+}
+
+/// The length of a match (s), world.md's 2021 rules.
+pub const MATCH_SECONDS: f64 = 180.0;
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            time_limit: Some(MATCH_SECONDS),
+            player: PlayerOptions::default(),
+            dynamic: DynamicStrategy::Ours,
+            settle: 0.5,
+            record_period: None,
+        }
+    }
+}
+
+/// One match in figures, as `--json` prints it (for a two-team match, one per team).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunSummary {
     /// The seed of the spawn and of the camera noise.
     pub seed: u64,
+    /// The team these figures are of.
+    pub team: Team,
+    /// What played the dynamic blocks.
+    pub dynamic_strategy: DynamicStrategy,
     /// Static blocks in the tower, upright (ground truth).
     pub static_stacked: usize,
     /// Dynamic blocks in the tower, upright (ground truth).
@@ -92,6 +134,17 @@ pub struct RunSummary {
     pub max_plan_ms: f64,
     /// Robot contacts with tables, platforms or the turntable.
     pub env_collisions: usize,
+    /// Grasps closed on a turntable block.
+    pub dynamic_grasp_attempts: usize,
+    /// Of those, grasps that held the block through the lift.
+    pub dynamic_grasp_successes: usize,
+    /// Each dynamic block's cycle (s): from the end of the previous block's place (or of
+    /// the static phase) to the end of its own.
+    pub dynamic_cycles_s: Vec<f64>,
+    /// The mean of `dynamic_cycles_s` (`null` with none).
+    pub mean_dynamic_cycle_s: Option<f64>,
+    /// Whether the match's time limit ended the strategy.
+    pub time_up: bool,
 }
 
 /// One match in full.
@@ -111,44 +164,160 @@ pub struct RunReport {
     pub blocks: Vec<BlockState>,
     /// Simulated seconds per wall second over the match.
     pub speed: f64,
+    /// The other team's report, in a two-team match.
+    pub opponent: Option<Box<RunReport>>,
+    /// The recorded states (empty unless [`RunOptions::record_period`] is set).
+    pub record: Vec<crate::record::Frame>,
 }
 
-/// Plays the static task of `scene`'s first robot on the world of `seed` and judges it.
+impl RunReport {
+    /// Every team's report, the first team's first.
+    pub fn teams(&self) -> Vec<&RunReport> {
+        let mut out = vec![self];
+        if let Some(other) = &self.opponent {
+            out.push(other);
+        }
+        out
+    }
+
+    /// The winner of a two-team match by the competition's rules: the higher score, then
+    /// the higher block, then more dynamic blocks; `None` for a tie or one team.
+    pub fn winner(&self) -> Option<Team> {
+        let other = self.opponent.as_ref()?;
+        let key = |r: &RunReport| {
+            (
+                r.summary.score,
+                r.summary.tower_height_m,
+                r.summary.dynamic_stacked as f64,
+            )
+        };
+        let (a, b) = (key(self), key(other));
+        match a.partial_cmp(&b)? {
+            std::cmp::Ordering::Greater => Some(self.summary.team),
+            std::cmp::Ordering::Less => Some(other.summary.team),
+            std::cmp::Ordering::Equal => None,
+        }
+    }
+}
+
+/// Plays a match on the world of `scene` and `seed`: each of the scene's robots (one, or
+/// both in the two-team match) driven by its own strategy on its own thread, the static
+/// task then the dynamic one, until done or the time limit; then judges every tower from
+/// the ground truth. The report is the first robot's, the other's in `opponent`.
 ///
 /// # Errors
-/// [`RunError`] if the world or the strategy cannot be built.
+/// [`RunError`] if the world or a strategy cannot be built.
 pub fn run_match(
     scene: &SceneConfig,
     seed: u64,
     options: &RunOptions,
 ) -> Result<RunReport, RunError> {
     let wall = Instant::now();
-    let team = *scene.robots.first().ok_or(RunError::NoRobot)?;
+    let mut teams = scene.robots.clone();
+    teams.dedup();
+    if teams.is_empty() {
+        return Err(RunError::NoRobot);
+    }
     let sim = Simulation::new(scene, seed)?;
     sim.set_time_limit(options.time_limit)?;
-    let mut robot = sim.robot(team)?;
-    let layout = Layout::new(scene, team)?;
-    let mut player_options = options.player.clone();
-    player_options.motion.seed = seed;
-    let ee_from_camera = robot.detector.ee_from_camera();
-    let mut player = Player::new(layout, &ee_from_camera, player_options)?;
-    let stopped = player.run_static(&mut robot).err().map(|e| e.to_string());
+    let recorder = options
+        .record_period
+        .map(|period| crate::record::Recorder::attach(&mut sim.world(), period));
+    let mut players = Vec::new();
+    for (team, robot) in teams.iter().zip(sim.robots(&teams)?) {
+        let layout = Layout::new(scene, *team)?;
+        let mut player_options = options.player.clone();
+        player_options.motion.seed = seed ^ (team.index() as u64) << 32;
+        let ee_from_camera = robot.detector.ee_from_camera();
+        players.push((Player::new(layout, &ee_from_camera, player_options)?, robot));
+    }
+    let outcomes: Vec<(TaskLog, Option<String>, bool)> = std::thread::scope(|s| {
+        let handles: Vec<_> = players
+            .into_iter()
+            .map(|(player, robot)| s.spawn(move || play(player, robot, options)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    (
+                        TaskLog::default(),
+                        Some("the strategy panicked".into()),
+                        false,
+                    )
+                })
+            })
+            .collect()
+    });
+    let mut world = sim.world();
+    let record = recorder.map(|r| r.finish(&mut world)).unwrap_or_default();
+    let wall = wall.elapsed().as_secs_f64();
+    let mut reports: Vec<RunReport> = teams
+        .iter()
+        .zip(outcomes)
+        .map(|(team, (log, stopped, time_up))| {
+            judge(
+                &world,
+                *team,
+                seed,
+                options.dynamic,
+                log,
+                stopped,
+                time_up,
+                wall,
+            )
+        })
+        .collect();
+    drop(world);
+    let mut first = reports.remove(0);
+    first.record = crate::record::with_phases(record, &first, reports.first());
+    first.opponent = reports.pop().map(Box::new);
+    Ok(first)
+}
+
+/// One robot's strategy: the static task, then the dynamic one, then a wait for the tower
+/// to settle. Returns its log, why it stopped early (not for the time limit, which ends
+/// every match), and whether the time limit ended it.
+fn play(
+    mut player: Player,
+    mut robot: SimRobot,
+    options: &RunOptions,
+) -> (TaskLog, Option<String>, bool) {
+    let mut result = player.run_static(&mut robot);
+    if result.is_ok() {
+        result = match options.dynamic {
+            DynamicStrategy::Ours => player.run_dynamic(&mut robot),
+            DynamicStrategy::Seed => player.run_dynamic_seed(&mut robot),
+            DynamicStrategy::None => Ok(()),
+        };
+    }
+    let time_up = result.as_ref().err().is_some_and(is_time_limit);
+    let stopped = result
+        .err()
+        .filter(|e| !is_time_limit(e))
+        .map(|e| e.to_string());
     // The time limit, if it ended the match, ends this wait at once.
     let _ = crate::hardware::Clock::wait(&mut robot.clock, options.settle);
-    drop(robot);
-    let log = player.into_log();
-    let world = sim.world();
-    let wall = wall.elapsed().as_secs_f64();
-    Ok(judge(&world, team, seed, log, stopped, wall))
+    (player.into_log(), stopped, time_up)
+}
+
+/// Whether a strategy stopped because the match's time was up.
+fn is_time_limit(e: &TaskError) -> bool {
+    e.device_error()
+        .and_then(|d| d.downcast_ref::<SimError>())
+        .is_some_and(|d| matches!(d, SimError::TimeLimit { .. }))
 }
 
 /// The match's figures from the world's ground truth and the strategy's log.
+#[allow(clippy::too_many_arguments)]
 fn judge(
     world: &World,
     team: Team,
     seed: u64,
+    dynamic: DynamicStrategy,
     log: TaskLog,
     stopped: Option<String>,
+    time_up: bool,
     wall: f64,
 ) -> RunReport {
     let tower = world.tower(team);
@@ -173,8 +342,11 @@ fn judge(
         .map(<[_]>::to_vec)
         .unwrap_or_default();
     let time = world.time();
+    let cycles: Vec<f64> = log.dynamic_cycles.iter().map(|(_, a, b)| b - a).collect();
     let summary = RunSummary {
         seed,
+        team,
+        dynamic_strategy: dynamic,
         static_stacked: upright(|k| matches!(k, BlockKind::Static(_))),
         dynamic_stacked: upright(|k| k == BlockKind::Dynamic),
         tower_height_m: tower.height,
@@ -188,6 +360,12 @@ fn judge(
             .then(|| errors.iter().sum::<f64>() / errors.len() as f64),
         max_plan_ms: log.max_plan_ms(),
         env_collisions: contacts.len(),
+        dynamic_grasp_attempts: log.dynamic_grasp_attempts,
+        dynamic_grasp_successes: log.dynamic_grasp_successes,
+        mean_dynamic_cycle_s: (!cycles.is_empty())
+            .then(|| cycles.iter().sum::<f64>() / cycles.len() as f64),
+        dynamic_cycles_s: cycles,
+        time_up,
     };
     RunReport {
         summary,
@@ -197,6 +375,8 @@ fn judge(
         tower,
         blocks: world.blocks(),
         speed: time / wall.max(1e-9),
+        opponent: None,
+        record: Vec::new(),
     }
 }
 
@@ -273,6 +453,41 @@ pub struct EvalSummary {
     pub failed_seeds: Vec<u64>,
     /// Matches that could not be set up, with why.
     pub errors: Vec<String>,
+    /// Turntable grasps that held through the lift over turntable grasps closed.
+    pub dynamic_grasp_success_rate: f64,
+    /// Mean dynamic blocks in the tower (ground truth).
+    pub mean_dynamic_stacked: f64,
+    /// Mean cycle per dynamic block placed (s), over every cycle of every match.
+    pub mean_dynamic_cycle_s: f64,
+    /// Spread of the dynamic blocks in the tower.
+    pub dynamic_stacked: Spread,
+    /// Fraction of matches with at least 4 dynamic blocks on the tower.
+    pub four_dynamic_rate: f64,
+    /// Spread of the score.
+    pub score: Spread,
+    /// Each match's figures, by seed.
+    pub per_run: Vec<RunFigures>,
+}
+
+/// One match's figures in an evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunFigures {
+    /// The seed.
+    pub seed: u64,
+    /// Static blocks in the tower.
+    pub static_stacked: usize,
+    /// Dynamic blocks in the tower.
+    pub dynamic_stacked: usize,
+    /// Turntable grasps closed.
+    pub dynamic_grasp_attempts: usize,
+    /// Turntable grasps that held.
+    pub dynamic_grasp_successes: usize,
+    /// Mean dynamic cycle (s), `null` with none.
+    pub mean_dynamic_cycle_s: Option<f64>,
+    /// The score.
+    pub score: f64,
+    /// Env collisions.
+    pub env_collisions: usize,
 }
 
 /// One phase over many matches.
@@ -349,6 +564,12 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
     let clean = |r: &RunReport| full(r) && r.summary.env_collisions == 0;
     let attempts: usize = ok.iter().map(|r| r.summary.grasp_attempts).sum();
     let successes: usize = ok.iter().map(|r| r.summary.grasp_successes).sum();
+    let dyn_attempts: usize = ok.iter().map(|r| r.summary.dynamic_grasp_attempts).sum();
+    let dyn_successes: usize = ok.iter().map(|r| r.summary.dynamic_grasp_successes).sum();
+    let cycles: Vec<f64> = ok
+        .iter()
+        .flat_map(|r| r.summary.dynamic_cycles_s.iter().copied())
+        .collect();
     let errors: Vec<f64> = ok
         .iter()
         .filter_map(|r| r.summary.mean_place_error_m)
@@ -375,6 +596,28 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
             .iter()
             .filter(|r| !clean(r))
             .map(|r| r.summary.seed)
+            .collect(),
+        dynamic_grasp_success_rate: dyn_successes as f64 / dyn_attempts.max(1) as f64,
+        mean_dynamic_stacked: all(|s| s.dynamic_stacked as f64).iter().sum::<f64>() / n,
+        mean_dynamic_cycle_s: Spread::of(&cycles).mean,
+        dynamic_stacked: Spread::of(&all(|s| s.dynamic_stacked as f64)),
+        four_dynamic_rate: ok.iter().filter(|r| r.summary.dynamic_stacked >= 4).count() as f64 / n,
+        score: Spread::of(&all(|s| s.score)),
+        per_run: ok
+            .iter()
+            .map(|r| {
+                let s = &r.summary;
+                RunFigures {
+                    seed: s.seed,
+                    static_stacked: s.static_stacked,
+                    dynamic_stacked: s.dynamic_stacked,
+                    dynamic_grasp_attempts: s.dynamic_grasp_attempts,
+                    dynamic_grasp_successes: s.dynamic_grasp_successes,
+                    mean_dynamic_cycle_s: s.mean_dynamic_cycle_s,
+                    score: s.score,
+                    env_collisions: s.env_collisions,
+                }
+            })
             .collect(),
         errors: reports
             .iter()

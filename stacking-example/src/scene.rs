@@ -118,6 +118,8 @@ pub struct SceneConfig {
     pub camera: CameraConfig,
     /// Detection noise (zero by default: the course simulator had none).
     pub noise: NoiseConfig,
+    /// Faults injected on cue (none by default).
+    pub faults: FaultConfig,
     /// Height of a floor that catches blocks knocked off the tables (m).
     pub floor_z: f64,
 }
@@ -309,6 +311,42 @@ pub struct NoiseConfig {
     pub dropout: f64,
 }
 
+/// Faults the simulator injects on cue, physically (a knock is an impulse, a slip the
+/// fingers giving way), to test that a strategy survives them. Grasps are counted per
+/// robot from 1, each closing of the fingers with a force.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FaultConfig {
+    /// Grasps at whose closing the block between the fingers is knocked out of the jaws
+    /// (along the hand's x, towards the middle of what it stands on): a missed grasp.
+    pub missed_grasps: Vec<usize>,
+    /// Grasps whose block slips out of the fingers (they give way to an opening of
+    /// `slip_width`) once the hand has carried it `slip_after` metres.
+    pub slips: Vec<usize>,
+    /// How far the hand carries a block before a slip (m; the lift is 0.08).
+    pub slip_after: f64,
+    /// The fingers' opening when they give way (m).
+    pub slip_width: f64,
+    /// Match times (s) at which the top block of every tower (two blocks or more) is
+    /// knocked off.
+    pub knock_tower_at: Vec<f64>,
+    /// How far a knocked block would slide on a surface like its own (m).
+    pub knock_distance: f64,
+}
+
+impl Default for FaultConfig {
+    fn default() -> Self {
+        FaultConfig {
+            missed_grasps: Vec::new(),
+            slips: Vec::new(),
+            slip_after: 0.25,
+            slip_width: 0.066,
+            knock_tower_at: Vec::new(),
+            knock_distance: 0.1,
+        }
+    }
+}
+
 impl Default for SceneConfig {
     fn default() -> Self {
         SceneConfig {
@@ -324,6 +362,7 @@ impl Default for SceneConfig {
             gripper: GripperConfig::default(),
             camera: CameraConfig::default(),
             noise: NoiseConfig::default(),
+            faults: FaultConfig::default(),
             floor_z: -0.8,
         }
     }
@@ -656,7 +695,19 @@ impl SceneConfig {
         non_negative("noise.angle_sigma_deg", n.angle_sigma_deg)?;
         finite("noise.depth_bias", n.depth_bias)?;
         finite("noise.z_bias", n.z_bias)?;
-        range("noise.dropout", n.dropout, 0.0, 1.0)
+        range("noise.dropout", n.dropout, 0.0, 1.0)?;
+        let f = &self.faults;
+        non_negative("faults.slip_after", f.slip_after)?;
+        range(
+            "faults.slip_width",
+            f.slip_width,
+            0.0,
+            2.0 * self.gripper.finger_travel,
+        )?;
+        for t in &f.knock_tower_at {
+            non_negative("faults.knock_tower_at", *t)?;
+        }
+        positive("faults.knock_distance", f.knock_distance)
     }
 }
 

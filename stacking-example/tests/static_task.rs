@@ -3,13 +3,21 @@
 //! platform or the turntable.
 
 use nalgebra::Vector3;
-use reach_stacking::run::{RunOptions, run_match};
+use reach_stacking::run::{DynamicStrategy, RunOptions, run_match};
 use reach_stacking::scene::{SceneConfig, Team};
 use reach_stacking::spawn::{BlockKind, spawn_blocks};
 
+/// The static task alone.
+fn static_only() -> RunOptions {
+    RunOptions {
+        dynamic: DynamicStrategy::None,
+        ..RunOptions::default()
+    }
+}
+
 /// Plays one seed and checks the tower from the physics.
 fn stacks_all_four(scene: &SceneConfig, seed: u64) {
-    let report = run_match(scene, seed, &RunOptions::default()).unwrap();
+    let report = run_match(scene, seed, &static_only()).unwrap();
     let s = &report.summary;
     assert_eq!(report.stopped, None, "seed {seed}: the strategy stopped");
     assert_eq!(s.static_stacked, 4, "seed {seed}: tower {:?}", report.tower);
@@ -63,7 +71,7 @@ fn the_red_robot_stacks_on_its_own_side() {
 #[test]
 fn the_same_seed_plays_the_same_match() {
     let scene = SceneConfig::default();
-    let play = || run_match(&scene, 2, &RunOptions::default()).unwrap();
+    let play = || run_match(&scene, 2, &static_only()).unwrap();
     let (a, b) = (play(), play());
     let times = |r: &reach_stacking::run::RunReport| {
         r.log

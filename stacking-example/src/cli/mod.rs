@@ -2,21 +2,55 @@
 //! table.
 
 pub(crate) mod demo;
+pub(crate) mod faults;
 
 use reach_stacking::run::{EvalSummary, RunError, RunReport, Spread};
 use reach_stacking::scene::SceneConfig;
 
+/// The seed report's dynamic figures, for comparison.
+const SEED_DYNAMIC: &str = "the seed: 52 % a grasp, 71.8 s a cycle";
+
+/// A match as one JSON object: the summary, or for a two-team match both teams' and the
+/// winner.
+pub(crate) fn match_json(report: &RunReport) -> serde_json::Result<String> {
+    match &report.opponent {
+        None => serde_json::to_string(&report.summary),
+        Some(_) => {
+            let teams: Vec<_> = report.teams().iter().map(|r| r.summary.clone()).collect();
+            serde_json::to_string(&serde_json::json!({
+                "seed": report.summary.seed,
+                "teams": teams,
+                "winner": report.winner(),
+            }))
+        }
+    }
+}
+
 /// The seed report's static phase in simulation (s), for comparison.
 const SEED_STATIC_S: f64 = 167.7;
 
-/// A match: one line per phase, then what the ground truth says.
+/// A match: for each team one line per phase, then what the ground truth says.
 pub(crate) fn print_run(scene: &SceneConfig, report: &RunReport) {
+    for r in report.teams() {
+        print_team(scene, r);
+    }
+    if report.opponent.is_some() {
+        println!();
+        match report.winner() {
+            Some(team) => println!("winner: {team}"),
+            None => println!("a tie"),
+        }
+    }
+}
+
+fn print_team(scene: &SceneConfig, report: &RunReport) {
     let s = &report.summary;
     println!(
-        "reach-stacking: static task, seed {}, {} robot, {} static blocks",
+        "reach-stacking: seed {}, {} robot, {} static blocks, dynamic strategy {}",
         s.seed,
-        scene.robots.first().map_or("no", |t| t.name()),
-        scene.blocks.static_per_team
+        s.team,
+        scene.blocks.static_per_team,
+        s.dynamic_strategy.name()
     );
     println!(
         "{:<9} {:>5} {:>8} {:>8} {:>7} {:>8}  note",
@@ -37,6 +71,9 @@ pub(crate) fn print_run(scene: &SceneConfig, report: &RunReport) {
     }
     if let Some(why) = &report.stopped {
         println!("stopped early: {why}");
+    }
+    for (t, what) in &report.log.events {
+        println!("noticed at {t:.2} s: {what}");
     }
     print_phase_totals(report);
     print_summary(scene, report);
@@ -68,13 +105,33 @@ fn print_summary(scene: &SceneConfig, report: &RunReport) {
             format!("{} of {}", s.static_stacked, scene.blocks.static_per_team),
         ),
         ("dynamic blocks stacked", s.dynamic_stacked.to_string()),
+        (
+            "dynamic grasps",
+            format!(
+                "{} of {} held ({SEED_DYNAMIC})",
+                s.dynamic_grasp_successes, s.dynamic_grasp_attempts
+            ),
+        ),
+        (
+            "mean dynamic cycle",
+            s.mean_dynamic_cycle_s.map_or("-".into(), |c| {
+                format!("{c:.2} s over {}", s.dynamic_cycles_s.len())
+            }),
+        ),
         ("tower height", format!("{:.4} m", s.tower_height_m)),
         ("score", format!("{:.0}", s.score)),
         (
             "static phase (sim time)",
             format!("{:.2} s (the seed: {SEED_STATIC_S} s)", s.static_phase_s),
         ),
-        ("sim time", format!("{:.2} s", s.sim_time_s)),
+        (
+            "sim time",
+            format!(
+                "{:.2} s{}",
+                s.sim_time_s,
+                if s.time_up { " (time up)" } else { "" }
+            ),
+        ),
         (
             "wall time",
             format!("{:.2} s ({:.0} x real time)", s.wall_time_s, report.speed),
@@ -164,6 +221,24 @@ pub(crate) fn print_eval(
     );
     println!("{:<40} {:.0}", "mean score", e.mean_score);
     println!(
+        "{:<40} {} ({SEED_DYNAMIC})",
+        "dynamic grasps held",
+        pct(e.dynamic_grasp_success_rate)
+    );
+    println!(
+        "{:<40} {:.2}",
+        "mean dynamic blocks stacked", e.mean_dynamic_stacked
+    );
+    println!(
+        "{:<40} {}",
+        "matches with 4 or more dynamic",
+        pct(e.four_dynamic_rate)
+    );
+    println!(
+        "{:<40} {:.2} s",
+        "mean dynamic cycle", e.mean_dynamic_cycle_s
+    );
+    println!(
         "{:<40} {:.0} x real time",
         "simulation speed per thread", e.sim_speed
     );
@@ -179,6 +254,8 @@ pub(crate) fn print_eval(
         );
     };
     row("static phase (sim)", &e.static_phase_s, 1.0, "s");
+    row("dynamic blocks stacked", &e.dynamic_stacked, 1.0, "");
+    row("score", &e.score, 1.0, "");
     row("wall time per match", &e.wall_time_s, 1.0, "s");
     row("mean place error", &e.place_error_m, 1e3, "mm");
     row("longest planning", &e.max_plan_ms, 1.0, "ms");
@@ -206,9 +283,10 @@ pub(crate) fn print_eval(
         for r in reports.iter().filter_map(|r| r.as_ref().ok()) {
             if e.failed_seeds.contains(&r.summary.seed) {
                 println!(
-                    "  seed {}: {} stacked, {} env collisions{}",
+                    "  seed {}: {} static and {} dynamic stacked, {} env collisions{}",
                     r.summary.seed,
                     r.summary.static_stacked,
+                    r.summary.dynamic_stacked,
                     r.summary.env_collisions,
                     r.stopped
                         .as_ref()

@@ -30,6 +30,7 @@
 
 mod camera;
 mod convert;
+mod faults;
 mod geometry;
 mod panda;
 mod shared;

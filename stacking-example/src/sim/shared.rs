@@ -403,8 +403,8 @@ impl SimGripper {
         let deadline = {
             let mut inner = self.link.lock()?;
             let now = inner.world.time();
-            let panda = &mut inner.world.robot_mut(self.link.team)?.panda;
-            panda.command_gripper(width, force)?;
+            inner.world.command_gripper(self.link.team, width, force)?;
+            let panda = &inner.world.robot(self.link.team)?.panda;
             now + panda.gripper_travel_time() + panda.gripper_settle_timeout()
         };
         self.link.wait(deadline, Until::GripperSettled)?;

@@ -180,6 +180,15 @@ impl ContactTracker {
     }
 }
 
+/// Distance within which two colliders touch (m).
+const TOUCH: f64 = 5e-4;
+
+fn touching(pair: &ContactPair) -> bool {
+    pair.manifolds()
+        .iter()
+        .any(|m| m.points.iter().any(|p| p.dist < TOUCH))
+}
+
 fn penetrating(pair: &ContactPair) -> bool {
     pair.manifolds()
         .iter()
@@ -267,7 +276,9 @@ impl World {
         near(s.floor_z).then_some(PartKind::Floor)
     }
 
-    /// Whether a finger of any robot touches block `id`.
+    /// Whether a finger of any robot touches block `id` (a contact point within half a
+    /// millimetre: rapier keeps points of pairs merely near each other, up to its
+    /// prediction distance, among the "active" ones).
     pub fn is_held(&self, id: BlockId) -> bool {
         let Some(block) = self.blocks.get(id) else {
             return false;
@@ -279,7 +290,7 @@ impl World {
                 self.physics
                     .narrow_phase
                     .contact_pair(finger, block.collider)
-                    .is_some_and(|pair| pair.has_any_active_contact())
+                    .is_some_and(touching)
             })
     }
 
@@ -365,6 +376,16 @@ impl World {
         };
         let x = *body.rotation() * Vector::X;
         x.y.atan2(x.x)
+    }
+
+    /// World poses of `team`'s two fingers (left, right), from the physics.
+    pub fn finger_poses(&self, team: Team) -> Option<[Isometry3<f64>; 2]> {
+        let robot = self.robot(team).ok()?;
+        let pose = |i: usize| {
+            let body = self.physics.bodies.get(robot.panda.fingers[i].body)?;
+            Some(convert::isometry(body.position()))
+        };
+        Some([pose(0)?, pose(1)?])
     }
 
     /// World pose of a named link of `team`'s robot (`panda_link0` to `panda_hand_tcp`).

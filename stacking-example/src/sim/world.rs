@@ -4,6 +4,7 @@
 use crate::hardware::Detection;
 use crate::scene::{SceneConfig, Team};
 use crate::sim::camera::SimCamera;
+use crate::sim::faults::FaultTracker;
 use crate::sim::panda::SimPanda;
 use crate::sim::truth::ContactTracker;
 use crate::sim::{SimError, convert, groups, tag};
@@ -51,6 +52,7 @@ pub(crate) struct RobotSlot {
     pub(crate) panda: SimPanda,
     pub(crate) camera: SimCamera,
     pub(crate) contacts: ContactTracker,
+    pub(crate) faults: FaultTracker,
 }
 
 /// The simulated world: environment, blocks and robots in one rapier world, with time.
@@ -62,6 +64,8 @@ pub struct World {
     pub(crate) blocks: Vec<SimBlock>,
     pub(crate) robots: Vec<RobotSlot>,
     pub(crate) turntable: RigidBodyHandle,
+    /// Tower knocks of the fault cues done so far.
+    pub(crate) knocks_done: usize,
     observer: Option<(u64, Observer)>,
 }
 
@@ -103,6 +107,7 @@ impl World {
             blocks: Vec::new(),
             robots: Vec::new(),
             turntable: RigidBodyHandle::invalid(),
+            knocks_done: 0,
             observer: None,
         };
         world.build_environment();
@@ -119,6 +124,7 @@ impl World {
                 panda,
                 camera,
                 contacts: ContactTracker::default(),
+                faults: FaultTracker::default(),
             });
         }
         Ok(world)
@@ -279,6 +285,8 @@ impl World {
                 .contacts
                 .update(&robot.panda, &self.physics, &self.parts, time);
         }
+        // Only a robot missing from the world fails here, and every team stepped is there.
+        let _ = self.step_faults();
         self.observe();
     }
 

@@ -24,6 +24,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod dynamic_task;
 pub mod layout;
 pub mod log;
 pub mod motion;
@@ -31,8 +32,10 @@ pub mod perception;
 mod player;
 pub mod sequencing;
 mod static_task;
+pub mod tracking;
 pub mod vision;
 
+pub use dynamic_task::DynamicOptions;
 pub use layout::Layout;
 pub use log::{Phase, PhaseRecord, TaskLog};
 pub use motion::{LineSpeed, Motion, MotionOptions};

@@ -16,12 +16,15 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use reach_collision::panda::{self, PandaGeometryOptions};
 use reach_collision::{Primitive, RobotChecker, Scene, Shape, SphereChecker, SphereOptions};
-use reach_ik::{CartesianOptions, LevenbergMarquardt, PandaIk, PandaSolutions, cartesian_path};
+use reach_ik::{
+    CartesianOptions, LevenbergMarquardt, PandaIk, PandaSolutions, ReferenceConfiguration,
+    VelocityIk, VelocityMethod, VelocityTarget, cartesian_path, pose_error,
+};
 use reach_kinematics::robots::{
     self, PANDA_ACCELERATION, PANDA_FINGER_TRAVEL, PANDA_LOWER, PANDA_UPPER, PANDA_VELOCITY,
 };
 use reach_kinematics::{Chain, ChainData};
-use reach_planning::{Hybrid, JointSpace, Planner, Problem, Termination, Trajectory};
+use reach_planning::{Hybrid, JointSpace, Path, Planner, Problem, Termination, Trajectory};
 use std::f64::consts::FRAC_PI_4;
 use std::sync::Arc;
 
@@ -31,6 +34,12 @@ const HELD: &str = "held_block";
 const CHECK_STEP: f64 = 0.01;
 /// How far joint 7 may be moved from its natural value to find a top-down solution (rad).
 const Q7_SEARCH: [f64; 9] = [0.0, 0.15, -0.15, 0.3, -0.3, 0.5, -0.5, 0.8, -0.8];
+/// Time step of a followed tool path (s): the waypoints of [`Motion::follow`].
+const FOLLOW_DT: f64 = 0.01;
+/// Newton steps of the velocity IK per waypoint of a followed path.
+const FOLLOW_ITERATIONS: usize = 3;
+/// Largest tracking error a followed path may keep (m, rad).
+const FOLLOW_TOLERANCE: f64 = 1e-4;
 
 /// Speeds, margins and budgets of the motions.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,6 +97,7 @@ pub struct Motion {
     analytic: PandaIk,
     solutions: PandaSolutions,
     lm: LevenbergMarquardt,
+    velocity: VelocityIk,
     checker: RobotChecker<SphereChecker>,
     fixed: Scene,
     planner: Hybrid,
@@ -126,6 +136,7 @@ impl Motion {
             analytic: PandaIk::new(chain.clone())?,
             solutions: PandaSolutions::new(),
             lm: LevenbergMarquardt::new(chain.clone()),
+            velocity: VelocityIk::new(chain.clone()),
             checker,
             fixed,
             planner: Hybrid::default(),
@@ -185,16 +196,137 @@ impl Motion {
         None
     }
 
+    /// Joints putting the tool at `target` (any orientation) nearest `reference` (L2):
+    /// the closed-form solutions over a sweep of joint 7 around the reference's, within the
+    /// limits and collision free. `None` if none is.
+    pub fn solve_near(
+        &mut self,
+        target: &Isometry3<f64>,
+        reference: &[f64; ARM_DOF],
+    ) -> Option<[f64; ARM_DOF]> {
+        let mut best: Option<(f64, [f64; ARM_DOF])> = None;
+        for k in 0..=40 {
+            let step = (k as f64 / 2.0).ceil() * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let q7 = reference[6] + 0.05 * step;
+            if !(PANDA_LOWER[6]..=PANDA_UPPER[6]).contains(&q7) {
+                continue;
+            }
+            if self
+                .analytic
+                .solve_q7(target, q7, Some(reference), &mut self.solutions)
+                .is_err()
+            {
+                continue;
+            }
+            let found: Vec<[f64; ARM_DOF]> = self.solutions.as_slice().to_vec();
+            for q in found {
+                if !self.chain.within_limits(&q) || !self.checker.is_free(&q) {
+                    continue;
+                }
+                let d = largest_step(&q, reference) + 0.1 * l2(&q, reference);
+                if best.as_ref().is_none_or(|(b, _)| d < *b) {
+                    best = Some((d, q));
+                }
+            }
+        }
+        best.map(|(_, q)| q)
+    }
+
+    /// How long the straight joint-space move from `from` to `to` takes at the scaled
+    /// limits (s): the time the planner's straight line would take.
+    pub fn travel_time(&self, from: &[f64; ARM_DOF], to: &[f64; ARM_DOF]) -> f64 {
+        let (v, a) = self.limits();
+        Path::from_waypoints(&[*from, *to])
+            .and_then(|path| Trajectory::new(&path, &v, &a))
+            .map_or(f64::INFINITY, |t| t.duration())
+    }
+
+    /// A timed path keeping the tool on `target(t)` for `t` in `[0, duration]`, from `q0`:
+    /// velocity IK (the seed's Eq. 17, through `reach-ik`) at 100 Hz, each waypoint a few
+    /// Newton steps of the tool's pose error, the null space pulling the arm towards `q0`'s
+    /// posture. Every edge is collision checked.
+    ///
+    /// # Errors
+    /// [`TaskError::Unreachable`] if a waypoint leaves the joint limits or the tool falls
+    /// behind its target, [`TaskError::Blocked`] if an edge collides.
+    pub fn follow(
+        &mut self,
+        q0: &[f64; ARM_DOF],
+        target: &dyn Fn(f64) -> Isometry3<f64>,
+        duration: f64,
+    ) -> Result<WaypointTrajectory, TaskError> {
+        let steps = (duration / FOLLOW_DT).ceil().max(1.0) as usize;
+        let mut posture = ReferenceConfiguration::new(&self.chain, q0, 0.05)?;
+        let (mut times, mut points) = (vec![0.0], vec![*q0]);
+        let mut q = *q0;
+        let mut dq = [0.0; ARM_DOF];
+        for k in 1..=steps {
+            let t = (k as f64 * FOLLOW_DT).min(duration);
+            let goal = target(t);
+            for _ in 0..FOLLOW_ITERATIONS {
+                let here = self.tool_pose(&q)?;
+                let e = pose_error(&here, &goal);
+                let twist =
+                    VelocityTarget::new(e.fixed_rows::<3>(0).into(), e.fixed_rows::<3>(3).into());
+                self.velocity.solve_with_task(
+                    &q,
+                    &twist,
+                    VelocityMethod::PseudoInverse,
+                    &mut posture,
+                    &mut dq,
+                )?;
+                for (qi, d) in q.iter_mut().zip(dq) {
+                    *qi += d;
+                }
+            }
+            let e = pose_error(&self.tool_pose(&q)?, &goal);
+            if !self.chain.within_limits(&q) || e.norm() > FOLLOW_TOLERANCE {
+                return Err(TaskError::Unreachable {
+                    what: "followed path",
+                });
+            }
+            if !self.line_is_free(&points[points.len() - 1], &q) {
+                return Err(TaskError::Blocked { what: "followed" });
+            }
+            times.push(t);
+            points.push(q);
+        }
+        Ok(WaypointTrajectory::new(
+            times,
+            points,
+            Interpolation::Linear,
+        )?)
+    }
+
     /// Replaces the block obstacles: the fixed layout plus a box for each of `blocks`
     /// (grown by the options' margin). Every object is enabled afterwards.
     ///
     /// # Errors
     /// [`TaskError::Collision`] for a non-finite pose or a duplicate name.
     pub fn set_blocks(&mut self, blocks: &[BlockObstacle]) -> Result<(), TaskError> {
+        self.set_moving_blocks(blocks, &[], 0.0)
+    }
+
+    /// [`set_blocks`](Self::set_blocks) with `still` blocks and `moving` ones, the moving
+    /// ones' boxes grown by `extra` more (m) for their motion during a move.
+    ///
+    /// # Errors
+    /// As [`set_blocks`](Self::set_blocks).
+    pub fn set_moving_blocks(
+        &mut self,
+        still: &[BlockObstacle],
+        moving: &[BlockObstacle],
+        extra: f64,
+    ) -> Result<(), TaskError> {
         let mut scene = self.fixed.clone();
         let half = 0.5 * self.block_size + self.options.block_margin;
-        for b in blocks {
-            scene.add(&b.name, Primitive::new(Shape::cuboid([half; 3])?, b.pose))?;
+        let grown = half + extra.max(0.0);
+        let boxes = still
+            .iter()
+            .map(|b| (b, half))
+            .chain(moving.iter().map(|b| (b, grown)));
+        for (b, h) in boxes {
+            scene.add(&b.name, Primitive::new(Shape::cuboid([h; 3])?, b.pose))?;
         }
         self.checker.set_scene(scene)?;
         Ok(())
@@ -396,6 +528,15 @@ pub fn largest_step(a: &[f64], b: &[f64]) -> f64 {
         .zip(b)
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
+}
+
+/// The Euclidean distance between two joint vectors.
+pub fn l2(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// A point `dz` above `p`.

@@ -7,7 +7,7 @@ use crate::strategy::motion::{BlockObstacle, LineSpeed, Motion, MotionOptions, a
 use crate::strategy::perception::{face_yaw, top_down, wrap_angle};
 use crate::strategy::sequencing::sequencing_cost;
 use crate::strategy::vision::{FrameMerge, Vision};
-use crate::strategy::{Layout, TaskError, device};
+use crate::strategy::{DynamicOptions, Layout, TaskError, device};
 use crate::trajectory::JointTrajectory;
 use nalgebra::{Isometry3, Vector3};
 use reach_planning::Trajectory;
@@ -71,6 +71,8 @@ pub struct PlayerOptions {
     pub place_line: LineSpeed,
     /// The motion toolbox.
     pub motion: MotionOptions,
+    /// The dynamic task.
+    pub dynamic: DynamicOptions,
 }
 
 impl Default for PlayerOptions {
@@ -108,6 +110,7 @@ impl Default for PlayerOptions {
                 acceleration: 3.0,
             },
             motion: MotionOptions::default(),
+            dynamic: DynamicOptions::default(),
         }
     }
 }
@@ -181,6 +184,12 @@ pub struct Player {
     pub(crate) dynamic: bool,
     pub(crate) log: TaskLog,
 }
+
+/// Heights of the look pose over the tower tried, as fractions of the pre-place height.
+pub(crate) const LOOK_HEIGHTS: [f64; 3] = [1.0, 0.7, 0.5];
+/// Heights of the retreat after a release tried, as fractions of the retreat height: the
+/// last still lifts the open fingers clear of the block.
+pub(crate) const RETREAT_HEIGHTS: [f64; 3] = [1.0, 0.75, 0.6];
 
 /// A planned transfer: the motion to the look pose over the tower, that pose, and where
 /// the tool and the block's centre go at the place.
@@ -572,12 +581,21 @@ impl Player {
         self.line_to(robot, Phase::Guard, block, place, self.options.guard_line)?;
         self.motion.detach_block()?;
         self.release(robot, held.block)?;
-        let up = Isometry3::from_parts(
-            above(&place.translation.vector, self.options.retreat_height).into(),
-            place.rotation,
-        );
-        // The released block is not an obstacle yet: the open fingers still stand around it.
-        self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
+        // The released block is not an obstacle yet: the open fingers still stand around
+        // it. High on the tower the arm nears the end of its reach: a shorter retreat
+        // still clears the block.
+        let mut result = Ok(());
+        for rise in RETREAT_HEIGHTS.map(|f| f * self.options.retreat_height) {
+            let up = Isometry3::from_parts(
+                above(&place.translation.vector, rise).into(),
+                place.rotation,
+            );
+            result = self.line_to(robot, Phase::Retreat, block, &up, self.options.line);
+            if result.is_ok() {
+                break;
+            }
+        }
+        result?;
         self.tower.push(BlockObstacle {
             name: format!("tower_{}", self.tower.len()),
             pose: Isometry3::translation(centre.x, centre.y, centre.z - self.options.place_gap),
@@ -643,7 +661,6 @@ impl Player {
             self.layout.layer_z(layer) + self.options.place_gap,
         );
         self.hold(held, 0.0)?;
-        let camera = self.vision.ee_from_camera().translation.vector;
         // (cost, joints at the look pose, the look pose, the place pose)
         type Best = (f64, [f64; ARM_DOF], Isometry3<f64>, Isometry3<f64>);
         let mut best: Option<Best> = None;
@@ -654,24 +671,23 @@ impl Player {
                 &(centre - turn * held.tool_from_block.translation.vector),
                 yaw,
             );
-            let offset = turn * camera;
-            let look = top_down(
-                &(above(&place.translation.vector, self.options.preplace_height)
-                    - Vector3::new(offset.x, offset.y, 0.0)),
-                yaw,
-            );
-            let (Some(q_look), Some(_)) = (
-                self.motion.solve_top_down(&look),
-                self.motion.solve_top_down(&place),
-            ) else {
-                continue;
-            };
-            if !self.motion.is_free(&q_look) {
+            if self.motion.solve_top_down(&place).is_none() {
                 continue;
             }
-            let cost = sequencing_cost(q_lift, &q_look, true);
-            if best.as_ref().is_none_or(|(c, ..)| cost < *c) {
-                best = Some((cost, q_look, look, place));
+            // Lower look poses for the top layers, where the arm nears the end of its reach.
+            for fraction in LOOK_HEIGHTS {
+                let look = self.look_pose(&place, fraction * self.options.preplace_height);
+                let Some(q_look) = self.motion.solve_top_down(&look) else {
+                    continue;
+                };
+                if !self.motion.is_free(&q_look) {
+                    continue;
+                }
+                let cost = sequencing_cost(q_lift, &q_look, true);
+                if best.as_ref().is_none_or(|(c, ..)| cost < *c) {
+                    best = Some((cost, q_look, look, place));
+                }
+                break;
             }
         }
         let (_, q_look, look, place) = best.ok_or(TaskError::Unreachable {
@@ -684,6 +700,16 @@ impl Player {
             place,
             centre,
         })
+    }
+
+    /// The pose `height` above the tool's `place` pose with the camera right over the place.
+    pub(crate) fn look_pose(&self, place: &Isometry3<f64>, height: f64) -> Isometry3<f64> {
+        let offset = place.rotation * self.vision.ee_from_camera().translation.vector;
+        Isometry3::from_parts(
+            (above(&place.translation.vector, height) - Vector3::new(offset.x, offset.y, 0.0))
+                .into(),
+            place.rotation,
+        )
     }
 
     /// Replaces the block obstacles with `blocks` and the tower.
