@@ -24,6 +24,9 @@ pub struct PlayerOptions {
     pub first_frames: usize,
     /// Most camera frames merged in one detection.
     pub max_frames: usize,
+    /// Frames are added to a detection until every block's position is known to this
+    /// standard error (m, from the scatter of its detections), up to the most.
+    pub detect_precision: f64,
     /// Time between two camera frames (s).
     pub frame_interval: f64,
     /// Height of the pre-grasp pose above the grasp (m).
@@ -80,7 +83,8 @@ impl Default for PlayerOptions {
         PlayerOptions {
             search_height: 0.30,
             first_frames: 6,
-            max_frames: 5,
+            max_frames: 12,
+            detect_precision: 0.002,
             frame_interval: 0.03,
             approach_height: 0.07,
             grasp_offset: 0.003,

@@ -58,9 +58,8 @@ impl Player {
         loop {
             let open = Some(self.options.open_width);
             self.move_to(robot, Phase::Search, None, &q_search, open)?;
-            let expected = books.pending(self.options.max_attempts);
-            let frames = self.detect(robot, &expected)?;
-            let blocks = books.merge(&frames, self.layout.block_size);
+            let frames = self.detect(robot, &books)?;
+            let blocks = books.merge(&frames);
             books.seen(&blocks);
             let skip = books.tried_out(self.options.max_attempts);
             let Some(choice) = self.sequence(robot, &blocks, &skip)? else {
@@ -118,16 +117,21 @@ impl Player {
     fn detect<A: Arm, G, D: BlockDetector, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
-        expected: &[usize],
+        books: &Books,
     ) -> Result<FrameMerge, TaskError> {
         let mut phase = self.begin(&robot.clock);
         let q = Self::joints(&mut robot.arm)?;
         let world_from_ee = self.motion.tool_pose(&q)?;
         let mut frames = FrameMerge::default();
-        let first = expected.is_empty();
+        let expected = books.pending(self.options.max_attempts);
+        let first = books.seen.is_empty();
         for frame in 0..self.options.max_frames.max(1) {
             let enough = frame >= self.options.first_frames || !first;
-            if frame > 0 && enough && expected.iter().all(|id| frames.has(*id)) {
+            if frame > 0
+                && enough
+                && expected.iter().all(|id| frames.has(*id))
+                && books.precise(&frames, self.options.detect_precision)
+            {
                 break;
             }
             if frame > 0 {
@@ -144,12 +148,13 @@ impl Player {
         }
         let blocks = frames.estimates();
         let note = format!(
-            "{} on the platform in {} frame{}: {:?}; z offset {:+.1} mm",
+            "{} on the platform in {} frame{}: {:?}; camera bias {:+.1} mm in z, {:+.1} mm in depth",
             blocks.len(),
             frames.frames,
             if frames.frames == 1 { "" } else { "s" },
             blocks.iter().map(|b| b.id).collect::<Vec<_>>(),
-            1e3 * self.vision.z_offset()
+            1e3 * self.vision.z_bias(),
+            1e3 * self.vision.depth_bias()
         );
         self.end(&robot.clock, phase, Phase::Detect, None, note);
         Ok(frames)
@@ -399,39 +404,58 @@ struct Books {
     seen: Vec<usize>,
     placed: Vec<usize>,
     failures: Vec<(usize, usize)>,
-    /// Each block's estimate so far and how many frames it merges.
-    known: Vec<(BlockEstimate, f64)>,
+    /// Each block's estimate so far, how many frames it merges, and the scatter of its
+    /// detections (m, per axis).
+    known: Vec<(BlockEstimate, f64, Option<f64>)>,
 }
 
-/// A block whose new estimate is further than this from its old one (in block sizes) has
-/// been moved: its old frames are forgotten.
-const MOVED: f64 = 0.2;
+/// A block whose new estimate is further than this from its old one (m), and further than
+/// its detections' scatter explains, has been moved: its old frames are forgotten.
+const MOVED: f64 = 0.006;
 
 impl Books {
     /// This detection's blocks, each merged with the frames of earlier detections while it
     /// has not moved (static blocks stay put, so their estimates sharpen over the phase).
-    fn merge(&mut self, frames: &FrameMerge, size: f64) -> Vec<BlockEstimate> {
+    /// A block has moved when its new estimate differs from its old one by more than the
+    /// scatter of the detections explains (3.5 standard errors of the difference).
+    fn merge(&mut self, frames: &FrameMerge) -> Vec<BlockEstimate> {
         let mut out = Vec::new();
         for b in frames.estimates() {
             let weight = frames.weight(b.id);
-            let Some((old, w)) = self.known.iter_mut().find(|(k, _)| k.id == b.id) else {
-                self.known.push((b, weight));
+            let spread = frames.spread(b.id);
+            let Some((old, w, s)) = self.known.iter_mut().find(|(k, ..)| k.id == b.id) else {
+                self.known.push((b, weight, spread));
                 out.push(b);
                 continue;
             };
+            let sigma = spread.into_iter().chain(*s).fold(0.0, f64::max);
+            let limit = MOVED.max(3.5 * sigma * (1.0 / *w + 1.0 / weight).sqrt());
             let moved = (old.pose.translation.vector - b.pose.translation.vector).norm();
-            if moved > MOVED * size {
-                (*old, *w) = (b, weight);
+            if moved > limit {
+                (*old, *w, *s) = (b, weight, spread);
             } else {
                 let mut m = FrameMerge::default();
                 m.add_weighted(b.id, &old.pose, *w);
                 m.add_weighted(b.id, &b.pose, weight);
                 *old = m.estimates().first().copied().unwrap_or(b);
                 *w += weight;
+                *s = spread.or(*s);
             }
             out.push(*old);
         }
         out
+    }
+
+    /// Whether every block of `frames` is known to within `precision` (m, the standard
+    /// error of its position from the scatter of its detections, this detection's frames
+    /// and earlier ones together). A block with no scatter known yet is not.
+    fn precise(&self, frames: &FrameMerge, precision: f64) -> bool {
+        frames.estimates().iter().all(|b| {
+            let known = self.known.iter().find(|(k, ..)| k.id == b.id);
+            let sigma = frames.spread(b.id).or(known.and_then(|k| k.2));
+            let n = frames.weight(b.id) + known.map_or(0.0, |k| k.1);
+            sigma.is_some_and(|s| s / n.sqrt() <= precision)
+        })
     }
 
     fn seen(&mut self, blocks: &[BlockEstimate]) {

@@ -8,11 +8,14 @@
 //!   from the geometry, never from the camera, and its x, y from where the ray from the
 //!   camera through the detection meets that height: the depth, its noise and any bias
 //!   along the ray drop out entirely.
-//! - Every such detection is also a measurement of the camera's z error (the detected
-//!   height minus the known one). Their running median is subtracted from every detection
-//!   before anything else, so a constant z bias (or most of a depth bias) is learnt from
-//!   the static blocks at the first look and corrected from then on, including for the
-//!   tower's blocks, whose heights tell how many layers really stand.
+//! - Every such detection is also a measurement of the camera's error: the detected height
+//!   minus the known one is `b_z + r_z b_d` for a constant error `b_z` in world z and
+//!   `b_d` along the viewing ray (whose unit vector has the vertical component `r_z`).
+//!   A robust least-squares fit of the two over the recent detections (rays at different
+//!   angles tell them apart; a weak prior splits them while the angles are alike) is taken
+//!   out of every detection before anything else: learnt from the static blocks at the
+//!   first look, sharpened by the turntable's, and applied to the tower's blocks too,
+//!   whose heights tell how many layers really stand.
 //! - A block's yaw is the circular mean of its face yaw (modulo a quarter turn) over the
 //!   frames that saw it, and its position the mean of theirs.
 
@@ -25,10 +28,15 @@ use std::f64::consts::FRAC_PI_2;
 /// Largest z error a sample of the bias may show (m): beyond it the block is not where it
 /// was assumed to rest (on another block, tipped), not a bias.
 const MAX_BIAS_SAMPLE: f64 = 0.045;
-/// Samples of the z error kept for the running median.
+/// Samples of the z error kept for the fit.
 const BIAS_WINDOW: usize = 400;
-/// Samples needed before the median replaces the prior of no error.
+/// Samples needed before the fit replaces the prior of no error.
 const MIN_BIAS_SAMPLES: usize = 3;
+/// The prior's spread of each bias (m): weak, it only splits the two while every ray
+/// comes down at about the same angle.
+const BIAS_PRIOR: f64 = 0.05;
+/// Residual beyond which a sample's weight falls off in the fit (m; Huber's threshold).
+const BIAS_HUBER: f64 = 0.01;
 
 /// One detection in the world: the block's pose as reported and the camera's centre.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,9 +54,13 @@ pub struct Sighting {
 pub struct Vision {
     ee_from_camera: Isometry3<f64>,
     camera: CameraModel,
-    samples: Vec<f64>,
+    /// (vertical component of the unit ray, z error) of recent sightings at rest.
+    samples: Vec<(f64, f64)>,
     next: usize,
-    offset: f64,
+    /// Constant error in world z (m).
+    z_bias: f64,
+    /// Constant error along the viewing ray (m).
+    depth_bias: f64,
 }
 
 impl Vision {
@@ -59,7 +71,8 @@ impl Vision {
             camera,
             samples: Vec::new(),
             next: 0,
-            offset: 0.0,
+            z_bias: 0.0,
+            depth_bias: 0.0,
         }
     }
 
@@ -73,9 +86,16 @@ impl Vision {
         &self.camera
     }
 
-    /// The camera's z error learnt so far (m; positive: blocks look higher than they are).
-    pub fn z_offset(&self) -> f64 {
-        self.offset
+    /// The camera's constant error in world z learnt so far (m; positive: blocks look
+    /// higher than they are).
+    pub fn z_bias(&self) -> f64 {
+        self.z_bias
+    }
+
+    /// The camera's constant error along its viewing ray learnt so far (m; positive:
+    /// blocks look farther than they are).
+    pub fn depth_bias(&self) -> f64 {
+        self.depth_bias
     }
 
     /// The detections of one frame in the world, the tool at `world_from_ee`.
@@ -109,25 +129,33 @@ impl Vision {
     /// Returns whether it was taken (a z error too large to be a bias is not).
     pub fn learn_rest(&mut self, s: &Sighting, rest_z: f64) -> bool {
         let error = s.pose.translation.z - rest_z;
+        let Some(ray) = (s.pose.translation.vector - s.camera).try_normalize(1e-9) else {
+            return false;
+        };
         if error.is_nan() || error.abs() > MAX_BIAS_SAMPLE {
             return false;
         }
         if self.samples.len() < BIAS_WINDOW {
-            self.samples.push(error);
+            self.samples.push((ray.z, error));
         } else {
-            self.samples[self.next] = error;
+            self.samples[self.next] = (ray.z, error);
             self.next = (self.next + 1) % BIAS_WINDOW;
         }
         if self.samples.len() >= MIN_BIAS_SAMPLES {
-            self.offset = median(&self.samples);
+            (self.depth_bias, self.z_bias) =
+                fit_biases(&self.samples, self.depth_bias, self.z_bias);
         }
         true
     }
 
-    /// The sighting with the learnt z error taken out.
+    /// The sighting with the learnt errors taken out.
     pub fn corrected(&self, s: &Sighting) -> Isometry3<f64> {
         let mut pose = s.pose;
-        pose.translation.z -= self.offset;
+        let p = pose.translation.vector;
+        let ray = (p - s.camera)
+            .try_normalize(1e-9)
+            .unwrap_or_else(Vector3::zeros);
+        pose.translation.vector = p - ray * self.depth_bias - Vector3::z() * self.z_bias;
         pose
     }
 
@@ -151,19 +179,36 @@ impl Vision {
     }
 }
 
-/// The median of `values` (0 for none).
-fn median(values: &[f64]) -> f64 {
-    if values.is_empty() {
-        return 0.0;
+/// The depth and z biases `(b_d, b_z)` that best explain the z errors `e = b_z + r_z b_d`
+/// of `samples` `(r_z, e)`: a few reweighted least-squares steps (Huber weights, from the
+/// last estimate) with a weak prior of no bias.
+fn fit_biases(samples: &[(f64, f64)], depth: f64, z: f64) -> (f64, f64) {
+    let (mut bd, mut bz) = (depth, z);
+    let prior = 1.0 / (BIAS_PRIOR * BIAS_PRIOR);
+    for _ in 0..4 {
+        // Normal equations of [r_z 1] [b_d b_z]^T = e.
+        let (mut a11, mut a12, mut a22, mut y1, mut y2) = (prior, 0.0, prior, 0.0, 0.0);
+        for &(r, e) in samples {
+            let residual = e - bz - r * bd;
+            let w = if residual.abs() <= BIAS_HUBER {
+                1.0
+            } else {
+                BIAS_HUBER / residual.abs()
+            } / (BIAS_HUBER * BIAS_HUBER);
+            a11 += w * r * r;
+            a12 += w * r;
+            a22 += w;
+            y1 += w * r * e;
+            y2 += w * e;
+        }
+        let det = a11 * a22 - a12 * a12;
+        if det.is_nan() || det.abs() <= 1e-12 {
+            break;
+        }
+        bd = (a22 * y1 - a12 * y2) / det;
+        bz = (a11 * y2 - a12 * y1) / det;
     }
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let n = sorted.len();
-    if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-    }
+    (bd, bz)
 }
 
 /// The circular mean of face yaws (period a quarter turn), in [0, pi/2), from the sums of
@@ -199,6 +244,8 @@ struct Merged {
     sin4: f64,
     weight: f64,
     count: usize,
+    /// Sum and sum of squares of the single frames' x, y (the scatter of the detections).
+    raw: (nalgebra::Vector2<f64>, f64, usize),
 }
 
 impl FrameMerge {
@@ -210,6 +257,25 @@ impl FrameMerge {
     /// Adds one block's pose from the current frame.
     pub fn add(&mut self, id: usize, pose: &Isometry3<f64>) {
         self.add_weighted(id, pose, 1.0);
+        let p = pose.translation.vector.xy();
+        if let Some(b) = self.blocks.iter_mut().find(|b| b.id == id) {
+            b.raw.0 += p;
+            b.raw.1 += p.norm_squared();
+            b.raw.2 += 1;
+        }
+    }
+
+    /// The scatter of block `id`'s single-frame x, y: the standard deviation per axis
+    /// (m); `None` before two frames.
+    pub fn spread(&self, id: usize) -> Option<f64> {
+        let b = self.blocks.iter().find(|b| b.id == id)?;
+        let (sum, sq, n) = b.raw;
+        if n < 2 {
+            return None;
+        }
+        let n = n as f64;
+        let var = (sq - sum.norm_squared() / n) / (n - 1.0);
+        Some((0.5 * var.max(0.0)).sqrt())
     }
 
     /// Adds a pose that counts as `weight` frames (an earlier estimate of that many).
@@ -233,6 +299,7 @@ impl FrameMerge {
                 sin4: s,
                 weight,
                 count: 1,
+                raw: (nalgebra::Vector2::zeros(), 0.0, 0),
             }),
         }
     }
@@ -316,13 +383,47 @@ mod tests {
             };
             assert!(v.learn_rest(&s, 0.2254));
         }
-        assert!((v.z_offset() - 0.0204).abs() < 1e-9);
+        // All rays straight down: the prior splits the error between the two biases, and
+        // together they account for it.
+        let down = v.corrected(&Sighting {
+            id: 0,
+            pose: Isometry3::translation(0.5, 0.0, 0.2254 + 0.0204),
+            camera: Vector3::new(0.5, 0.0, 0.6),
+        });
+        assert!(
+            (down.translation.z - 0.2254).abs() < 2e-3,
+            "{}",
+            down.translation.z
+        );
         let far = Sighting {
             id: 9,
             pose: Isometry3::translation(0.5, 0.1, 0.2254 + 0.0508),
             camera: Vector3::new(0.5, 0.0, 0.6),
         };
         assert!(!v.learn_rest(&far, 0.2254), "a block on a block is no bias");
+    }
+
+    #[test]
+    fn rays_at_different_angles_tell_a_depth_bias_from_a_z_bias() {
+        let mut v = vision();
+        let camera = Vector3::new(0.0, 0.0, 0.6);
+        for k in 0..120 {
+            let truth = Vector3::new(
+                -0.3 + 0.015 * (k % 40) as f64,
+                0.05 * (k / 40) as f64,
+                0.2254,
+            );
+            let ray = (truth - camera).normalize();
+            let seen = truth + ray * 0.02;
+            let s = Sighting {
+                id: k,
+                pose: Isometry3::translation(seen.x, seen.y, seen.z),
+                camera,
+            };
+            v.learn_rest(&s, 0.2254);
+        }
+        assert!((v.depth_bias() - 0.02).abs() < 2e-3, "{}", v.depth_bias());
+        assert!(v.z_bias().abs() < 2e-3, "{}", v.z_bias());
     }
 
     #[test]
