@@ -766,16 +766,3 @@ fn smooth(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
     s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 }
-
-impl Player {
-    /// The seed's dynamic task (Algorithm 4).
-    ///
-    /// # Errors
-    /// [`TaskError`] when a device fails.
-    pub fn run_dynamic_seed<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
-        &mut self,
-        _robot: &mut Robot<A, G, D, C>,
-    ) -> Result<(), TaskError> {
-        Ok(())
-    }
-}

@@ -30,6 +30,7 @@ pub mod log;
 pub mod motion;
 pub mod perception;
 mod player;
+mod seed_dynamic;
 pub mod sequencing;
 mod static_task;
 pub mod tracking;
@@ -40,6 +41,7 @@ pub use layout::Layout;
 pub use log::{Phase, PhaseRecord, TaskLog};
 pub use motion::{LineSpeed, Motion, MotionOptions};
 pub use player::{Player, PlayerOptions};
+pub use seed_dynamic::UNKNOWN_BLOCK;
 
 use reach_collision::CollisionError;
 use reach_ik::IkError;
