@@ -25,7 +25,7 @@
 //!    (`Player::place_held`: lift, width, transfer, tower check, slowed place, release).
 
 use crate::hardware::{ARM_DOF, Arm, BlockDetector, Clock, Gripper, Robot};
-use crate::strategy::log::Phase;
+use crate::strategy::log::{FitRecord, Phase, PredictionRecord};
 use crate::strategy::motion::Motion;
 use crate::strategy::motion::{BlockObstacle, above, largest_step};
 use crate::strategy::perception::{top_down, wrap_angle};
@@ -315,6 +315,7 @@ impl Player {
         &mut self,
         robot: &mut Robot<A, G, D, C>,
         tracker: &mut TurntableTracker,
+        kind: Phase,
     ) -> Result<usize, TaskError> {
         let now = robot.clock.now();
         let q = Self::joints(&mut robot.arm)?;
@@ -337,14 +338,17 @@ impl Player {
             tracker.observe(now, s.id, &pose.translation.vector, &pose.rotation);
             ids.push(s.id);
         }
+        let mut missed = Vec::new();
         for id in tracker.ids() {
             let Some(p) = tracker.predict(id, now) else {
                 continue;
             };
             if !ids.contains(&id) && self.vision.in_view(&world_from_ee, &p.position, 40.0) {
                 tracker.missed(id);
+                missed.push(id);
             }
         }
+        self.log_frame(now, kind, &world_from_ee, &seen, missed);
         Ok(ids.len())
     }
 
@@ -361,7 +365,7 @@ impl Player {
         let dt = self.options.dynamic.frame_interval;
         let mut frames = 0;
         loop {
-            self.turntable_frame(robot, tracker)?;
+            self.turntable_frame(robot, tracker, kind)?;
             frames += 1;
             let left = end - robot.clock.now();
             if left <= 1e-9 {
@@ -370,6 +374,9 @@ impl Player {
             robot.clock.wait(left.min(dt)).map_err(device("clock"))?;
         }
         let fit = Self::compute(&mut phase, || tracker.fit().ok().cloned());
+        if fit.is_some() {
+            self.log_fit(robot.clock.now(), tracker, None);
+        }
         let note = match fit {
             Some(f) => format!(
                 "{frames} frames, {} blocks tracked; centre ({:.4}, {:.4}), rate {:.4} rad/s, rms {:.1} mm",
@@ -413,6 +420,7 @@ impl Player {
         let from = Self::joints(&mut robot.arm)?;
         let trajectory = Self::compute(&mut phase, || self.motion.plan_joint(&from, goal))?;
         let note = format!("{:.2} s", trajectory.duration());
+        self.log_move(&robot.clock, kind, block);
         let end = robot.clock.now() + trajectory.duration();
         robot
             .arm
@@ -424,7 +432,7 @@ impl Player {
             .map_err(device("gripper"))?;
         let dt = self.options.dynamic.frame_interval;
         while robot.clock.now() < end - 1e-9 {
-            self.turntable_frame(robot, tracker)?;
+            self.turntable_frame(robot, tracker, kind)?;
             let left = end - robot.clock.now();
             robot.clock.wait(left.min(dt)).map_err(device("clock"))?;
         }
@@ -455,6 +463,10 @@ impl Player {
             }
             self.earliest_intercept(tracker, &q_now, now, skip)
         })?;
+        if choice.is_some() {
+            // An intercept was chosen, so the fit it came from succeeded just now.
+            self.log_fit(now, tracker, choice.as_ref());
+        }
         let note = match &choice {
             Some(c) => format!(
                 "block {} in {:.2} s at yaw {:.0} deg",
@@ -712,6 +724,9 @@ impl Player {
         let planned = Self::compute(&mut phase, || {
             self.motion.follow(&q0, &path, d.descent_time + d.hold_time)
         });
+        if planned.is_ok() {
+            self.log_move(&robot.clock, Phase::Follow, Some(id));
+        }
         let note = match &planned {
             Ok(_) => format!(
                 "last fit: {:.1} mm, {:.1} deg from the plan",
@@ -722,6 +737,35 @@ impl Player {
         };
         self.end(&robot.clock, phase, Phase::Sequence, Some(id), note);
         Ok(planned.ok())
+    }
+
+    /// Logs the tracker's latest fit at `now`: every tracked block where it puts it now,
+    /// and the intercept chosen from it, if one.
+    fn log_fit(&mut self, now: f64, tracker: &TurntableTracker, intercept: Option<&Intercept>) {
+        let Some(fit) = tracker.last_fit() else {
+            return;
+        };
+        let predict = |id: usize, time: f64| {
+            tracker.predict(id, time).map(|p| PredictionRecord {
+                id,
+                time,
+                position: p.position.into(),
+            })
+        };
+        let predictions = tracker
+            .ids()
+            .into_iter()
+            .filter_map(|id| predict(id, now))
+            .collect();
+        let record = FitRecord {
+            time: now,
+            centre: fit.centre.into(),
+            rate: fit.rate,
+            rms: fit.rms,
+            predictions,
+            intercept: intercept.and_then(|i| predict(i.block, i.time)),
+        };
+        self.log.fits.push(record);
     }
 
     /// Whether the tower's next layer can still be placed: for one of the four yaws the

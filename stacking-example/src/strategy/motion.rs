@@ -9,6 +9,7 @@
 
 use crate::hardware::ARM_DOF;
 use crate::strategy::TaskError;
+use crate::strategy::log::{MoveKind, MoveRecord, ObstacleRecord, Phase, pose_array};
 use crate::strategy::perception::{tool_yaw, wrap_angle};
 use crate::trajectory::{Interpolation, WaypointTrajectory};
 use nalgebra::{Isometry3, Vector3};
@@ -27,6 +28,7 @@ use reach_kinematics::{Chain, ChainData};
 use reach_planning::{Hybrid, JointSpace, Path, Planner, Problem, Termination, Trajectory};
 use std::f64::consts::FRAC_PI_4;
 use std::sync::Arc;
+use std::time::Instant;
 
 /// Name of the held block's body in the collision model.
 const HELD: &str = "held_block";
@@ -105,6 +107,48 @@ pub struct Motion {
     space: JointSpace,
     block_size: f64,
     options: MotionOptions,
+    /// The held block's box in the hand frame, for the log.
+    held_box: Option<ObstacleRecord>,
+    /// The query and answer of the last motion planned, until the log takes it.
+    last_plan: Option<PlannedMove>,
+}
+
+/// A planned motion's query and answer, waiting for the log to say when it ran
+/// ([`PlannedMove::into_record`]).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct PlannedMove {
+    kind: MoveKind,
+    duration: f64,
+    plan_ms: f64,
+    waypoints: Vec<[f64; ARM_DOF]>,
+    obstacles: Vec<ObstacleRecord>,
+    attached: Option<ObstacleRecord>,
+}
+
+impl PlannedMove {
+    /// The log's record of the motion, run in `phase` from match time `start_time`.
+    pub(crate) fn into_record(
+        self,
+        phase: Phase,
+        block: Option<usize>,
+        start_time: f64,
+    ) -> MoveRecord {
+        let first = self.waypoints.first().copied().unwrap_or_default();
+        let last = self.waypoints.last().copied().unwrap_or(first);
+        MoveRecord {
+            phase,
+            block,
+            kind: self.kind,
+            start_time,
+            duration: self.duration,
+            plan_ms: self.plan_ms,
+            start: first,
+            goal: last,
+            waypoints: self.waypoints,
+            obstacles: self.obstacles,
+            attached: self.attached,
+        }
+    }
 }
 
 impl Motion {
@@ -145,6 +189,8 @@ impl Motion {
             block_size,
             options,
             chain,
+            held_box: None,
+            last_plan: None,
         })
     }
 
@@ -255,6 +301,7 @@ impl Motion {
         target: &dyn Fn(f64) -> Isometry3<f64>,
         duration: f64,
     ) -> Result<WaypointTrajectory, TaskError> {
+        let clock = Instant::now();
         let steps = (duration / FOLLOW_DT).ceil().max(1.0) as usize;
         let mut posture = ReferenceConfiguration::new(&self.chain, q0, 0.05)?;
         let (mut times, mut points) = (vec![0.0], vec![*q0]);
@@ -291,11 +338,9 @@ impl Motion {
             times.push(t);
             points.push(q);
         }
-        Ok(WaypointTrajectory::new(
-            times,
-            points,
-            Interpolation::Linear,
-        )?)
+        let trajectory = WaypointTrajectory::new(times, points, Interpolation::Linear)?;
+        self.remember(MoveKind::Follow, &trajectory, clock);
+        Ok(trajectory)
     }
 
     /// Replaces the block obstacles: the fixed layout plus a box for each of `blocks`
@@ -358,8 +403,14 @@ impl Motion {
     ) -> Result<(), TaskError> {
         self.detach_block()?;
         let hand_from_tool = Isometry3::translation(0.0, 0.0, robots::PANDA_TCP_OFFSET);
-        let block = Primitive::new(Shape::cuboid(half_extents)?, hand_from_tool * tool_from_box);
+        let hand_from_box = hand_from_tool * tool_from_box;
+        let block = Primitive::new(Shape::cuboid(half_extents)?, hand_from_box);
         self.checker.attach(HELD, "panda_hand", vec![block], &[])?;
+        self.held_box = Some(ObstacleRecord {
+            name: HELD.to_string(),
+            pose: pose_array(&hand_from_box),
+            half_extents,
+        });
         Ok(())
     }
 
@@ -371,6 +422,7 @@ impl Motion {
         if self.checker.geometry().body(HELD).is_some() {
             self.checker.detach(HELD)?;
         }
+        self.held_box = None;
         Ok(())
     }
 
@@ -401,13 +453,75 @@ impl Motion {
         from: &[f64; ARM_DOF],
         to: &[f64; ARM_DOF],
     ) -> Result<Trajectory, TaskError> {
+        let clock = Instant::now();
         let problem = Problem::new(self.space.clone(), from.to_vec(), to.to_vec())?;
         let mut stop = Termination::iterations(self.options.plan_iterations);
         let path = self
             .planner
             .solve(&problem, &mut self.checker, &mut self.rng, &mut stop)?;
         let (v, a) = self.limits();
-        Ok(Trajectory::new(&path, &v, &a)?)
+        let trajectory = Trajectory::new(&path, &v, &a)?;
+        let waypoints = path
+            .waypoints()
+            .filter_map(|w| <[f64; ARM_DOF]>::try_from(w).ok())
+            .collect();
+        self.last_plan =
+            Some(self.planned(MoveKind::Joint, trajectory.duration(), waypoints, clock));
+        Ok(trajectory)
+    }
+
+    /// The last motion planned (its query and answer), taken out for the log.
+    pub(crate) fn take_plan(&mut self) -> Option<PlannedMove> {
+        self.last_plan.take()
+    }
+
+    /// Keeps a timed waypoint motion as the last plan.
+    fn remember(&mut self, kind: MoveKind, trajectory: &WaypointTrajectory, clock: Instant) {
+        use crate::trajectory::JointTrajectory;
+        let plan = self.planned(
+            kind,
+            trajectory.duration(),
+            trajectory.points().to_vec(),
+            clock,
+        );
+        self.last_plan = Some(plan);
+    }
+
+    fn planned(
+        &self,
+        kind: MoveKind,
+        duration: f64,
+        waypoints: Vec<[f64; ARM_DOF]>,
+        clock: Instant,
+    ) -> PlannedMove {
+        PlannedMove {
+            kind,
+            duration,
+            plan_ms: 1e3 * clock.elapsed().as_secs_f64(),
+            waypoints,
+            obstacles: self.block_records(),
+            attached: self.held_box.clone(),
+        }
+    }
+
+    /// The block boxes the checker checks against: the scene's objects, the fixed layout
+    /// and any left out of the check aside.
+    fn block_records(&self) -> Vec<ObstacleRecord> {
+        self.checker
+            .scene()
+            .objects()
+            .iter()
+            .filter(|o| self.fixed.object(&o.name).is_none())
+            .filter(|o| self.checker.object_enabled(&o.name).unwrap_or(false))
+            .filter_map(|o| match &o.primitive.shape {
+                Shape::Cuboid { half_extents } => Some(ObstacleRecord {
+                    name: o.name.clone(),
+                    pose: pose_array(&o.primitive.pose),
+                    half_extents: (*half_extents).into(),
+                }),
+                _ => None,
+            })
+            .collect()
     }
 
     fn limits(&self) -> ([f64; ARM_DOF], [f64; ARM_DOF]) {
@@ -432,6 +546,7 @@ impl Motion {
         speed: LineSpeed,
         what: &'static str,
     ) -> Result<WaypointTrajectory, TaskError> {
+        let clock = Instant::now();
         let start = self.tool_pose(from)?;
         let length = (target.translation.vector - start.translation.vector).norm();
         let options = CartesianOptions {
@@ -449,7 +564,9 @@ impl Motion {
             }
         }
         let (v, a) = self.limits();
-        Ok(time_line(&points, length, speed, &v, &a)?)
+        let trajectory = time_line(&points, length, speed, &v, &a)?;
+        self.remember(MoveKind::Line, &trajectory, clock);
+        Ok(trajectory)
     }
 }
 

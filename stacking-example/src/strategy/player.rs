@@ -2,11 +2,13 @@
 //! the journey of a held block onto the tower.
 
 use crate::hardware::{ARM_DOF, Arm, BlockDetector, Clock, Gripper, Robot};
-use crate::strategy::log::{Phase, PhaseRecord, TaskLog};
+use crate::strategy::log::{
+    DetectionFrame, DetectionRecord, GraspOutcome, Phase, PhaseRecord, TaskLog, pose_array,
+};
 use crate::strategy::motion::{BlockObstacle, LineSpeed, Motion, MotionOptions, above};
 use crate::strategy::perception::{face_yaw, top_down, wrap_angle};
 use crate::strategy::sequencing::sequencing_cost;
-use crate::strategy::vision::{FrameMerge, Vision};
+use crate::strategy::vision::{FrameMerge, Sighting, Vision};
 use crate::strategy::{DynamicOptions, Layout, TaskError, device};
 use crate::trajectory::JointTrajectory;
 use nalgebra::{Isometry3, Vector3};
@@ -348,6 +350,7 @@ impl Player {
         let from = Self::joints(&mut robot.arm)?;
         let trajectory = Self::compute(&mut phase, || self.motion.plan_joint(&from, goal))?;
         let note = format!("{:.2} s", trajectory.duration());
+        self.log_move(&robot.clock, kind, block);
         Self::run_motion(robot, Box::new(trajectory), open)?;
         self.end(&robot.clock, phase, kind, block, note);
         Ok(())
@@ -368,9 +371,47 @@ impl Player {
             self.motion.plan_line(&from, target, speed, kind.name())
         })?;
         let note = format!("{:.2} s", trajectory.duration());
+        self.log_move(&robot.clock, kind, block);
         Self::run_motion(robot, Box::new(trajectory), None)?;
         self.end(&robot.clock, phase, kind, block, note);
         Ok(())
+    }
+
+    /// Logs the motion just planned as run in `kind` from now.
+    pub(crate) fn log_move<C: Clock>(&mut self, clock: &C, kind: Phase, block: Option<usize>) {
+        if let Some(plan) = self.motion.take_plan() {
+            self.log
+                .moves
+                .push(plan.into_record(kind, block, clock.now()));
+        }
+    }
+
+    /// Logs a camera frame read at `time` in `phase`, the tool at `world_from_ee`: its
+    /// sightings, and the blocks expected in view that it missed.
+    pub(crate) fn log_frame(
+        &mut self,
+        time: f64,
+        phase: Phase,
+        world_from_ee: &Isometry3<f64>,
+        seen: &[Sighting],
+        missed: Vec<usize>,
+    ) {
+        let camera = world_from_ee * self.vision.ee_from_camera();
+        let detections = seen
+            .iter()
+            .map(|s| DetectionRecord {
+                id: s.id,
+                pose: pose_array(&s.pose),
+                corrected: self.vision.corrected(s).translation.vector.into(),
+            })
+            .collect();
+        self.log.frames.push(DetectionFrame {
+            time,
+            phase,
+            camera: pose_array(&camera),
+            detections,
+            missed,
+        });
     }
 
     /// The held block's way onto the tower: straight up (the width then tells whether the
@@ -394,6 +435,7 @@ impl Player {
         self.line_to(robot, Phase::Lift, block, &lifted, self.options.line)?;
         if !self.still_held(robot)? {
             self.motion.detach_block()?;
+            self.log.grasp_outcome(held.block, GraspOutcome::NotHeld);
             self.event(
                 &robot.clock,
                 format!("block {} not held after the lift", held.block),
@@ -418,10 +460,12 @@ impl Player {
             self.tower.len() + 1,
             trajectory.duration()
         );
+        self.log_move(&robot.clock, Phase::Transfer, block);
         Self::run_motion(robot, Box::new(trajectory), None)?;
         self.end(&robot.clock, phase, Phase::Transfer, block, note);
         if !self.still_held(robot)? {
             self.motion.detach_block()?;
+            self.log.grasp_outcome(held.block, GraspOutcome::Lost);
             self.event(
                 &robot.clock,
                 format!("block {} lost on the way", held.block),
@@ -468,7 +512,7 @@ impl Player {
                     .map_err(device("clock"))?;
             }
             let detections = robot.detector.detections().map_err(device("detector"))?;
-            Self::compute(&mut phase, || {
+            let seen = Self::compute(&mut phase, || {
                 let seen = self.vision.sightings(&world_from_ee, &detections);
                 frames.next_frame();
                 for s in seen.iter().filter(|s| s.id != held) {
@@ -477,7 +521,15 @@ impl Player {
                         frames.add(s.id, &pose);
                     }
                 }
+                seen
             });
+            let missed = self
+                .tower_ids
+                .last()
+                .filter(|top| !seen.iter().any(|s| s.id == **top))
+                .map_or_else(Vec::new, |top| vec![*top]);
+            let now = robot.clock.now();
+            self.log_frame(now, Phase::Verify, &world_from_ee, &seen, missed);
             if self.top_confirmed(&frames) {
                 break;
             }
@@ -606,6 +658,7 @@ impl Player {
         });
         self.tower_ids.push(held.block);
         self.log.placed.push(held.block);
+        self.log.grasp_outcome(held.block, GraspOutcome::Placed);
         self.log.place_targets.push((held.block, (*centre).into()));
         Ok(())
     }

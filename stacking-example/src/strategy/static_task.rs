@@ -37,6 +37,8 @@ struct Choice {
     candidate: GraspCandidate,
     estimate: BlockEstimate,
     descent: WaypointTrajectory,
+    /// The descent's query and answer, for the log.
+    descent_plan: Option<crate::strategy::motion::PlannedMove>,
 }
 
 impl Player {
@@ -141,10 +143,18 @@ impl Player {
                     .map_err(device("clock"))?;
             }
             let detections = robot.detector.detections().map_err(device("detector"))?;
-            Self::compute(&mut phase, || {
+            let seen = Self::compute(&mut phase, || {
                 let seen = self.vision.sightings(&world_from_ee, &detections);
                 self.merge_platform(&mut frames, &seen);
+                seen
             });
+            let missed = expected
+                .iter()
+                .filter(|id| !seen.iter().any(|s| s.id == **id))
+                .copied()
+                .collect();
+            let now = robot.clock.now();
+            self.log_frame(now, Phase::Detect, &world_from_ee, &seen, missed);
         }
         let blocks = frames.estimates();
         let note = format!(
@@ -252,6 +262,7 @@ impl Player {
                         candidate: *candidate,
                         estimate: *estimate,
                         descent,
+                        descent_plan: self.motion.take_plan(),
                     };
                     return Ok(Some((choice, candidates.len(), free)));
                 }
@@ -345,6 +356,10 @@ impl Player {
             open,
         )?;
         let (estimate, descent) = (choice.estimate, choice.descent);
+        if let Some(plan) = choice.descent_plan {
+            let record = plan.into_record(Phase::Descend, block, robot.clock.now());
+            self.log.moves.push(record);
+        }
         let phase = self.begin(&robot.clock);
         let note = format!(
             "{:.2} s",
@@ -383,6 +398,8 @@ impl Player {
             .map_err(device("gripper"))?
             .width();
         self.log.grasp_attempts += 1;
+        let (now, held) = (robot.clock.now(), self.grasp_holds(width));
+        self.log.push_grasp(now, id, self.dynamic, width, held);
         let [lo, hi] = self.options.held_width;
         let verdict = if (lo..=hi).contains(&width) {
             "held"
