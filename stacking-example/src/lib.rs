@@ -37,6 +37,7 @@
 //! ```
 
 pub mod hardware;
+pub mod queries;
 pub mod record;
 pub mod run;
 pub mod scene;

@@ -87,6 +87,12 @@ enum Command {
         #[arg(long, default_value_t = 30.0)]
         turntable_seconds: f64,
     },
+    /// Play one match and write its planned joint-space moves as planning queries, in the
+    /// format of the shared benchmark set (for `planning_benchmark --queries FILE`).
+    ExportQueries {
+        /// The JSON file to write.
+        file: std::path::PathBuf,
+    },
 }
 
 fn main() -> anyhow::Result<()> {
@@ -113,6 +119,7 @@ fn main() -> anyhow::Result<()> {
     match cli.command {
         None => play(&cli, &scene, &options),
         Some(Command::Eval { runs }) => eval(&cli, &scene, &options, runs),
+        Some(Command::ExportQueries { ref file }) => export_queries(&cli, &scene, &options, file),
         Some(Command::Demo { turntable_seconds }) => {
             cli::demo::run(&scene, cli.seed, turntable_seconds)
         }
@@ -155,5 +162,25 @@ fn eval(cli: &Cli, scene: &SceneConfig, options: &RunOptions, runs: u64) -> anyh
     } else {
         cli::print_eval(scene, &summary, &reports, wall.elapsed().as_secs_f64());
     }
+    Ok(())
+}
+
+/// One match; its planned moves as queries in `path`.
+fn export_queries(
+    cli: &Cli,
+    scene: &SceneConfig,
+    options: &RunOptions,
+    path: &std::path::Path,
+) -> anyhow::Result<()> {
+    let report = run_match(scene, cli.seed, options).context("playing the match")?;
+    let file = reach_stacking::queries::from_report(scene, &report)?;
+    let text = serde_json::to_string_pretty(&file)?;
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    let queries = file["queries"].as_array().map_or(0, Vec::len);
+    println!(
+        "{queries} queries from seed {} in {}",
+        cli.seed,
+        path.display()
+    );
     Ok(())
 }
