@@ -81,7 +81,10 @@ fn the_turntable_fit_recovers_centre_and_rate_and_predicts_ten_seconds_ahead() {
         }
         world.run_for(0.05);
     }
-    assert!(seen > 900 && outliers > 20, "{seen} sightings, {outliers} outliers");
+    assert!(
+        seen > 900 && outliers > 20,
+        "{seen} sightings, {outliers} outliers"
+    );
     let fit = tracker.fit().unwrap().clone();
     let centre = Vector2::from(scene.turntable.center);
     let rate = scene.turntable.rate;
@@ -94,7 +97,11 @@ fn the_turntable_fit_recovers_centre_and_rate_and_predicts_ten_seconds_ahead() {
     world.run_for(10.0);
     let t = world.time();
     let mut worst: f64 = 0.0;
-    for b in world.blocks().iter().filter(|b| b.kind == BlockKind::Dynamic) {
+    for b in world
+        .blocks()
+        .iter()
+        .filter(|b| b.kind == BlockKind::Dynamic)
+    {
         let predicted = tracker.predict(b.id, t).unwrap();
         let error = (predicted.position.xy() - b.pose.translation.vector.xy()).norm();
         worst = worst.max(error);
@@ -126,7 +133,10 @@ fn a_default_match_stacks_turntable_blocks_on_the_static_ones() {
     assert_eq!(top_static, 4);
     assert!(s.dynamic_grasp_successes >= s.dynamic_stacked);
     assert_eq!(s.dynamic_cycles_s.len(), s.dynamic_stacked);
-    assert!(s.score > 406.0, "a dynamic block adds to the static tower's score");
+    assert!(
+        s.score > 406.0,
+        "a dynamic block adds to the static tower's score"
+    );
 }
 
 /// The seed's competition failure: every detection 2 cm too high. The camera's error is
@@ -142,7 +152,11 @@ fn a_two_centimetre_z_bias_still_stacks_the_static_blocks_without_env_collisions
             s.spawn(move || {
                 let report = run_match(scene, seed, &RunOptions::default()).unwrap();
                 let what = format!("seed {seed}");
-                assert_eq!(report.summary.static_stacked, 4, "{what}: {:?}", report.tower);
+                assert_eq!(
+                    report.summary.static_stacked, 4,
+                    "{what}: {:?}",
+                    report.tower
+                );
                 assert_eq!(
                     report.summary.env_collisions, 0,
                     "{what}: {:?}",
@@ -170,7 +184,10 @@ fn missed_grasps_a_slip_and_a_knocked_tower_are_survived() {
     assert_eq!(report.stopped, None);
     assert_eq!(s.env_collisions, 0, "{:?}", report.contacts);
     assert_tower_stands(&report, "faults");
-    assert_eq!(s.static_stacked + s.dynamic_stacked, report.tower.blocks.len());
+    assert_eq!(
+        s.static_stacked + s.dynamic_stacked,
+        report.tower.blocks.len()
+    );
     assert!(s.dynamic_stacked >= 2, "{:?}", report.tower);
     let missed = report
         .log
@@ -263,7 +280,11 @@ fn both_teams_play_in_one_world_sharing_the_turntable() {
     let n = dynamic_ids.len();
     dynamic_ids.sort();
     dynamic_ids.dedup();
-    assert_eq!(dynamic_ids.len(), n, "a turntable block is in one tower only");
+    assert_eq!(
+        dynamic_ids.len(),
+        n,
+        "a turntable block is in one tower only"
+    );
     let (a, b) = (&teams[0].summary, &teams[1].summary);
     let expected = if (a.score, a.tower_height_m) > (b.score, b.tower_height_m) {
         Some(a.team)
@@ -303,7 +324,10 @@ fn the_same_seed_plays_the_same_full_match() {
             .map(|p| (p.phase, p.block, p.start, p.end, p.note.clone()))
             .collect::<Vec<_>>()
     };
-    assert!(a.summary.dynamic_grasp_attempts > 0, "it reached the turntable");
+    assert!(
+        a.summary.dynamic_grasp_attempts > 0,
+        "it reached the turntable"
+    );
     assert_eq!(times(&a), times(&b));
     assert_eq!(a.blocks, b.blocks);
 }
@@ -321,21 +345,32 @@ fn a_record_holds_every_body_at_its_rate() {
     let frames = &report.record;
     assert!(frames.len() >= 195, "{} frames", frames.len());
     for w in frames.windows(2) {
-        assert!((w[1].t - w[0].t - 0.1).abs() < 1e-3, "{} then {}", w[0].t, w[1].t);
+        assert!(
+            (w[1].t - w[0].t - 0.1).abs() < 1e-3,
+            "{} then {}",
+            w[0].t,
+            w[1].t
+        );
     }
     for f in frames {
         assert_eq!(f.blocks.len(), 16);
         assert_eq!(f.robots.len(), 1);
         assert_eq!(f.robots[0].links.len(), 11);
     }
-    let phased = frames.iter().filter(|f| f.robots[0].phase.is_some()).count();
-    assert!(phased > frames.len() / 2, "{phased} of {} frames", frames.len());
+    let phased = frames
+        .iter()
+        .filter(|f| f.robots[0].phase.is_some())
+        .count();
+    assert!(
+        phased > frames.len() / 2,
+        "{phased} of {} frames",
+        frames.len()
+    );
     let last = frames.last().unwrap();
     for b in &report.blocks {
         let recorded = last.blocks.iter().find(|r| r.id == b.id).unwrap();
         let p = b.pose.translation.vector;
-        let moved = (Vector3::new(recorded.pose[0], recorded.pose[1], recorded.pose[2]) - p)
-            .norm();
+        let moved = (Vector3::new(recorded.pose[0], recorded.pose[1], recorded.pose[2]) - p).norm();
         // The last frame is at most one period before the end.
         assert!(moved < 0.01, "block {} {moved} m from its final pose", b.id);
     }

@@ -647,12 +647,11 @@ impl Player {
             self.watch(robot, tracker, left, Phase::Look)?;
         }
         let follow = self.plan_follow(robot, tracker, target)?;
-        let Some(follow) = follow else {
+        let Some((follow, descent)) = follow else {
             return Ok(None);
         };
         self.log.dynamic_grasp_attempts += 1;
         let phase = self.begin(&robot.clock);
-        let descent = self.options.dynamic.descent_time;
         robot.arm.start(Box::new(follow)).map_err(device("arm"))?;
         robot.clock.wait(descent).map_err(device("clock"))?;
         self.end(
@@ -689,13 +688,15 @@ impl Player {
     /// The followed path of an intercept starting now: from the pre-grasp down around the
     /// block's predicted path and along it (the difference between where the arm is and
     /// where the latest fit puts the block blended out on the way down), the tool turning
-    /// with the block. `None` if it cannot be followed.
+    /// with the block. The descent takes the options' time, or up to twice as long where
+    /// that would be faster than a joint may go. With the descent's time, or `None` if it
+    /// cannot be followed.
     fn plan_follow<A: Arm, G, D, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
         tracker: &mut TurntableTracker,
         target: &Intercept,
-    ) -> Result<Option<crate::trajectory::WaypointTrajectory>, TaskError> {
+    ) -> Result<Option<(crate::trajectory::WaypointTrajectory, f64)>, TaskError> {
         let id = target.block;
         let mut phase = self.begin(&robot.clock);
         let now = robot.clock.now();
@@ -711,25 +712,41 @@ impl Player {
         let planned = above(&p0.position, offset + approach);
         let shift = start.translation.vector - planned;
         let yaw_shift = wrap_quarter(crate::strategy::perception::tool_yaw(&start) - yaw0);
-        let path = |t: f64| {
+        let path = |t: f64, descent: f64| {
             let p = tracker
                 .predict(id, now + t)
                 .map_or(p0.position, |p| p.position);
-            let s = smooth(t / d.descent_time);
+            let s = smooth(t / descent);
             let height = offset + approach * (1.0 - s);
             let position = above(&p, height) + shift * (1.0 - s);
             top_down(&position, yaw0 + rate * t + yaw_shift * (1.0 - s))
         };
         self.neighbours_at(tracker, now, Some(id))?;
         let planned = Self::compute(&mut phase, || {
-            self.motion.follow(&q0, &path, d.descent_time + d.hold_time)
+            let mut result = Err(TaskError::Unreachable {
+                what: "followed path",
+            });
+            for stretch in [1.0, 1.5, 2.0] {
+                let descent = stretch * d.descent_time;
+                let path = |t: f64| path(t, descent);
+                result = self
+                    .motion
+                    .follow(&q0, &path, descent + d.hold_time)
+                    .map(|f| (f, descent));
+                // Only a path too fast for the joints is worth taking slower.
+                if !matches!(&result, Err(TaskError::Unreachable { what }) if what.contains("velocity"))
+                {
+                    break;
+                }
+            }
+            result
         });
         if planned.is_ok() {
             self.log_move(&robot.clock, Phase::Follow, Some(id));
         }
         let note = match &planned {
-            Ok(_) => format!(
-                "last fit: {:.1} mm, {:.1} deg from the plan",
+            Ok((_, descent)) => format!(
+                "last fit: {:.1} mm, {:.1} deg from the plan; {descent:.2} s down",
                 1e3 * shift.norm(),
                 yaw_shift.to_degrees()
             ),

@@ -293,8 +293,9 @@ impl Motion {
     /// posture. Every edge is collision checked.
     ///
     /// # Errors
-    /// [`TaskError::Unreachable`] if a waypoint leaves the joint limits or the tool falls
-    /// behind its target, [`TaskError::Blocked`] if an edge collides.
+    /// [`TaskError::Unreachable`] if a waypoint leaves the joint limits, a step would be
+    /// faster than the (scaled) joint velocity limits or the tool falls behind its target,
+    /// [`TaskError::Blocked`] if an edge collides.
     pub fn follow(
         &mut self,
         q0: &[f64; ARM_DOF],
@@ -332,8 +333,18 @@ impl Motion {
                     what: "followed path",
                 });
             }
-            if !self.line_is_free(&points[points.len() - 1], &q) {
+            let last = &points[points.len() - 1];
+            if !self.line_is_free(last, &q) {
                 return Err(TaskError::Blocked { what: "followed" });
+            }
+            // The controller stops an arm commanded past a joint's velocity limit: a path
+            // that would is no path (the caller may take it slower).
+            let dt = t - times[times.len() - 1];
+            let (v, _) = self.limits();
+            if (0..ARM_DOF).any(|j| (q[j] - last[j]).abs() > v[j] * dt) {
+                return Err(TaskError::Unreachable {
+                    what: "followed path within the joint velocity limits",
+                });
             }
             times.push(t);
             points.push(q);
