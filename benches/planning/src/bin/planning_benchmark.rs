@@ -10,12 +10,16 @@
 //! ```text
 //! cargo run --release --manifest-path benches/Cargo.toml -p reach-bench-planning \
 //!     --bin planning_benchmark -- [--queries FILE] [--seeds N] [--json] [--only NAME,..]
-//!     [--padding M] [--budget-ms MS] [--per-query] [--maps DIR | --no-maps] [--json-file F]
+//!     [--padding M] [--budget-ms MS] [--per-query] [--maps DIR | --no-maps]
+//!     [--moves FILE | --no-moves] [--json-file F]
 //! ```
 //!
 //! `--json` prints one JSON object instead of the tables; `--json-file` writes it as well as
 //! printing the tables. The course maps (reach's reconstructions, `planning/tests/data`) run
-//! after the shared queries, each in its own scene, and are reported apart (`"maps"`).
+//! after the shared queries, each in its own scene, and are reported apart (`"maps"`), and
+//! so are the stacking task's own joint-space moves of one match
+//! (`benches/planning/data/stacking_moves.json`, written by `reach-stacking export-queries`;
+//! `"stacking_moves"`).
 //! Plan-time statistics are over every call, failures included (a failure costs what it
 //! took to give up); path statistics are over the successes.
 
@@ -54,6 +58,8 @@ struct Args {
     per_query: bool,
     /// The course maps' directory, `None` to skip them.
     maps: Option<std::path::PathBuf>,
+    /// The stacking task's own moves (`reach-stacking export-queries`), `None` to skip them.
+    moves: Option<std::path::PathBuf>,
     /// Also write the JSON object here (with the table on stdout).
     json_file: Option<std::path::PathBuf>,
 }
@@ -69,6 +75,7 @@ fn parse_args() -> Result<Args, String> {
         budget: Duration::from_secs(1),
         per_query: false,
         maps: Some(root.join("planning/tests/data")),
+        moves: Some(root.join("benches/planning/data/stacking_moves.json")),
         json_file: None,
     };
     let mut it = std::env::args().skip(1);
@@ -81,6 +88,8 @@ fn parse_args() -> Result<Args, String> {
             "--per-query" => args.per_query = true,
             "--maps" => args.maps = Some(value()?.into()),
             "--no-maps" => args.maps = None,
+            "--moves" => args.moves = Some(value()?.into()),
+            "--no-moves" => args.moves = None,
             "--json-file" => args.json_file = Some(value()?.into()),
             "--only" => args.only = Some(value()?.split(',').map(str::to_owned).collect()),
             "--padding" => {
@@ -616,6 +625,15 @@ fn main() -> Result<(), String> {
         None => None,
     };
     let map_rows = maps.as_ref().map(|(f, all)| summaries(all, f));
+    let moves = match &args.moves {
+        Some(path) => {
+            let moves = QueryFile::read(path)?;
+            let all = run_file(&moves, &args)?;
+            Some((moves, all))
+        }
+        None => None,
+    };
+    let move_rows = moves.as_ref().map(|(f, all)| summaries(all, f));
     let t3 = table3(&rows);
     let spheres = sphere_checker(&file.scene, args.padding)
         .map_err(|e| e.to_string())?
@@ -641,6 +659,11 @@ fn main() -> Result<(), String> {
             "table3": t3,
             "maps": map_rows.as_ref().map(|rows| json!({
                 "queries": maps.as_ref().map_or(0, |(f, _)| f.queries.len()),
+                "planners": rows,
+            })),
+            "stacking_moves": move_rows.as_ref().map(|rows| json!({
+                "queries": moves.as_ref().map_or(0, |(f, _)| f.queries.len()),
+                "hard_queries": moves.as_ref().map_or(0, |(f, _)| f.queries.iter().filter(|q| q.hard).count()),
                 "planners": rows,
             })),
     });
@@ -676,6 +699,19 @@ fn main() -> Result<(), String> {
             map_all
                 .iter()
                 .for_each(|(n, s)| per_query_table(n, s, map_file));
+        }
+    }
+    if let (Some((move_file, move_all)), Some(move_rows)) = (&moves, &move_rows) {
+        println!(
+            "\nThe stacking task's own moves ({} joint-space moves of one match, {} hard):",
+            move_file.queries.len(),
+            move_file.queries.iter().filter(|q| q.hard).count()
+        );
+        print_table(move_rows);
+        if args.per_query {
+            move_all
+                .iter()
+                .for_each(|(n, s)| per_query_table(n, s, move_file));
         }
     }
     if args.per_query {
