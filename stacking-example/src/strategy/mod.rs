@@ -7,7 +7,9 @@
 //! Algorithm 3, [`Player::run_static`]) searches the static platform, detects, ranks every
 //! block and grasp yaw with the seed's sequencing cost, and picks and places block after
 //! block; the phases a block goes through after it is held (lift, transfer, place, release,
-//! retreat) are one shared step (`Player::place_held`), which the dynamic task will reuse.
+//! retreat) are one shared step (`Player::place_held`), which the dynamic task reuses
+//! ([`Player::run_dynamic`]: the turntable tracked with Eq. 22 and intercepted;
+//! [`Player::run_dynamic_seed`]: the seed's Algorithm 4).
 //!
 //! ```
 //! use reach_stacking::{scene::{SceneConfig, Team}, sim::Simulation};
