@@ -117,12 +117,12 @@ impl Player {
             .motion
             .solve_top_down(&Isometry3::from_parts(pregrab.translation, level.rotation))
             .ok_or(unreachable)?;
-        let q_pregrab = self
-            .motion
-            .solve_near(&pregrab, &natural)
-            .ok_or(TaskError::Unreachable {
-                what: "seed's pre-grab pose",
-            })?;
+        let q_pregrab =
+            self.motion
+                .solve_near(&pregrab, &natural)
+                .ok_or(TaskError::Unreachable {
+                    what: "seed's pre-grab pose",
+                })?;
         Ok((grab, q_pregrab))
     }
 
@@ -179,7 +179,10 @@ impl Player {
     ) -> Result<bool, TaskError> {
         let size = self.layout.block_size;
         // The seed assumes the block level, centred in the jaws, its faces square to them.
-        let centre = above(&world_from_tool.translation.vector, -self.options.grasp_offset);
+        let centre = above(
+            &world_from_tool.translation.vector,
+            -self.options.grasp_offset,
+        );
         let yaw = crate::strategy::perception::tool_yaw(world_from_tool);
         let world_from_block = Isometry3::from_parts(
             centre.into(),
@@ -187,7 +190,11 @@ impl Player {
         );
         let tool_from_block = world_from_tool.inverse() * world_from_block;
         let lifted = Isometry3::from_parts(
-            above(&world_from_tool.translation.vector, self.options.lift_height).into(),
+            above(
+                &world_from_tool.translation.vector,
+                self.options.lift_height,
+            )
+            .into(),
             world_from_tool.rotation,
         );
         self.line_to(robot, Phase::Lift, None, &lifted, self.options.line)?;
