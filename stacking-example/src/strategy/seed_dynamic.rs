@@ -209,7 +209,9 @@ impl Player {
         let layer = self.tower.len();
         let target_z = self.layout.layer_z(layer) + self.options.place_gap;
         let here = Self::joints(&mut robot.arm)?;
-        let mut best: Option<(f64, [f64; ARM_DOF], Isometry3<f64>, Isometry3<f64>)> = None;
+        // (cost, joints at the pre-place pose, the place pose)
+        type Best = (f64, [f64; ARM_DOF], Isometry3<f64>);
+        let mut best: Option<Best> = None;
         for k in 0..4 {
             let block = Isometry3::from_parts(
                 Vector3::new(g.x, g.y, target_z).into(),
@@ -227,10 +229,10 @@ impl Player {
             };
             let cost = crate::strategy::motion::l2(&q, &here);
             if best.as_ref().is_none_or(|(c, ..)| cost < *c) {
-                best = Some((cost, q, preplace, place));
+                best = Some((cost, q, place));
             }
         }
-        let Some((_, q_preplace, _, place)) = best else {
+        let Some((_, q_preplace, place)) = best else {
             self.motion.detach_block()?;
             return Err(TaskError::Unreachable {
                 what: "seed's pre-place pose",
