@@ -17,6 +17,7 @@
 //! - [`strategy`]: the static task (the seed's Algorithm 3) against the hardware traits.
 //! - [`run`]: seeded matches on the simulator judged from ground truth, one or many.
 //! - [`record`]: the world's state at a fixed rate, as JSON lines.
+//! - [`pictures`]: a record read back, the eval plots, rerun recordings (feature `rerun`).
 //!
 //! Units are SI throughout (m, kg, s, N, rad), except fields named `_deg`.
 //!
@@ -37,6 +38,7 @@
 //! ```
 
 pub mod hardware;
+pub mod pictures;
 pub mod queries;
 pub mod record;
 pub mod run;

@@ -46,6 +46,10 @@ struct Cli {
     /// Frames per second of the record.
     #[arg(long, default_value_t = 20.0)]
     record_rate: f64,
+    /// Write the match (or, with `replay`, the record) as a rerun recording (.rrd) to this
+    /// file; needs the `rerun` feature.
+    #[arg(long, global = true)]
+    rerun: Option<PathBuf>,
     #[command(flatten)]
     faults: cli::faults::FaultArgs,
     /// Print the scene (every field, TOML) and exit.
@@ -80,6 +84,16 @@ enum Command {
         /// Matches to play (seeds --seed, --seed + 1, ...).
         #[arg(long, default_value_t = 100)]
         runs: u64,
+        /// Write SVG plots of the runs into this folder (scores, dynamic cycles, grasp
+        /// outcomes, planning times, one run's turntable prediction error).
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// Read a --record file back: print its phase timeline and final tower (with --rerun,
+    /// write it as a rerun recording too).
+    Replay {
+        /// The record (JSON lines).
+        file: PathBuf,
     },
     /// The simulator's scripted demo: drop, arm tour with detections, hand, turntable, speed.
     Demo {
@@ -113,12 +127,18 @@ fn main() -> anyhow::Result<()> {
     let options = RunOptions {
         time_limit: (cli.time_limit > 0.0).then_some(cli.time_limit),
         dynamic: cli.dynamic_strategy.into(),
-        record_period: cli.record.as_ref().map(|_| 1.0 / cli.record_rate.max(1e-3)),
+        record_period: (cli.record.is_some() || cli.rerun.is_some())
+            .then(|| 1.0 / cli.record_rate.max(1e-3)),
         ..RunOptions::default()
     };
     match cli.command {
         None => play(&cli, &scene, &options),
-        Some(Command::Eval { runs }) => eval(&cli, &scene, &options, runs),
+        Some(Command::Eval { runs, ref plots }) => {
+            eval(&cli, &scene, &options, runs, plots.as_deref())
+        }
+        Some(Command::Replay { ref file }) => {
+            cli_pictures::replay(&scene, file, cli.rerun.as_deref())
+        }
         Some(Command::ExportQueries { ref file }) => export_queries(&cli, &scene, &options, file),
         Some(Command::Demo { turntable_seconds }) => {
             cli::demo::run(&scene, cli.seed, turntable_seconds)
@@ -136,6 +156,9 @@ fn play(cli: &Cli, scene: &SceneConfig, options: &RunOptions) -> anyhow::Result<
         reach_stacking::record::write_lines(&report.record, &mut out)?;
         out.flush()?;
     }
+    if let Some(path) = &cli.rerun {
+        cli_pictures::write_rerun(scene, &report, path)?;
+    }
     if cli.json {
         println!("{}", cli::match_json(&report)?);
     } else {
@@ -145,7 +168,13 @@ fn play(cli: &Cli, scene: &SceneConfig, options: &RunOptions) -> anyhow::Result<
 }
 
 /// Many matches in parallel, a progress line on stderr, then the table (or JSON).
-fn eval(cli: &Cli, scene: &SceneConfig, options: &RunOptions, runs: u64) -> anyhow::Result<()> {
+fn eval(
+    cli: &Cli,
+    scene: &SceneConfig,
+    options: &RunOptions,
+    runs: u64,
+    plots: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
     let seeds: Vec<u64> = (cli.seed..cli.seed + runs).collect();
     let progress = |done: usize, total: usize| {
         let mut err = std::io::stderr().lock();
@@ -161,6 +190,9 @@ fn eval(cli: &Cli, scene: &SceneConfig, options: &RunOptions, runs: u64) -> anyh
         println!("{}", serde_json::to_string(&summary)?);
     } else {
         cli::print_eval(scene, &summary, &reports, wall.elapsed().as_secs_f64());
+    }
+    if let Some(dir) = plots {
+        cli_pictures::plots(scene, options, &reports, dir)?;
     }
     Ok(())
 }
@@ -183,4 +215,99 @@ fn export_queries(
         path.display()
     );
     Ok(())
+}
+
+/// The pictures' commands: `--rerun`, `replay`, `eval --plots`.
+mod cli_pictures {
+    use anyhow::Context;
+    use reach_stacking::pictures::{plots, replay::Replay};
+    use reach_stacking::run::{RunError, RunOptions, RunReport, run_match};
+    use reach_stacking::scene::SceneConfig;
+    use std::path::Path;
+
+    /// Writes a match just played as a rerun recording.
+    pub(crate) fn write_rerun(
+        scene: &SceneConfig,
+        report: &RunReport,
+        path: &Path,
+    ) -> anyhow::Result<()> {
+        let replay = Replay::from_frames(report.record.clone())?;
+        let end = (report.summary.sim_time_s, report.blocks.as_slice());
+        rerun_file(scene, &replay, Some(end), path)
+    }
+
+    /// `replay FILE`: the timeline and tower printed, and with `--rerun` the recording.
+    pub(crate) fn replay(
+        scene: &SceneConfig,
+        file: &Path,
+        rerun: Option<&Path>,
+    ) -> anyhow::Result<()> {
+        let replay = Replay::open(file).with_context(|| format!("reading {}", file.display()))?;
+        replay.print(&mut std::io::stdout().lock())?;
+        if let Some(path) = rerun {
+            rerun_file(scene, &replay, None, path)?;
+        }
+        Ok(())
+    }
+
+    #[cfg(feature = "rerun")]
+    fn rerun_file(
+        scene: &SceneConfig,
+        replay: &Replay,
+        end: Option<(f64, &[reach_stacking::sim::BlockState])>,
+        path: &Path,
+    ) -> anyhow::Result<()> {
+        reach_stacking::pictures::rrd::write(path, scene, replay, end)
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!(
+            "rerun recording in {} (open: rerun {})",
+            path.display(),
+            path.display()
+        );
+        Ok(())
+    }
+
+    #[cfg(not(feature = "rerun"))]
+    fn rerun_file(
+        _scene: &SceneConfig,
+        _replay: &Replay,
+        _end: Option<(f64, &[reach_stacking::sim::BlockState])>,
+        path: &Path,
+    ) -> anyhow::Result<()> {
+        anyhow::bail!(
+            "cannot write {}: this reach-stacking was built without the `rerun` feature \
+             (cargo run --release -p reach-stacking --features rerun -- ...)",
+            path.display()
+        )
+    }
+
+    /// `eval --plots DIR`: the plots of `reports`, and one more match of the first seed,
+    /// recorded, for the turntable prediction error.
+    pub(crate) fn plots(
+        scene: &SceneConfig,
+        options: &RunOptions,
+        reports: &[Result<RunReport, RunError>],
+        dir: &Path,
+    ) -> anyhow::Result<()> {
+        let ok: Vec<&RunReport> = reports
+            .iter()
+            .filter_map(|r| r.as_ref().ok())
+            .flat_map(|r| r.teams())
+            .collect();
+        let tracked = match ok.first() {
+            Some(first) => {
+                let recorded = RunOptions {
+                    record_period: Some(0.05),
+                    ..options.clone()
+                };
+                Some(run_match(scene, first.summary.seed, &recorded)?)
+            }
+            None => None,
+        };
+        let written = plots::write_eval_plots(dir, &ok, tracked.as_ref())?;
+        for path in written {
+            eprintln!("plot: {}", path.display());
+        }
+        Ok(())
+    }
 }

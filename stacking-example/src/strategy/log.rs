@@ -3,7 +3,7 @@
 //! elsewhere, from the simulator's ground truth.
 
 use nalgebra::Isometry3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A pose as the log writes it: `[x, y, z, qx, qy, qz, qw]`.
 pub fn pose_array(p: &Isometry3<f64>) -> [f64; 7] {
@@ -13,7 +13,7 @@ pub fn pose_array(p: &Isometry3<f64>) -> [f64; 7] {
 }
 
 /// A step of the task.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
     /// To the search pose over the static platform.
@@ -84,7 +84,7 @@ impl std::fmt::Display for Phase {
 }
 
 /// One phase as it happened.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PhaseRecord {
     /// Which step.
     pub phase: Phase,
@@ -101,7 +101,7 @@ pub struct PhaseRecord {
 }
 
 /// The strategy's account of a task.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TaskLog {
     /// Every phase, in order.
     pub phases: Vec<PhaseRecord>,
@@ -136,7 +136,7 @@ pub struct TaskLog {
 }
 
 /// What made a motion.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MoveKind {
     /// The hybrid planner in joint space, timed at the joint limits.
@@ -159,7 +159,7 @@ impl MoveKind {
 }
 
 /// A block box in the collision model (world frame).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ObstacleRecord {
     /// Its name in the collision scene (`block_3`, `tower_0`).
     pub name: String,
@@ -171,7 +171,7 @@ pub struct ObstacleRecord {
 }
 
 /// One planned motion the arm ran: the planning query and its answer.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MoveRecord {
     /// The phase it was planned for.
     pub phase: Phase,
@@ -201,7 +201,7 @@ pub struct MoveRecord {
 }
 
 /// One block in a camera frame, in the world.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DetectionRecord {
     /// The block's tag.
     pub id: usize,
@@ -213,7 +213,7 @@ pub struct DetectionRecord {
 }
 
 /// One camera frame as the strategy read it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DetectionFrame {
     /// Match time (s).
     pub time: f64,
@@ -230,7 +230,7 @@ pub struct DetectionFrame {
 }
 
 /// A block's predicted centre in a tracker fit.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PredictionRecord {
     /// The block's tag.
     pub id: usize,
@@ -241,7 +241,7 @@ pub struct PredictionRecord {
 }
 
 /// One fit of the turntable tracker.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FitRecord {
     /// Match time of the fit (s).
     pub time: f64,
@@ -259,7 +259,7 @@ pub struct FitRecord {
 }
 
 /// What came of a grasp.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GraspOutcome {
     /// The width said nothing was held.
@@ -297,7 +297,7 @@ impl GraspOutcome {
 }
 
 /// One grasp closed on a block.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GraspRecord {
     /// Match time the fingers closed (s).
     pub time: f64,
