@@ -14,8 +14,12 @@
 //! - [`spawn`]: the seeded spawn of the blocks.
 //! - [`trajectory`]: timed joint trajectories, what the arm executes.
 //! - [`sim`]: the rapier world, the simulated Panda, camera and ground truth.
-//! - [`strategy`]: the static task (the seed's Algorithm 3) against the hardware traits.
-//! - [`run`]: seeded matches on the simulator judged from ground truth, one or many.
+//! - [`strategy`]: against the hardware traits, the static task (the seed's Algorithm 3),
+//!   the dynamic task (the turntable tracked with the seed's Eq. 22 and intercepted) and
+//!   the seed's own dynamic fallback (its Algorithm 4).
+//! - [`run`]: seeded matches on the simulator judged from ground truth, one or many, one
+//!   team or both, scored by the competition's rules.
+//! - [`queries`]: a match's planned moves as planning queries for the planning benchmark.
 //! - [`record`]: the world's state at a fixed rate, as JSON lines.
 //! - [`pictures`]: a record read back, the eval plots, rerun recordings (feature `rerun`).
 //!
