@@ -468,7 +468,8 @@ mod rerun_recordings {
             let Some(list) = chunk.components().get_array(rrd::POSE.into()) else {
                 continue;
             };
-            let Some(time) = chunk.timelines().get(&rrd::TIMELINE.into()) else {
+            let timeline = rerun::time::TimelineName::from(rrd::TIMELINE);
+            let Some(time) = chunk.timelines().get(&timeline) else {
                 continue;
             };
             for (row, t) in time.times_raw().iter().enumerate() {

@@ -260,7 +260,7 @@ impl<'a> Writer<'a> {
         {
             match links.iter_mut().find(|(l, _)| *l == body.link) {
                 Some((_, shapes)) => shapes.extend(body.primitives.iter().cloned()),
-                None => links.push((&body.link, body.primitives.clone())),
+                None => links.push((body.link.as_str(), body.primitives.clone())),
             }
         }
         for (link, shapes) in &links {
