@@ -12,20 +12,20 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum RecordError {
     /// The file could not be read.
-    #[error("line {line}: {source}")]
+    #[error("line {line}: {error}")]
     Io {
         /// The line being read.
         line: usize,
-        /// The reader's error.
-        source: std::io::Error,
+        /// The reader's error (in the message, so it is not also a source).
+        error: std::io::Error,
     },
     /// A line is not a record frame (a truncated or corrupt file).
-    #[error("line {line}: not a record frame: {source}")]
+    #[error("line {line}: not a record frame: {error}")]
     Json {
         /// The line.
         line: usize,
         /// What the parser found.
-        source: serde_json::Error,
+        error: serde_json::Error,
     },
     /// A frame is earlier than the one before it.
     #[error("line {line}: time {t} s is before the previous frame's {previous} s")]
@@ -63,12 +63,12 @@ impl Replay {
         let mut frames: Vec<Frame> = Vec::new();
         for (index, text) in reader.lines().enumerate() {
             let line = index + 1;
-            let text = text.map_err(|source| RecordError::Io { line, source })?;
+            let text = text.map_err(|error| RecordError::Io { line, error })?;
             if text.trim().is_empty() {
                 continue;
             }
             let frame: Frame =
-                serde_json::from_str(&text).map_err(|source| RecordError::Json { line, source })?;
+                serde_json::from_str(&text).map_err(|error| RecordError::Json { line, error })?;
             if let Some(previous) = frames.last() {
                 // A NaN time is out of order too.
                 if frame.t.partial_cmp(&previous.t).is_none_or(|o| o.is_lt()) {
@@ -96,8 +96,7 @@ impl Replay {
     /// # Errors
     /// [`RecordError::Io`] (line 0) if it cannot be opened, else as [`Replay::read`].
     pub fn open(path: &std::path::Path) -> Result<Replay, RecordError> {
-        let file =
-            std::fs::File::open(path).map_err(|source| RecordError::Io { line: 0, source })?;
+        let file = std::fs::File::open(path).map_err(|error| RecordError::Io { line: 0, error })?;
         Replay::read(std::io::BufReader::new(file))
     }
 
@@ -216,7 +215,8 @@ impl Replay {
             when,
             tower.blocks.len(),
             tower.height,
-            tower.score
+            // No "-0.0" for an empty tower.
+            tower.score + 0.0
         )?;
         writeln!(
             out,
