@@ -10,12 +10,30 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-/// A fresh folder for one test's files.
-fn scratch(name: &str) -> PathBuf {
+/// A fresh folder for one test's files, removed when the test passes (kept to look at
+/// when it fails).
+struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+fn scratch(name: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("reach-pictures-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("a scratch folder");
-    dir
+    Scratch(dir)
 }
 
 /// The full match's record written as `--record` writes it.
@@ -404,7 +422,7 @@ fn eval_plots_from_the_command_line() {
     let dir = scratch("eval-cli");
     let out = binary()
         .args(["eval", "--runs", "1", "--time-limit", "20", "--plots"])
-        .arg(&dir)
+        .arg(&*dir)
         .output()
         .expect("eval runs");
     assert!(
