@@ -202,7 +202,7 @@ fn missed_grasps_a_slip_and_a_knocked_tower_are_survived() {
     let fewer = report.log.phases.iter().any(|p| {
         p.phase == Phase::Verify && p.start > 40.0 && {
             let seen: Option<usize> = p.note.split(' ').next().and_then(|n| n.parse().ok());
-            let believed = p
+            let believed: Option<usize> = p
                 .note
                 .rsplit("believed ")
                 .next()
