@@ -124,6 +124,14 @@ fn main() -> anyhow::Result<()> {
         print!("{}", scene.to_toml_string());
         return Ok(());
     }
+    if let (Some(path), false) = (&cli.rerun, cfg!(feature = "rerun")) {
+        // Before a match is played for nothing.
+        anyhow::bail!(
+            "cannot write {}: this reach-stacking was built without the `rerun` feature \
+             (cargo run --release -p reach-stacking --features rerun -- ...)",
+            path.display()
+        );
+    }
     let options = RunOptions {
         time_limit: (cli.time_limit > 0.0).then_some(cli.time_limit),
         dynamic: cli.dynamic_strategy.into(),
