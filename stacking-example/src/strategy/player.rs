@@ -636,7 +636,7 @@ impl Player {
         self.hold(held, self.options.vertical_trim)?;
         self.line_to(robot, Phase::Guard, block, place, self.options.guard_line)?;
         self.motion.detach_block()?;
-        self.release(robot, held.block)?;
+        self.release(robot, Some(held.block))?;
         // The released block is not an obstacle yet: the open fingers still stand around
         // it. High on the tower the arm nears the end of its reach: a shorter retreat
         // still clears the block.
@@ -685,10 +685,11 @@ impl Player {
         (lo..=self.options.off_square_width).contains(&width)
     }
 
-    fn release<A, G: Gripper, D, C: Clock>(
+    /// Opens the fingers to the release width (a logged phase about `block`).
+    pub(crate) fn release<A, G: Gripper, D, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
-        block: usize,
+        block: Option<usize>,
     ) -> Result<(), TaskError> {
         let phase = self.begin(&robot.clock);
         let state = robot
@@ -696,7 +697,7 @@ impl Player {
             .open(self.options.release_width)
             .map_err(device("gripper"))?;
         let note = format!("width {:.1} mm", 1e3 * state.width());
-        self.end(&robot.clock, phase, Phase::Release, Some(block), note);
+        self.end(&robot.clock, phase, Phase::Release, block, note);
         Ok(())
     }
 

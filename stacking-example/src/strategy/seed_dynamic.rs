@@ -257,13 +257,7 @@ impl Player {
         );
         self.line_to(robot, Phase::Place, None, &guard, self.options.place_line)?;
         self.line_to(robot, Phase::Guard, None, &place, self.options.guard_line)?;
-        let phase = self.begin(&robot.clock);
-        let state = robot
-            .gripper
-            .open(self.options.release_width)
-            .map_err(device("gripper"))?;
-        let note = format!("width {:.1} mm", 1e3 * state.width());
-        self.end(&robot.clock, phase, Phase::Release, None, note);
+        self.release(robot, None)?;
         let up = Isometry3::from_parts(
             above(&place.translation.vector, self.options.retreat_height).into(),
             place.rotation,
