@@ -50,7 +50,7 @@ impl JointSpec {
     }
 
     /// A revolute joint at `origin` (in the previous joint's frame) turning about `axis` (in
-    /// its own frame, unit length). It has no position limits until
+    /// its own frame; normalised when built, zero is an error). It has no position limits until
     /// [`JointSpec::with_limits`] gives some.
     ///
     /// ```
@@ -339,6 +339,8 @@ impl ChainBuilder {
             tool: pending * to_matrix_isometry(&tool),
             links,
             joint_centres: vec![Point3::origin(); dof],
+            extra_joints: Vec::new(),
+            extra_frames: Vec::new(),
         };
         match self.joint_centres {
             Some(points) => chain.with_joint_centres(&points),

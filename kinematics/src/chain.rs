@@ -1,3 +1,4 @@
+use crate::extra::{ExtraFrame, ExtraJoint, JointSource};
 use crate::joint::Joint;
 use crate::math::{AxisKind, Frame, sin_cos_all, to_isometry, to_matrix_isometry};
 use crate::{ChainBuilder, KinematicsError};
@@ -8,7 +9,11 @@ use nalgebra::{
 /// A named link of the robot, rigidly attached to one of the chain's frames.
 ///
 /// URDF links that fixed joints join to a moving link (a flange, a hand, a TCP frame) keep
-/// their names here, so geometry and points can be attached to them.
+/// their names here, so geometry and points can be attached to them, and so do links off the
+/// base-to-tip path: those fixed to a chain link or to the base (a camera mount, `ee_link`
+/// past `tool0`), and those moved by joints off the path (fingers), which ride on frames of
+/// their own after the chain frames (see [`Chain::extra_frames`]). Every link is posed by
+/// `data.frames()[link.frame()] * link.frame_from_link()`.
 ///
 /// ```
 /// let chain = reach_kinematics::robots::panda();
@@ -33,7 +38,9 @@ impl Link {
         &self.name
     }
 
-    /// Index of the chain frame the link moves with: 0 is the base, `i` moves with joint `i`.
+    /// Index of the frame the link moves with: 0 is the base, `i` in `1..=dof` moves with joint
+    /// `i`, and `dof + 1 + k` is extra frame `k` ([`Chain::extra_frames`]), moved by a joint off
+    /// the base-to-tip path.
     ///
     /// ```
     /// let chain = reach_kinematics::robots::panda();
@@ -94,6 +101,10 @@ pub struct Chain {
     pub(crate) upper: Vec<f64>,
     /// Each joint's offset, gathered for the vectorised sine and cosine pass.
     pub(crate) offsets: Vec<f64>,
+    /// Moving joints off the path that mimic nothing: positions set on the data.
+    pub(crate) extra_joints: Vec<ExtraJoint>,
+    /// Frames moved by joints off the path, each after its parent.
+    pub(crate) extra_frames: Vec<ExtraFrame>,
 }
 
 /// The scratch buffers of one [`Chain`]'s evaluations: every frame's pose and the tool pose.
@@ -114,6 +125,7 @@ pub struct Chain {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChainData {
     frames: Vec<IsometryMatrix3<f64>>,
+    extra: Vec<f64>,
     tool: IsometryMatrix3<f64>,
     jacobian: Matrix6xX<f64>,
     sin: Vec<f64>,
@@ -121,7 +133,8 @@ pub struct ChainData {
 }
 
 impl ChainData {
-    /// Pose of every frame in the chain's base frame (`dof + 1` entries), as of the last update.
+    /// Pose of every frame in the chain's base frame, as of the last update: the `dof + 1`
+    /// chain frames, then one per [`Chain::extra_frames`] entry (none for most chains).
     ///
     /// ```
     /// use reach_kinematics::robots;
@@ -163,6 +176,20 @@ impl ChainData {
     /// ```
     pub fn tool_pose(&self) -> &IsometryMatrix3<f64> {
         &self.tool
+    }
+
+    /// The position of every extra joint ([`Chain::extra_joints`]), used by the next update.
+    ///
+    /// ```
+    /// use reach_kinematics::{Chain, robots};
+    /// let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// let mut data = chain.new_data();
+    /// chain.set_extra_position(&mut data, "panda_finger_joint1", 0.03)?;
+    /// assert_eq!(data.extra_positions(), &[0.03]);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
+    pub fn extra_positions(&self) -> &[f64] {
+        &self.extra
     }
 }
 
@@ -232,14 +259,161 @@ impl Chain {
         &self.tool
     }
 
-    /// The named links, in chain order.
+    /// The named links, by frame: the base link first; within a frame the links on the
+    /// base-to-tip path first, in chain order, then those off it.
     ///
     /// ```
     /// let chain = reach_kinematics::robots::panda();
     /// assert_eq!(chain.links().first().unwrap().name(), "panda_link0");
+    /// // `world` is fixed above the base: it rides on frame 0.
+    /// assert_eq!(chain.link("world").unwrap().frame(), 0);
     /// ```
     pub fn links(&self) -> &[Link] {
         &self.links
+    }
+
+    /// The joints off the base-to-tip path that mimic nothing (gripper fingers): their
+    /// positions are set on the data with [`Chain::set_extra_position`].
+    ///
+    /// ```
+    /// use reach_kinematics::{Chain, robots};
+    /// let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// assert_eq!(chain.extra_joints().len(), 1);
+    /// assert!(robots::panda().extra_joints().is_empty());
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
+    pub fn extra_joints(&self) -> &[ExtraJoint] {
+        &self.extra_joints
+    }
+
+    /// The frames moved by joints off the path, frame `dof + 1 + k` of the data being entry `k`.
+    ///
+    /// ```
+    /// use reach_kinematics::{Chain, robots};
+    /// let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// assert_eq!(chain.extra_frames().len(), 2); // one per finger
+    /// assert_eq!(chain.new_data().frames().len(), chain.dof() + 1 + 2);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
+    pub fn extra_frames(&self) -> &[ExtraFrame] {
+        &self.extra_frames
+    }
+
+    /// Index of the extra joint of that name, if there is one.
+    ///
+    /// ```
+    /// use reach_kinematics::{Chain, robots};
+    /// let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// assert_eq!(chain.extra_joint_index("panda_finger_joint1"), Some(0));
+    /// assert_eq!(chain.extra_joint_index("panda_finger_joint2"), None); // a mimic
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
+    pub fn extra_joint_index(&self, name: &str) -> Option<usize> {
+        self.extra_joints.iter().position(|j| j.name == name)
+    }
+
+    /// Sets the position of the extra joint `name` in `data`, within its limits; frames move
+    /// at the next [`Chain::update_frames`].
+    ///
+    /// ```
+    /// use reach_kinematics::{Chain, KinematicsError, robots};
+    /// let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// let mut data = chain.new_data();
+    /// // Open the gripper to 6.5 cm: each finger 3.25 cm from the centre.
+    /// chain.set_extra_position(&mut data, "panda_finger_joint1", 0.0325)?;
+    /// chain.update_frames(&robots::PANDA_SEED_CONFIGURATION, &mut data)?;
+    /// let left = chain.link_pose(chain.link("panda_leftfinger").unwrap(), &data)?;
+    /// let right = chain.link_pose(chain.link("panda_rightfinger").unwrap(), &data)?;
+    /// assert!(((left.translation.vector - right.translation.vector).norm() - 0.065).abs() < 1e-12);
+    /// let err = chain.set_extra_position(&mut data, "panda_finger_joint1", 0.05).unwrap_err();
+    /// assert!(matches!(err, KinematicsError::ExtraOutOfLimits { .. }));
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
+    pub fn set_extra_position(
+        &self,
+        data: &mut ChainData,
+        name: &str,
+        value: f64,
+    ) -> Result<(), KinematicsError> {
+        self.check_data(data)?;
+        let index =
+            self.extra_joint_index(name)
+                .ok_or_else(|| KinematicsError::UnknownExtraJoint {
+                    name: name.to_owned(),
+                })?;
+        self.check_extra(index, value)?;
+        data.extra[index] = value;
+        Ok(())
+    }
+
+    /// Sets every extra joint's position, in [`Chain::extra_joints`] order; nothing changes
+    /// unless all are valid.
+    ///
+    /// ```
+    /// use reach_kinematics::{Chain, KinematicsError, robots};
+    /// let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// let mut data = chain.new_data();
+    /// chain.set_extra_positions(&mut data, &[0.04])?;
+    /// assert_eq!(data.extra_positions(), &[0.04]);
+    /// let err = chain.set_extra_positions(&mut data, &[f64::NAN]).unwrap_err();
+    /// assert!(matches!(err, KinematicsError::NonFiniteExtraPosition { .. }));
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
+    pub fn set_extra_positions(
+        &self,
+        data: &mut ChainData,
+        values: &[f64],
+    ) -> Result<(), KinematicsError> {
+        self.check_data(data)?;
+        if values.len() != self.extra_joints.len() {
+            return Err(KinematicsError::WrongLength {
+                expected: self.extra_joints.len(),
+                got: values.len(),
+            });
+        }
+        for (index, &value) in values.iter().enumerate() {
+            self.check_extra(index, value)?;
+        }
+        data.extra.copy_from_slice(values);
+        Ok(())
+    }
+
+    fn check_extra(&self, index: usize, value: f64) -> Result<(), KinematicsError> {
+        let joint = &self.extra_joints[index];
+        if !value.is_finite() {
+            return Err(KinematicsError::NonFiniteExtraPosition {
+                joint: joint.name.clone(),
+                value,
+            });
+        }
+        if !joint.limits.contains(value) {
+            return Err(KinematicsError::ExtraOutOfLimits {
+                joint: joint.name.clone(),
+                value,
+                lower: joint.limits.lower,
+                upper: joint.limits.upper,
+            });
+        }
+        Ok(())
+    }
+
+    /// The same chain without extra joints and frames, and without the links on those frames:
+    /// forward kinematics then costs what the base-to-tip path costs.
+    ///
+    /// ```
+    /// use reach_kinematics::{Chain, robots};
+    /// let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// let arm = chain.without_extra_frames();
+    /// assert!(arm.extra_frames().is_empty() && arm.link("panda_leftfinger").is_none());
+    /// assert_eq!(arm.new_data().frames().len(), 8);
+    /// # Ok::<(), reach_kinematics::KinematicsError>(())
+    /// ```
+    pub fn without_extra_frames(mut self) -> Chain {
+        let dof = self.dof();
+        self.links.retain(|l| l.frame <= dof);
+        self.extra_frames.clear();
+        self.extra_joints.clear();
+        self
     }
 
     /// The link of that name, if the chain has it.
@@ -248,7 +422,7 @@ impl Chain {
     /// let chain = reach_kinematics::robots::panda();
     /// let hand = chain.link("panda_hand").unwrap();
     /// assert_eq!(hand.frame(), 7); // moves with joint 7
-    /// assert!(chain.link("panda_leftfinger").is_none()); // another branch
+    /// assert!(chain.link("panda_leftfinger").is_none()); // robots::panda() leaves the fingers out
     /// ```
     pub fn link(&self, name: &str) -> Option<&Link> {
         self.links.iter().find(|l| l.name == name)
@@ -339,7 +513,7 @@ impl Chain {
         Ok(self)
     }
 
-    /// Fresh scratch buffers for this chain.
+    /// Fresh scratch buffers for this chain, extra joints at their default positions.
     ///
     /// ```
     /// let chain = reach_kinematics::robots::panda();
@@ -348,7 +522,8 @@ impl Chain {
     /// ```
     pub fn new_data(&self) -> ChainData {
         ChainData {
-            frames: vec![self.base; self.dof() + 1],
+            frames: vec![self.base; self.frame_count()],
+            extra: self.extra_joints.iter().map(|j| j.default).collect(),
             tool: self.base * self.tool,
             jacobian: Matrix6xX::zeros(self.dof()),
             sin: vec![0.0; self.dof()],
@@ -478,6 +653,23 @@ impl Chain {
             frame.write_to(&mut frames[i]);
         }
         data.tool = data.frames[self.dof()] * self.tool;
+        if !self.extra_frames.is_empty() {
+            self.update_extra_frames(q, data);
+        }
+    }
+
+    // Kept out of line: chains without extra frames pay one length test.
+    #[inline(never)]
+    fn update_extra_frames(&self, q: &[f64], data: &mut ChainData) {
+        let first = self.dof() + 1;
+        for (k, frame) in self.extra_frames.iter().enumerate() {
+            let source = match frame.source {
+                JointSource::Chain(i) => q[i],
+                JointSource::Extra(i) => data.extra[i],
+            };
+            let value = frame.multiplier * source + frame.offset;
+            data.frames[first + k] = frame.pose(&data.frames[frame.parent], value);
+        }
     }
 
     /// Forward kinematics: the tool pose in the chain's base frame (`base_from_tool`) for `q`.
@@ -668,8 +860,43 @@ impl Chain {
     ) -> Result<(), KinematicsError> {
         self.check_columns(out.ncols())?;
         let p = (self.frame_pose(frame, data)? * point).coords;
-        self.write_jacobian(data, frame, &p, out);
+        let mut root = frame;
+        while root > self.dof() {
+            root = self.extra_frames[root - self.dof() - 1].parent;
+        }
+        self.write_jacobian(data, root, &p, out);
+        self.add_mimic_columns(data, frame, &p, out);
         Ok(())
+    }
+
+    /// Adds, for each extra frame from `frame` down to the chain, the motion of a joint that
+    /// mimics a chain joint (`d value / d q_i = multiplier`).
+    fn add_mimic_columns<C: Dim, S: StorageMut<f64, U6, C>>(
+        &self,
+        data: &ChainData,
+        mut frame: usize,
+        point: &Vector3<f64>,
+        out: &mut Matrix<f64, U6, C, S>,
+    ) {
+        while frame > self.dof() {
+            let extra = &self.extra_frames[frame - self.dof() - 1];
+            if let JointSource::Chain(i) = extra.source {
+                let pose = &data.frames[frame];
+                let axis = pose.rotation * extra.axis.into_inner() * extra.multiplier;
+                let mut column = out.column_mut(i);
+                if extra.kind.is_rotational() {
+                    let lever = point - pose.translation.vector;
+                    let mut linear = column.fixed_rows_mut::<3>(0);
+                    linear += axis.cross(&lever);
+                    let mut angular = column.fixed_rows_mut::<3>(3);
+                    angular += axis;
+                } else {
+                    let mut linear = column.fixed_rows_mut::<3>(0);
+                    linear += axis;
+                }
+            }
+            frame = extra.parent;
+        }
     }
 
     /// Yoshikawa's manipulability sqrt(det(J J^T)) at the tool for `q` (sqrt(det(J^T J)) for
@@ -726,7 +953,7 @@ impl Chain {
         self.check_data(data)?;
         data.frames.get(frame).ok_or(KinematicsError::UnknownFrame {
             index: frame,
-            last: self.dof(),
+            last: self.frame_count() - 1,
         })
     }
 
@@ -753,14 +980,19 @@ impl Chain {
     }
 
     fn check_data(&self, data: &ChainData) -> Result<(), KinematicsError> {
-        if data.frames.len() == self.dof() + 1 {
+        if data.frames.len() == self.frame_count() && data.extra.len() == self.extra_joints.len() {
             Ok(())
         } else {
             Err(KinematicsError::MismatchedData {
-                expected: self.dof() + 1,
+                expected: self.frame_count(),
                 got: data.frames.len(),
             })
         }
+    }
+
+    /// Chain frames plus extra frames.
+    fn frame_count(&self) -> usize {
+        self.dof() + 1 + self.extra_frames.len()
     }
 }
 

@@ -70,16 +70,20 @@ pub enum KinematicsError {
         /// Its type, as written in the model (`floating`, `planar`, ...).
         kind: String,
     },
-    /// A mimic joint inside the chain (its motion is not an independent coordinate).
-    #[error("joint `{joint}` mimics `{mimicked}`; mimic joints inside a chain are not supported")]
+    /// A mimic joint on the base-to-tip path (its motion is not an independent coordinate).
+    /// Mimic joints off the path are supported (see [`Chain::extra_frames`](crate::Chain::extra_frames)).
+    #[error(
+        "joint `{joint}` mimics `{mimicked}`; mimic joints on the base-to-tip path are not supported"
+    )]
     MimicJoint {
         /// The mimic joint's name.
         joint: String,
         /// The joint it follows.
         mimicked: String,
     },
-    /// A joint axis that is zero, not finite, or not of unit length.
-    #[error("joint `{joint}` has axis {axis:?}, which is not a unit vector")]
+    /// A joint axis that is zero (shorter than 1e-9) or not finite. Other lengths are
+    /// normalised, as KDL and MoveIt do.
+    #[error("joint `{joint}` has axis {axis:?}, which is zero or not finite")]
     InvalidAxis {
         /// The joint's name.
         joint: String,
@@ -158,5 +162,67 @@ pub enum KinematicsError {
         expected: usize,
         /// Frames the data holds.
         got: usize,
+    },
+    /// A mimic joint off the path whose `<mimic>` cannot be followed.
+    #[error("joint `{joint}` mimics `{mimicked}`: {reason}")]
+    InvalidMimic {
+        /// The mimic joint.
+        joint: String,
+        /// The joint it names.
+        mimicked: String,
+        /// Why it cannot be followed (no such joint, a fixed joint, a cycle, a non-finite
+        /// multiplier or offset).
+        reason: String,
+    },
+    /// A revolute or prismatic joint without a `<limit>` element (URDF requires one; reading
+    /// it as `[0, 0]` would lock the joint silently). Write the limits, or make the joint
+    /// `continuous`.
+    #[error("joint `{joint}` is {kind} but has no <limit> element: add one, or make it continuous")]
+    MissingLimits {
+        /// The joint's name.
+        joint: String,
+        /// Its type, `revolute` or `prismatic`.
+        kind: String,
+    },
+    /// A xacro file (by its `.xacro` extension or by xacro elements or `${...}` in the text),
+    /// which must be expanded to URDF first.
+    #[error(
+        "{what} is a xacro file: expand it first (`xacro file.urdf.xacro > file.urdf`), then load the URDF"
+    )]
+    Xacro {
+        /// The file's path, or `the URDF text` for a string.
+        what: String,
+    },
+    /// An XML document whose root element is not `<robot>`.
+    #[error("the document's root element is <{root}>, not <robot>: this is not a URDF")]
+    NotARobot {
+        /// The root element's name.
+        root: String,
+    },
+    /// An extra joint name that the chain does not know.
+    #[error("the chain has no extra joint named `{name}`")]
+    UnknownExtraJoint {
+        /// The name that was asked for.
+        name: String,
+    },
+    /// An extra-joint position that is NaN or infinite.
+    #[error("extra joint `{joint}` was given {value}, not a finite number")]
+    NonFiniteExtraPosition {
+        /// The extra joint.
+        joint: String,
+        /// The value that was passed.
+        value: f64,
+    },
+    /// An extra-joint position outside its limits.
+    #[error("extra joint `{joint}` was given {value}, outside its limits [{lower}, {upper}]")]
+    ExtraOutOfLimits {
+        /// The extra joint.
+        joint: String,
+        /// The value that was passed.
+        value: f64,
+        /// The joint's lower limit.
+        lower: f64,
+        /// The joint's upper limit.
+        upper: f64,
     },
 }

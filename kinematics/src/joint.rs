@@ -242,14 +242,18 @@ impl Joint {
     }
 }
 
-/// Checks a joint axis and returns it as a unit vector. Axes within 1e-6 of unit length
-/// (what six printed digits give) are renormalised; anything else is an error.
+/// Shortest axis taken for a direction rather than for a zero written with rounding noise.
+const MIN_AXIS_NORM: f64 = 1e-9;
+
+/// Checks a joint axis and returns it as a unit vector. Any finite axis longer than 1e-9 is
+/// normalised, as KDL and MoveIt do (real files write `0 0.7071 0.7071` or `0 0 10`); a zero
+/// or non-finite axis is an error.
 pub(crate) fn unit_axis(
     joint: &str,
     axis: Vector3<f64>,
 ) -> Result<Unit<Vector3<f64>>, KinematicsError> {
     let norm = axis.norm();
-    if !norm.is_finite() || (norm - 1.0).abs() > 1e-6 {
+    if !norm.is_finite() || norm < MIN_AXIS_NORM {
         return Err(KinematicsError::InvalidAxis {
             joint: joint.to_owned(),
             axis: [axis.x, axis.y, axis.z],

@@ -4,6 +4,7 @@ mod builder;
 mod chain;
 mod dh;
 mod error;
+mod extra;
 mod joint;
 mod math;
 pub mod robots;
@@ -13,6 +14,7 @@ pub use builder::{ChainBuilder, JointSpec};
 pub use chain::{Chain, ChainData, Link};
 pub use dh::{DhConvention, DhRow};
 pub use error::KinematicsError;
+pub use extra::{ExtraFrame, ExtraJoint, JointSource};
 pub use joint::{Joint, JointKind, JointLimits};
 /// The linear-algebra crate whose types appear in this crate's signatures.
 pub use nalgebra;

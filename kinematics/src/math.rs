@@ -58,7 +58,10 @@ fn sin_cos_reduced(x: f64) -> (f64, f64) {
     // quadrants 1 and 2 negate the cosine.
     // Selected by arithmetic, not branches: random joint angles land in random quadrants, and
     // mispredicted branches cost more than these exact multiplications by 0, 1 and -1.
-    let quadrant = k as i64;
+    // Only k mod 4 matters. Masking before any arithmetic keeps it overflow-free for the huge
+    // values that `sin_cos_all` runs through here before it discards them for libm's answer
+    // (`as` saturates at i64::MAX, and `quadrant + 1` overflowed there: issue 13).
+    let quadrant = (k as i64) & 3;
     let odd = (quadrant & 1) as f64;
     let even = 1.0 - odd;
     let sin_sign = 1.0 - 2.0 * ((quadrant >> 1) & 1) as f64;

@@ -67,6 +67,10 @@ fn panda_limits(i: usize) -> JointLimits {
 /// The Panda from Franka's URDF: `panda_link0` to the hand's tool point `panda_hand_tcp`, with
 /// its position, velocity and acceleration limits and the seed's joint centres.
 ///
+/// The fingers are left out ([`Chain::without_extra_frames`]), so forward kinematics computes
+/// the arm's eight frames only; for fingers that move with the gripper opening, load
+/// [`PANDA_URDF`] with [`Chain::from_urdf_str`].
+///
 /// ```
 /// use reach_kinematics::robots;
 /// let chain = robots::panda();
@@ -78,7 +82,7 @@ fn panda_limits(i: usize) -> JointLimits {
 pub fn panda() -> Chain {
     let chain = Chain::from_urdf_str(PANDA_URDF, "panda_link0", "panda_hand_tcp")
         .expect("the bundled Panda URDF is valid");
-    let mut chain = chain;
+    let mut chain = chain.without_extra_frames();
     for (i, joint) in chain.joints.iter_mut().enumerate() {
         joint.limits = panda_limits(i);
     }

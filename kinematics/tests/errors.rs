@@ -82,8 +82,9 @@ fn mimic_joints_inside_the_chain_are_rejected_by_name() {
 }
 
 #[test]
-fn zero_and_non_unit_axes() {
-    for axis in ["0 0 0", "0 0 2", "nan 0 1"] {
+fn zero_and_non_finite_axes() {
+    // Other lengths are normalised (tests/urdf_robustness.rs); these stay errors.
+    for axis in ["0 0 0", "0 0 1e-12", "nan 0 1", "inf 0 0"] {
         let xml = urdf("revolute", &format!(r#"<axis xyz="{axis}"/>"#));
         let e = Chain::from_urdf_str(&xml, "a", "c").unwrap_err();
         assert!(
@@ -95,7 +96,7 @@ fn zero_and_non_unit_axes() {
         .joint(JointSpec::prismatic(
             "p",
             Isometry3::identity(),
-            Vector3::new(0.5, 0.0, 0.0),
+            Vector3::zeros(),
         ))
         .build()
         .unwrap_err();
