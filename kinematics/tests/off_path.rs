@@ -438,3 +438,54 @@ fn vamp_panda_loads_with_its_fixed_fingers() {
         }
     }
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Every link, on the path or off it, is its frame times its fixed transform; fixed
+        /// links off the path equal their parent link times the joint origin; the fingers
+        /// equal the hand times the finger joint's origin and slide.
+        #[test]
+        fn off_path_links_follow_their_parents(
+            q in proptest::collection::vec(-2.8f64..2.8, 7),
+            opening in 0.0f64..=0.04,
+        ) {
+            let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp").unwrap();
+            let mut data = chain.new_data();
+            chain.set_extra_position(&mut data, "panda_finger_joint1", opening).unwrap();
+            chain.update_frames(&q, &mut data).unwrap();
+            let hand = pose(&chain, &data, "panda_hand");
+            let slide = |y: f64| IsometryMatrix3::from_parts(Translation3::new(0.0, y, 0.0584), Rotation3::identity());
+            assert_pose(&pose(&chain, &data, "panda_leftfinger"), &(hand * slide(opening)), 1e-12);
+            assert_pose(&pose(&chain, &data, "panda_rightfinger"), &(hand * slide(-opening)), 1e-12);
+            // `world` sits at the inverse of the identity virtual joint: on the base.
+            assert_pose(&pose(&chain, &data, "world"), &IsometryMatrix3::identity(), 1e-15);
+            // The arm's frames equal the finger-less Panda's.
+            let arm = robots::panda();
+            let mut arm_data = arm.new_data();
+            arm.update_frames(&q, &mut arm_data).unwrap();
+            prop_assert_eq!(&data.frames()[..8], arm_data.frames());
+        }
+
+        #[test]
+        fn fixed_links_off_the_arm_path_equal_their_parent_times_the_origin(
+            q in proptest::collection::vec(-3.0f64..3.0, 2),
+        ) {
+            let chain = Chain::from_urdf_str(ARM, "base_link", "tool0").unwrap();
+            let mut data = chain.new_data();
+            chain.update_frames(&q, &mut data).unwrap();
+            let mount = pose(&chain, &data, "l1") * origin([0.05, 0.0, 0.1], [0.0, 0.0, 0.3]);
+            assert_pose(&pose(&chain, &data, "mount"), &mount, 1e-12);
+            let camera = mount * origin([0.0, 0.03, 0.02], [0.2, -0.4, 0.0]);
+            assert_pose(&pose(&chain, &data, "camera"), &camera, 1e-12);
+            let ee = pose(&chain, &data, "tool0") * origin([0.0, 0.0, 0.02], [0.0, -std::f64::consts::FRAC_PI_2, 0.0]);
+            assert_pose(&pose(&chain, &data, "ee_link"), &ee, 1e-12);
+            let guide = pose(&chain, &data, "l2") * origin([0.2, 0.0, 0.05], [0.0; 3]) * rot_z(0.25 - 0.5 * q[1]);
+            assert_pose(&pose(&chain, &data, "guide"), &guide, 1e-12);
+        }
+    }
+}
