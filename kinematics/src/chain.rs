@@ -620,7 +620,11 @@ impl Chain {
     }
 
     /// Computes every frame pose for `q` into `data`; the tool pose is then
-    /// [`ChainData::tool_pose`].
+    /// [`ChainData::tool_pose`]. Extra frames ([`Chain::extra_frames`]) follow `q` and the
+    /// extra-joint positions held in `data`.
+    ///
+    /// Any finite joint value is valid: beyond 1e5 rad the sines and cosines come from libm,
+    /// whose exact argument reduction gives the pose at `q mod 2 pi` even at 1e300.
     ///
     /// ```
     /// use reach_kinematics::robots;
