@@ -3,7 +3,7 @@
 use crate::shape::Shape;
 use nalgebra::{Isometry3, IsometryMatrix3, Point3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose, Vector};
-use parry3d_f64::shape::{ConvexPolyhedron, SharedShape};
+use parry3d_f64::shape::{ConvexPolyhedron, SharedShape, TriMeshFlags};
 use std::f64::consts::FRAC_PI_2;
 
 /// A nalgebra vector as a parry vector.
@@ -26,6 +26,16 @@ pub(crate) fn pose_from_matrix(iso: &IsometryMatrix3<f64>) -> Pose {
 pub(crate) fn convex_hull(points: &[Point3<f64>]) -> Option<ConvexPolyhedron> {
     let points: Vec<Vector> = points.iter().map(|p| vector(&p.coords)).collect();
     ConvexPolyhedron::from_convex_hull(&points)
+}
+
+/// A parry triangle mesh; oriented (so points inside count as inside) where the mesh is a
+/// closed, consistently wound surface, a plain surface otherwise.
+pub(crate) fn trimesh(vertices: &[Point3<f64>], triangles: &[[u32; 3]]) -> Option<SharedShape> {
+    let points: Vec<Vector> = vertices.iter().map(|p| vector(&p.coords)).collect();
+    let oriented = TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES;
+    SharedShape::trimesh_with_flags(points.clone(), triangles.to_vec(), oriented)
+        .or_else(|_| SharedShape::trimesh(points, triangles.to_vec()))
+        .ok()
 }
 
 /// The parry shape for `shape`, and the pose of parry's shape frame in ours: parry's
@@ -51,6 +61,10 @@ pub(crate) fn shared_shape(shape: &Shape) -> Option<(SharedShape, Isometry3<f64>
             half_length,
         } => (SharedShape::capsule_z(*half_length, *radius), identity),
         Shape::ConvexHull { points } => (SharedShape::new(convex_hull(points)?), identity),
+        Shape::TriMesh {
+            vertices,
+            triangles,
+        } => (trimesh(vertices, triangles)?, identity),
     };
     Some(converted)
 }

@@ -133,6 +133,12 @@ impl ObjectDescription {
                 desc.kind = "convex_hull".into();
                 desc.points = Some(points.iter().map(|p| p.coords.into()).collect());
             }
+            // The file form has no triangles: a mesh is written as its vertices, which a
+            // reader rejects (`trimesh` is no shape type) rather than reading a wrong shape.
+            Shape::TriMesh { vertices, .. } => {
+                desc.kind = "trimesh".into();
+                desc.points = Some(vertices.iter().map(|p| p.coords.into()).collect());
+            }
         }
         desc
     }

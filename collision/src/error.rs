@@ -81,6 +81,92 @@ pub enum CollisionError {
         /// What the operating system said.
         source: std::io::Error,
     },
+    /// A triangle mesh whose triangles are inconsistent with its vertices.
+    #[error("{what}: {message}")]
+    InvalidMesh {
+        /// Which mesh.
+        what: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A mesh file named by a link's geometry that is missing.
+    #[error("link `{link}`: mesh `{uri}` not found (looked for {path})")]
+    MissingMesh {
+        /// The link whose geometry names it.
+        link: String,
+        /// The file name as the description gives it (`package://...`, `file://...`, relative).
+        uri: String,
+        /// The path it resolved to.
+        path: PathBuf,
+    },
+    /// A mesh file that exists but cannot be read or parsed, or has no triangles.
+    #[error("link `{link}`: cannot read mesh `{uri}` at {path}: {message}")]
+    UnreadableMesh {
+        /// The link whose geometry names it.
+        link: String,
+        /// The file name as the description gives it.
+        uri: String,
+        /// The path that was read.
+        path: PathBuf,
+        /// What the mesh reader said.
+        message: String,
+    },
+    /// A `package://NAME/...` URI whose package is in neither the caller's map nor the
+    /// `ROS_PACKAGE_PATH` / `AMENT_PREFIX_PATH` search paths.
+    #[error(
+        "link `{link}`: unknown package `{package}` in `{uri}` (not in the package map, ROS_PACKAGE_PATH or AMENT_PREFIX_PATH)"
+    )]
+    UnknownPackage {
+        /// The link whose geometry names it.
+        link: String,
+        /// The full URI.
+        uri: String,
+        /// The package name.
+        package: String,
+    },
+    /// A file name scheme the loader does not read (`http://`, ...).
+    #[error("link `{link}`: unsupported mesh URI `{uri}`")]
+    UnsupportedUri {
+        /// The link whose geometry names it.
+        link: String,
+        /// The URI.
+        uri: String,
+    },
+    /// A URDF that does not parse, or a robot description inconsistent with it.
+    #[error("invalid URDF {source_name}: {message}")]
+    Urdf {
+        /// The file (or `<string>`).
+        source_name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// An SRDF that does not parse or lacks a required attribute.
+    #[error("invalid SRDF {source_name}: {message}")]
+    Srdf {
+        /// The file (or `<string>`).
+        source_name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// An SRDF element naming a link the robot does not have.
+    #[error("SRDF `{element}` names link `{link}`, which the robot does not have")]
+    SrdfUnknownLink {
+        /// The element (`disable_collisions`, `chain`, `end_effector`, ...).
+        element: String,
+        /// The link name.
+        link: String,
+    },
+    /// A shape a backend cannot check (a mesh in the sphere backend before it can cover
+    /// meshes).
+    #[error("body `{body}`: the {backend} backend cannot check a {shape}")]
+    UnsupportedShape {
+        /// The backend.
+        backend: &'static str,
+        /// The body holding the shape.
+        body: String,
+        /// The kind of shape.
+        shape: &'static str,
+    },
     /// A joint vector the chain rejects (wrong length, NaN), or another kinematics failure.
     #[error(transparent)]
     Kinematics(#[from] reach_kinematics::KinematicsError),

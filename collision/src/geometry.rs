@@ -194,6 +194,22 @@ impl RobotGeometry {
         Ok(self)
     }
 
+    /// Checks the pair again (undoes [`RobotGeometry::allow`]); a pair not allowed is left
+    /// as it is.
+    ///
+    /// ```
+    /// let mut g = reach_collision::panda::geometry(&Default::default())?;
+    /// g.allow("panda_link5", "panda_hand")?;
+    /// g.disallow("panda_hand", "panda_link5");
+    /// assert!(!g.is_allowed("panda_link5", "panda_hand"));
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn disallow(&mut self, a: &str, b: &str) -> &mut RobotGeometry {
+        self.allowed
+            .retain(|(x, y)| !((x == a && y == b) || (x == b && y == a)));
+        self
+    }
+
     /// Whether the pair was allowed with [`RobotGeometry::allow`] (in either order).
     ///
     /// ```

@@ -10,6 +10,7 @@ pub mod panda;
 mod parry_checker;
 #[cfg(feature = "planning")]
 mod planning;
+mod robot;
 mod scene;
 mod segments;
 mod shape;
@@ -21,7 +22,11 @@ pub use circles::{BlockCircle, Circle, GripperCircles};
 pub use description::ObjectDescription;
 pub use error::CollisionError;
 pub use geometry::{Body, BodyDescription, BodyKind, GeometryDescription, RobotGeometry};
-pub use parry_checker::{ParryChecker, ParryOptions};
+pub use parry_checker::{MeshMode, ParryChecker, ParryOptions};
+pub use robot::{
+    DisableReason, DisabledCollision, EndEffector, GroupState, LinkSphereApproximation,
+    LoadOptions, MatrixOptions, PackageMap, RobotModel, Srdf, SrdfGroup, SrdfSphere,
+};
 pub use scene::{Scene, SceneDescription, SceneObject};
 pub use segments::{
     AxisBox, SegmentChecker, SegmentOptions, load_map, load_map_file, segment_hits_box,

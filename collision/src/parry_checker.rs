@@ -20,7 +20,7 @@ use reach_kinematics::Chain;
 /// use reach_collision::{panda, ParryChecker, ParryOptions, RobotChecker, stacking_scene};
 /// use reach_kinematics::robots;
 /// let g = panda::geometry(&Default::default())?;
-/// let padded = ParryOptions { padding: 0.05 };
+/// let padded = ParryOptions { padding: 0.05, ..Default::default() };
 /// let mut c = RobotChecker::<ParryChecker>::new(robots::panda(), g, stacking_scene(), padded)?;
 /// let d = c.distance(&robots::PANDA_NEUTRAL)?.unwrap();
 /// assert!(d >= 0.0 && d < 0.1);
@@ -31,6 +31,41 @@ pub struct ParryOptions {
     /// Safety margin (m): the robot counts as touching the world when closer than this, and
     /// two of its bodies when closer than twice this (each grows by the padding).
     pub padding: f64,
+    /// How the robot's meshes ([`Shape::TriMesh`](crate::Shape::TriMesh)) are checked.
+    pub mesh: MeshMode,
+}
+
+/// How the parry backend checks a robot's triangle meshes.
+///
+/// ```
+/// use reach_collision::{MeshMode, ParryOptions};
+/// assert_eq!(ParryOptions::default().mesh, MeshMode::ConvexHull);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum MeshMode {
+    /// Each mesh as its convex hull: a solid that contains the mesh (conservative: it
+    /// reports contact where a concave part's hull reaches), checked by GJK.
+    #[default]
+    ConvexHull,
+    /// Each mesh as a parry triangle mesh: exact on the surface; a closed, consistently
+    /// wound mesh is also solid against balls (oriented pseudo-normals), while two meshes
+    /// one wholly inside the other do not count as touching.
+    TriMesh,
+}
+
+/// The parry shape of a robot primitive, and parry's frame in ours; meshes as `mode` says.
+pub(crate) fn part_shape(
+    shape: &crate::shape::Shape,
+    mode: MeshMode,
+) -> Option<(SharedShape, nalgebra::Isometry3<f64>)> {
+    match (shape, mode) {
+        (crate::shape::Shape::TriMesh { vertices, .. }, MeshMode::ConvexHull) => Some((
+            SharedShape::new(convert::convex_hull(vertices)?),
+            nalgebra::Isometry3::identity(),
+        )),
+        _ => convert::shared_shape(shape),
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -106,7 +141,7 @@ impl ParryChecker {
     ) -> Result<ParryChecker, CollisionError> {
         let padding = non_negative(|| "parry padding".into(), options.padding)?;
         let resolved = geometry.resolve(chain)?;
-        let (parts, bodies) = robot_parts(&resolved.bodies)?;
+        let (parts, bodies) = robot_parts(&resolved.bodies, options.mesh)?;
         let world = world_shapes(scene)?;
         let boxes: Vec<Aabb> = world
             .iter()
@@ -196,13 +231,15 @@ impl ParryChecker {
 }
 
 /// Every body's primitives as parry shapes posed in the body's chain frame.
-fn robot_parts(resolved: &[ResolvedBody]) -> Result<(Vec<Part>, Vec<PartBody>), CollisionError> {
+fn robot_parts(
+    resolved: &[ResolvedBody],
+    mesh: MeshMode,
+) -> Result<(Vec<Part>, Vec<PartBody>), CollisionError> {
     let (mut parts, mut bodies) = (Vec::new(), Vec::new());
     for body in resolved {
         let start = parts.len();
         for p in &body.primitives {
-            let (shape, fix) =
-                convert::shared_shape(&p.shape).ok_or_else(|| unsupported(&body.name))?;
+            let (shape, fix) = part_shape(&p.shape, mesh).ok_or_else(|| unsupported(&body.name))?;
             parts.push(Part {
                 shape,
                 frame_from_shape: convert::pose(&(p.pose * fix)),

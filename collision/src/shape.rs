@@ -50,6 +50,15 @@ pub enum Shape {
         /// The points, in the shape's frame.
         points: Vec<Point3<f64>>,
     },
+    /// A triangle mesh (a link's collision mesh): vertices and triangles as indices into
+    /// them. The parry backend checks it as a triangle mesh or as its convex hull
+    /// ([`ParryOptions::mesh`](crate::ParryOptions::mesh)).
+    TriMesh {
+        /// The vertices, in the shape's frame.
+        vertices: Vec<Point3<f64>>,
+        /// The triangles, as indices into `vertices`.
+        triangles: Vec<[u32; 3]>,
+    },
 }
 
 impl Shape {
@@ -136,6 +145,31 @@ impl Shape {
         Ok(shape)
     }
 
+    /// A triangle mesh: at least one triangle, every index below `vertices.len()`, every
+    /// vertex finite.
+    ///
+    /// ```
+    /// use reach_collision::Shape;
+    /// use nalgebra::Point3;
+    /// let v = vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 2.0, 0.0)];
+    /// let mesh = Shape::trimesh(v.clone(), vec![[0, 1, 2]])?;
+    /// assert_eq!(mesh.bounding_radius(), 2.0);
+    /// assert!(Shape::trimesh(v.clone(), vec![[0, 1, 3]]).is_err());
+    /// assert!(Shape::trimesh(v, vec![]).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn trimesh(
+        vertices: Vec<Point3<f64>>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<Shape, CollisionError> {
+        let shape = Shape::TriMesh {
+            vertices,
+            triangles,
+        };
+        shape.validate("mesh")?;
+        Ok(shape)
+    }
+
     /// Checks the sizes (positive, finite) and, for hulls, that the points span a volume;
     /// `what` names the shape in the error.
     ///
@@ -166,6 +200,10 @@ impl Shape {
                 crate::error::non_negative(named("half length"), *half_length).map(drop)
             }
             Shape::ConvexHull { points } => validate_hull(what, points),
+            Shape::TriMesh {
+                vertices,
+                triangles,
+            } => validate_mesh(what, vertices, triangles),
         }
     }
 
@@ -188,9 +226,10 @@ impl Shape {
                 radius,
                 half_length,
             } => radius + half_length,
-            Shape::ConvexHull { points } => {
-                points.iter().map(|p| p.coords.norm()).fold(0.0, f64::max)
-            }
+            Shape::ConvexHull { points }
+            | Shape::TriMesh {
+                vertices: points, ..
+            } => points.iter().map(|p| p.coords.norm()).fold(0.0, f64::max),
         }
     }
 
@@ -214,7 +253,10 @@ impl Shape {
                 radius,
                 half_length,
             } => Vector3::new(*radius, *radius, radius + half_length),
-            Shape::ConvexHull { points } => return hull_aabb(points),
+            Shape::ConvexHull { points }
+            | Shape::TriMesh {
+                vertices: points, ..
+            } => return hull_aabb(points),
         };
         (Point3::from(-half), Point3::from(half))
     }
@@ -242,6 +284,37 @@ fn validate_hull(what: &str, points: &[Point3<f64>]) -> Result<(), CollisionErro
     if points.len() < 4 || !spans_volume(points) || crate::convert::convex_hull(points).is_none() {
         return Err(CollisionError::EmptyGeometry {
             what: format!("{what} (its points span no volume)"),
+        });
+    }
+    Ok(())
+}
+
+fn validate_mesh(
+    what: &str,
+    vertices: &[Point3<f64>],
+    triangles: &[[u32; 3]],
+) -> Result<(), CollisionError> {
+    if let Some(i) = vertices
+        .iter()
+        .position(|p| !p.coords.iter().all(|c| c.is_finite()))
+    {
+        return Err(CollisionError::NonFinitePose {
+            what: format!("vertex {i} of {what}"),
+        });
+    }
+    if triangles.is_empty() {
+        return Err(CollisionError::EmptyGeometry {
+            what: format!("{what} (it has no triangles)"),
+        });
+    }
+    let n = vertices.len();
+    if let Some(t) = triangles
+        .iter()
+        .position(|t| t.iter().any(|&i| i as usize >= n))
+    {
+        return Err(CollisionError::InvalidMesh {
+            what: what.to_owned(),
+            message: format!("triangle {t} indexes past its {n} vertices"),
         });
     }
     Ok(())

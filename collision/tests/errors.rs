@@ -62,6 +62,7 @@ fn negative_or_zero_sizes() {
     ));
     let bad_parry = ParryOptions {
         padding: f64::INFINITY,
+        ..Default::default()
     };
     assert!(matches!(
         RobotChecker::<ParryChecker>::new(robots::panda(), g, Scene::new(), bad_parry),

@@ -49,7 +49,8 @@ pub(crate) fn cover(
                 keep,
             )
         }
-        Shape::ConvexHull { .. } => {
+        // Meshes never get here: the sphere checker refuses them when it is built.
+        Shape::ConvexHull { .. } | Shape::TriMesh { .. } => {
             let (lo, hi) = shape.local_aabb();
             grid(lo, hi, overshoot, max_spheres, |_, _| true)
         }

@@ -145,6 +145,7 @@ impl Model {
         non_negative(|| "sphere padding".into(), options.padding)?;
         positive(|| "sphere overshoot".into(), options.overshoot)?;
         let resolved = geometry.resolve(chain)?;
+        refuse_meshes(&resolved.bodies)?;
         let (bodies, groups, spheres) = covers(&resolved.bodies, options);
         let checked: Vec<bool> = resolved.bodies.iter().map(|b| b.check_world).collect();
         let clusters = clusters(&bodies, &checked);
@@ -513,6 +514,23 @@ fn clusters(bodies: &[SphereBody], check_world: &[bool]) -> Vec<Cluster> {
         })
         .filter(|c| !c.bodies.is_empty())
         .collect()
+}
+
+/// Meshes have no sphere cover yet: a typed error rather than a box around them.
+fn refuse_meshes(resolved: &[ResolvedBody]) -> Result<(), CollisionError> {
+    let mesh = |b: &&ResolvedBody| {
+        b.primitives
+            .iter()
+            .any(|p| matches!(p.shape, crate::shape::Shape::TriMesh { .. }))
+    };
+    match resolved.iter().find(mesh) {
+        Some(body) => Err(CollisionError::UnsupportedShape {
+            backend: "sphere",
+            body: body.name.clone(),
+            shape: "triangle mesh",
+        }),
+        None => Ok(()),
+    }
 }
 
 /// The sphere covers of every body's primitives: bodies, their groups (one per primitive)

@@ -86,7 +86,7 @@ impl Obstacle {
                 r: *radius,
                 h: *half_length,
             },
-            Shape::ConvexHull { .. } => {
+            Shape::ConvexHull { .. } | Shape::TriMesh { .. } => {
                 let (lo, hi) = shape.local_aabb();
                 let centre = pose * nalgebra::center(&lo, &hi);
                 let shifted = Isometry3::from_parts(centre.into(), pose.rotation);
