@@ -41,7 +41,7 @@ pub struct SrdfGroup {
 pub struct GroupState {
     /// The state's name.
     pub name: String,
-    /// The group it is a state of.
+    /// The group it is a state of (empty when the file gives none, as some real SRDFs do).
     pub group: String,
     /// Each joint's value(s) (several for multi-DOF joints).
     pub joints: Vec<(String, Vec<f64>)>,
@@ -430,7 +430,7 @@ fn group(node: Node<'_, '_>) -> Parsed<SrdfGroup> {
 fn group_state(node: Node<'_, '_>) -> Parsed<GroupState> {
     Ok(GroupState {
         name: attr(node, "name")?.to_owned(),
-        group: attr(node, "group")?.to_owned(),
+        group: node.attribute("group").unwrap_or("").to_owned(),
         joints: children(node, "joint")
             .map(|j| Ok((attr(j, "name")?.to_owned(), numbers(j, "value")?)))
             .collect::<Parsed<_>>()?,
@@ -511,12 +511,11 @@ fn write(srdf: &Srdf) -> String {
         s.push_str("  </group>\n");
     }
     for st in &srdf.group_states {
-        let _ = writeln!(
-            s,
-            "  <group_state name=\"{}\" group=\"{}\">",
-            esc(&st.name),
-            esc(&st.group)
-        );
+        let _ = write!(s, "  <group_state name=\"{}\"", esc(&st.name));
+        if !st.group.is_empty() {
+            let _ = write!(s, " group=\"{}\"", esc(&st.group));
+        }
+        s.push_str(">\n");
         for (joint, values) in &st.joints {
             let _ = writeln!(
                 s,
