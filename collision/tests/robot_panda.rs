@@ -130,17 +130,19 @@ fn mesh_bounding_boxes_equal_the_files() {
 }
 
 #[test]
-fn chain_links_get_bodies_and_fingers_are_listed_as_skipped() {
+fn every_link_with_geometry_gets_a_body_on_its_frame() {
     let model = model();
     for i in 0..8 {
         assert!(model.geometry().body(&format!("panda_link{i}")).is_some());
     }
-    assert!(model.geometry().body("panda_hand").is_some());
-    let skipped: BTreeSet<&str> = model.skipped_links().iter().map(String::as_str).collect();
-    assert_eq!(
-        skipped,
-        BTreeSet::from(["panda_leftfinger", "panda_rightfinger"])
-    );
+    // vamp's fingers are fixed (open at 6.5 cm): off the base-to-tip path, on the hand's frame.
+    for finger in ["panda_leftfinger", "panda_rightfinger"] {
+        let body = model.geometry().body(finger).unwrap();
+        assert_eq!(body.primitives.len(), 1);
+        let hand = model.chain().link("panda_hand").unwrap().frame();
+        assert_eq!(model.chain().link(finger).unwrap().frame(), hand);
+    }
+    assert!(model.skipped_links().is_empty());
 }
 
 #[test]
@@ -148,7 +150,8 @@ fn parry_checks_the_meshes_in_both_modes() {
     let model = model().with_srdf(dir().join("panda.srdf")).unwrap();
     let zero = [0.0; 7];
     // The vamp SRDF leaves link5-link7 and hand-link5 enabled, and their meshes overlap at
-    // q = 0 by about 1.3 cm (the fixture's README); the neutral pose is free.
+    // q = 0 by about 1.3 cm (the fixture's README; so does link5 with the right finger);
+    // the neutral pose is free.
     for mesh in [MeshMode::ConvexHull, MeshMode::TriMesh] {
         let options = ParryOptions {
             mesh,
@@ -167,6 +170,7 @@ fn parry_checks_the_meshes_in_both_modes() {
     for (a, b) in [
         ("panda_link5", "panda_link7"),
         ("panda_link5", "panda_hand"),
+        ("panda_link5", "panda_rightfinger"),
     ] {
         srdf.disabled_collisions
             .push(DisabledCollision::new(a, b, DisableReason::Never));
@@ -182,7 +186,7 @@ fn parry_checks_the_meshes_in_both_modes() {
             .unwrap();
         assert!(
             !checker.in_collision(&zero).unwrap(),
-            "{mesh:?} at q = 0 with both pairs off"
+            "{mesh:?} at q = 0 with the pairs off"
         );
     }
     // Only the SRDF's pairs are allowed, as in MoveIt: no adjacent-frame rule.

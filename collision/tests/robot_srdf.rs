@@ -198,18 +198,17 @@ fn the_generated_matrix_agrees_with_franka_description() {
     let hits = pair_collisions(&model, "panda_link2", "panda_link6", 10_000);
     println!("panda_link2-panda_link6 in collision in {hits} of 10000 random configurations");
     assert!(hits > 0);
-    // ...and the pairs we disable beyond it are the two the fixture's README names
-    // (in contact at q = 0, so `Default`), if any.
+    // The pairs we disable beyond it are the two the fixture's README names and link5
+    // with the right finger, all in contact at q = 0, so `Default`.
+    let extra = [
+        key("panda_link5", "panda_link7"),
+        key("panda_hand", "panda_link5"),
+        key("panda_link5", "panda_rightfinger"),
+    ];
+    assert_eq!(only_ours.len(), extra.len(), "{only_ours:?}");
     for k in &only_ours {
-        assert!(
-            [
-                key("panda_link5", "panda_link7"),
-                key("panda_hand", "panda_link5")
-            ]
-            .contains(k),
-            "unexpected extra pair {k:?}: {:?}",
-            ours[*k]
-        );
+        assert!(extra.contains(k), "unexpected extra pair {k:?}");
+        assert_eq!(ours[*k], DisableReason::Default);
     }
     // Written out as SRDF and read back.
     let srdf = model

@@ -38,9 +38,9 @@ pub struct LoadOptions {
 /// geometry posed in its link frame, and (with an SRDF) its semantic description and
 /// allowed-collision matrix. Any [`Backend`] builds from it ([`RobotModel::checker`]).
 ///
-/// Geometry of links the chain does not reach (other branches; before off-chain frames
-/// exist in the kinematics, fingers past a moving joint) is left out and listed by
-/// [`RobotModel::skipped_links`].
+/// Links off the base-to-tip path (fingers, a camera mount, `ee_link`) keep their geometry
+/// on the frames the kinematics gives them; geometry of links the chain does not have is
+/// left out and listed by [`RobotModel::skipped_links`].
 ///
 /// ```
 /// use reach_collision::{PackageMap, ParryChecker, RobotModel, Scene};
@@ -310,13 +310,15 @@ impl RobotModel {
         self.srdf.as_ref()
     }
 
-    /// Links with geometry that the chain does not reach, whose geometry was left out.
+    /// Links with geometry that the chain does not have (above a base chosen mid-robot,
+    /// behind a moving joint), whose geometry was left out.
     ///
     /// ```
     /// # let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/vamp_panda");
     /// # let packages = reach_collision::PackageMap::new().with("meshes", format!("{dir}/meshes"));
-    /// # let model = reach_collision::RobotModel::from_urdf_file(format!("{dir}/panda.urdf"), &packages, "panda_link0", "panda_link5")?;
-    /// assert!(model.skipped_links().iter().any(|l| l == "panda_hand"));
+    /// # let model = reach_collision::RobotModel::from_urdf_file(format!("{dir}/panda.urdf"), &packages, "panda_link3", "panda_hand")?;
+    /// assert!(model.skipped_links().iter().any(|l| l == "panda_link0"));
+    /// assert!(model.geometry().body("panda_leftfinger").is_some());
     /// # Ok::<(), reach_collision::CollisionError>(())
     /// ```
     pub fn skipped_links(&self) -> &[String] {
