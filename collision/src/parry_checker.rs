@@ -74,6 +74,9 @@ struct Part {
     /// The shape's pose in its body's chain frame.
     frame_from_shape: Pose,
     frame: usize,
+    /// For meshes and hulls, the box in the shape's frame: transforming it is O(1) where
+    /// parry's `compute_aabb` transforms every vertex (most of a mesh check's cost).
+    local_box: Option<Aabb>,
 }
 
 #[derive(Clone, Debug)]
@@ -170,7 +173,11 @@ impl ParryChecker {
         }
         for (i, part) in self.parts.iter().enumerate() {
             let pose = self.frame_poses[part.frame] * part.frame_from_shape;
-            self.part_boxes[i] = part.shape.compute_aabb(&pose).loosened(self.padding);
+            let bounds = match &part.local_box {
+                Some(local) => local.transform_by(&pose),
+                None => part.shape.compute_aabb(&pose),
+            };
+            self.part_boxes[i] = bounds.loosened(self.padding);
             self.part_poses[i] = pose;
         }
     }
@@ -240,7 +247,12 @@ fn robot_parts(
         let start = parts.len();
         for p in &body.primitives {
             let (shape, fix) = part_shape(&p.shape, mesh).ok_or_else(|| unsupported(&body.name))?;
+            let many_points = matches!(
+                p.shape,
+                crate::shape::Shape::TriMesh { .. } | crate::shape::Shape::ConvexHull { .. }
+            );
             parts.push(Part {
+                local_box: many_points.then(|| shape.compute_local_aabb()),
                 shape,
                 frame_from_shape: convert::pose(&(p.pose * fix)),
                 frame: body.frame,

@@ -196,6 +196,37 @@ fn parry_checks_the_meshes_in_both_modes() {
 }
 
 #[test]
+fn convex_hulls_contain_every_mesh_collision() {
+    use rand::{RngExt, SeedableRng};
+    let model = model().with_srdf(dir().join("panda.srdf")).unwrap();
+    let checker = |mesh| {
+        let options = ParryOptions {
+            mesh,
+            ..Default::default()
+        };
+        model
+            .checker::<ParryChecker>(Scene::new(), options)
+            .unwrap()
+    };
+    let (mut hull, mut exact) = (checker(MeshMode::ConvexHull), checker(MeshMode::TriMesh));
+    let chain = model.chain();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut hits = 0;
+    for _ in 0..500 {
+        let q: Vec<f64> = (0..7)
+            .map(|i| rng.random_range(chain.lower_limits()[i]..=chain.upper_limits()[i]))
+            .collect();
+        let by_mesh = exact.in_collision(&q).unwrap();
+        hits += usize::from(by_mesh);
+        assert!(
+            !by_mesh || hull.in_collision(&q).unwrap(),
+            "hull misses a mesh contact at {q:?}"
+        );
+    }
+    assert!(hits > 10, "the sample has collisions to compare ({hits})");
+}
+
+#[test]
 fn the_sphere_backend_refuses_meshes_with_a_typed_error() {
     let err = model()
         .checker::<SphereChecker>(Scene::new(), Default::default())
