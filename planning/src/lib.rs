@@ -8,6 +8,7 @@ mod problem;
 mod simplify;
 mod space;
 mod termination;
+mod timing;
 mod trajectory;
 mod tree;
 mod validity;
@@ -25,6 +26,10 @@ pub use problem::{GOAL_SAMPLE_ATTEMPTS, Goal, GoalRegion, GoalTolerance, Problem
 pub use simplify::Simplifier;
 pub use space::JointSpace;
 pub use termination::Termination;
+pub use timing::{
+    BlendedPath, CONTROL_PERIOD, CornerBlend, JointLimits, MotionState, OnlineStatus,
+    OnlineTrajectory, SmoothTrajectory, TimingOptions,
+};
 pub use trajectory::{Trajectory, TrajectoryPoint};
 pub use validity::{
     BisectionOrder, DiscreteMotionValidator, MotionValidator, StateValidityChecker,

@@ -1,0 +1,240 @@
+//! reach-planning's jerk-limited time-optimal trajectories on the 40 Panda paths of
+//! `benches/trajectory/data/panda_paths.json`, against the peers' durations stored there
+//! (TOPP-RA on a spline, our trapezoid at rest at every waypoint), at Franka's velocity,
+//! acceleration and jerk limits.
+//!
+//! ```text
+//! CARGO_TARGET_DIR=/work/target-benches cargo run --release --manifest-path benches/Cargo.toml \
+//!     -p reach-bench-trajectory --bin trajectory_benchmark -- [--json] [--paths FILE] [--repeats N]
+//! ```
+//!
+//! Per path: `SmoothTrajectory::plan` (blends checked by an always-free checker) timed
+//! `--repeats` times (median); every 1 kHz sample checked against the limits (a sample past
+//! any joint's velocity, acceleration or jerk limit by more than 1e-9 relative counts once);
+//! each sample's distance to what was checked (the path's segments and the blend states the
+//! checker saw); and an online tracking run (`OnlineTrajectory::step` every 1 ms towards a
+//! target drifting from the path's goal, so every step recomputes), each step timed.
+
+use reach_planning::{
+    JointLimits, MotionState, OnlineTrajectory, Path, SmoothTrajectory, TimingOptions, Trajectory,
+};
+use serde_json::{Value, json};
+use std::time::Instant;
+
+const PERIOD: f64 = 0.001;
+const ONLINE_STEPS: usize = 400;
+
+struct Row {
+    duration: f64,
+    toppra: f64,
+    trapezoid: f64,
+    compute_ms: f64,
+    violations: usize,
+    deviation: f64,
+    corner_cut: f64,
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let json_out = args.iter().any(|a| a == "--json");
+    let file = arg(&args, "--paths").unwrap_or_else(|| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/data/panda_paths.json").to_string()
+    });
+    let repeats: usize = arg(&args, "--repeats")
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(21);
+    let data: Value = serde_json::from_str(&std::fs::read_to_string(&file).expect("read paths"))
+        .expect("parse paths");
+    let lim = |k: &str| floats(&data["limits"][k]);
+    let limits = JointLimits::new(&lim("velocity"), &lim("acceleration"), Some(&lim("jerk")))
+        .expect("limits");
+    let options = TimingOptions::default();
+    let mut rows = Vec::new();
+    let mut online_us = Vec::new();
+    for p in data["paths"].as_array().expect("paths") {
+        let waypoints: Vec<Vec<f64>> = p["waypoints"]
+            .as_array()
+            .expect("waypoints")
+            .iter()
+            .map(floats)
+            .collect();
+        let path = Path::from_waypoints(&waypoints).expect("path");
+        rows.push(run_path(&path, &waypoints, &limits, &options, repeats, p));
+        online_us.extend(online(&limits, &waypoints));
+    }
+    report(&rows, &mut online_us, json_out);
+}
+
+fn run_path(
+    path: &Path,
+    waypoints: &[Vec<f64>],
+    limits: &JointLimits,
+    options: &TimingOptions,
+    repeats: usize,
+    p: &Value,
+) -> Row {
+    let mut times = Vec::new();
+    let mut traj = None;
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let t = SmoothTrajectory::plan(path, limits, options, &mut |_: &[f64]| true).expect("plan");
+        times.push(t0.elapsed().as_secs_f64() * 1e3);
+        traj = Some(t);
+    }
+    let traj = traj.expect("one run");
+    let mut checked = Vec::new();
+    let mut record = |q: &[f64]| {
+        checked.push(q.to_vec());
+        true
+    };
+    SmoothTrajectory::plan(path, limits, options, &mut record).expect("plan");
+    let trapezoid =
+        Trajectory::new(path, limits.velocity(), limits.acceleration()).expect("trapezoid");
+    let n = (traj.duration() / PERIOD).ceil() as usize;
+    let (mut violations, mut deviation, mut corner_cut) = (0, 0.0f64, 0.0f64);
+    let mut s = MotionState::new(path.dof());
+    for k in 0..=n {
+        traj.sample_into(k as f64 * PERIOD, &mut s);
+        violations += usize::from(!within(&s, limits));
+        let seg = waypoints
+            .windows(2)
+            .map(|w| dist_to_segment(&s.position, &w[0], &w[1]))
+            .fold(f64::INFINITY, f64::min);
+        let pts = checked
+            .iter()
+            .map(|c| dist(&s.position, c))
+            .fold(f64::INFINITY, f64::min);
+        deviation = deviation.max(seg.min(pts));
+        corner_cut = corner_cut.max(seg);
+    }
+    Row {
+        duration: traj.duration(),
+        toppra: p["toppra_spline_s"].as_f64().expect("toppra_spline_s"),
+        trapezoid: trapezoid.duration(),
+        compute_ms: median(&mut times),
+        violations,
+        deviation,
+        corner_cut,
+    }
+}
+
+/// Online steps towards the path's goal drifting at 0.2 rad/s on every joint: the target
+/// changes each cycle, so each step is a full recomputation.
+fn online(limits: &JointLimits, waypoints: &[Vec<f64>]) -> Vec<f64> {
+    let dof = limits.dof();
+    let mut otg = OnlineTrajectory::new(limits, PERIOD).expect("online");
+    let mut state = MotionState::at_rest(&waypoints[0]);
+    let mut next = MotionState::new(dof);
+    let mut target = MotionState::at_rest(waypoints.last().expect("goal"));
+    target.velocity.fill(0.2);
+    let mut out = Vec::with_capacity(ONLINE_STEPS);
+    for _ in 0..ONLINE_STEPS {
+        for x in &mut target.position {
+            *x += 0.2 * PERIOD;
+        }
+        let t0 = Instant::now();
+        otg.step(&state, &target, &mut next).expect("online step");
+        out.push(t0.elapsed().as_secs_f64() * 1e6);
+        std::mem::swap(&mut state, &mut next);
+    }
+    out
+}
+
+fn report(rows: &[Row], online_us: &mut [f64], json_out: bool) {
+    let n = rows.len() as f64;
+    let mean = |f: &dyn Fn(&Row) -> f64| rows.iter().map(f).sum::<f64>() / n;
+    let mut compute: Vec<f64> = rows.iter().map(|r| r.compute_ms).collect();
+    let summary = json!({
+        "paths": rows.len(),
+        "mean_duration_s": mean(&|r| r.duration),
+        "mean_ratio_to_toppra": mean(&|r| r.duration / r.toppra),
+        "mean_ratio_to_trapezoid": mean(&|r| r.duration / r.trapezoid),
+        "median_compute_ms": median(&mut compute),
+        "median_online_step_us": median(online_us),
+        "limit_violations": rows.iter().map(|r| r.violations).sum::<usize>(),
+        "max_deviation_rad": rows.iter().map(|r| r.deviation).fold(0.0, f64::max),
+        "max_corner_cut_rad": rows.iter().map(|r| r.corner_cut).fold(0.0, f64::max),
+        "mean_toppra_s": mean(&|r| r.toppra),
+        "mean_trapezoid_s": mean(&|r| r.trapezoid),
+    });
+    if json_out {
+        println!("{summary}");
+        return;
+    }
+    println!(
+        "{:>4} {:>9} {:>9} {:>9} {:>8} {:>8} {:>10} {:>5}",
+        "path", "ours_s", "toppra_s", "trap_s", "/toppra", "/trap", "compute_ms", "viol"
+    );
+    for (i, r) in rows.iter().enumerate() {
+        println!(
+            "{i:>4} {:>9.4} {:>9.4} {:>9.4} {:>8.4} {:>8.4} {:>10.4} {:>5}",
+            r.duration,
+            r.toppra,
+            r.trapezoid,
+            r.duration / r.toppra,
+            r.duration / r.trapezoid,
+            r.compute_ms,
+            r.violations
+        );
+    }
+    println!("{}", serde_json::to_string_pretty(&summary).expect("json"));
+}
+
+fn within(s: &MotionState, l: &JointLimits) -> bool {
+    let ok = |x: &[f64], m: &[f64]| x.iter().zip(m).all(|(x, m)| x.abs() <= m * (1.0 + 1e-9));
+    ok(&s.velocity, l.velocity())
+        && ok(&s.acceleration, l.acceleration())
+        && l.jerk().is_none_or(|j| ok(&s.jerk, j))
+}
+
+fn dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+fn dist_to_segment(p: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    let ab: f64 = a.iter().zip(b).map(|(x, y)| (y - x) * (y - x)).sum();
+    let t = if ab > 0.0 {
+        (p.iter()
+            .zip(a)
+            .zip(b)
+            .map(|((p, x), y)| (p - x) * (y - x))
+            .sum::<f64>()
+            / ab)
+            .clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + t * (y - x)).collect();
+    dist(p, &q)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+fn arg(args: &[String], name: &str) -> Option<String> {
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1).cloned())
+}

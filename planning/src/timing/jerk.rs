@@ -1,0 +1,378 @@
+//! The jerk-limited trajectory: the reachability profile filtered by a moving average in
+//! time, verified at the control period, with blends slowed (and at last dropped) until
+//! every sample is within the limits.
+
+use super::blend::{BlendedPath, PieceKind};
+use super::topp::{RawProfile, parameterize};
+use super::{JointLimits, MotionState, TimingOptions};
+use crate::{Path, PlanError, StateValidityChecker};
+
+/// Rounds of slowing the blends whose samples break a limit.
+const SLOW_ROUNDS: usize = 6;
+/// Rounds (after those) of replacing such blends by exact corners.
+const CORNER_ROUNDS: usize = 3;
+/// Factor on a failing blend's limits per round.
+const SLOW_FACTOR: f64 = 0.8;
+
+/// A time-optimal (on its grid), jerk-limited trajectory along a [`BlendedPath`]: it
+/// starts and ends at rest, never stops at a blended waypoint, and sampled at
+/// [`TimingOptions::period`] every joint's velocity, acceleration and jerk is within
+/// [`JointLimits`] (verified when it is built). Every sample lies on the blended path,
+/// whose blends the validity checker has seen.
+///
+/// This is what a controller streams: `sample_into(k * period, &mut state)` for `k = 0,
+/// 1, ...` until [`duration`](Self::duration) (sample 0 is the start at rest, and after
+/// the end the state stays at rest at the goal).
+///
+/// ```
+/// use reach_planning::{JointLimits, MotionState, Path, SmoothTrajectory, TimingOptions};
+///
+/// let path = Path::from_waypoints(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])?;
+/// let limits = JointLimits::new(&[2.0, 2.0], &[10.0, 10.0], Some(&[5000.0, 5000.0]))?;
+/// let mut free = |_: &[f64]| true;
+/// let traj = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut free)?;
+/// // Faster than stopping at the corner: two rest-to-rest moves of 1 rad take 2 x 0.7 s.
+/// assert!(traj.duration() < 1.3);
+/// let mut state = MotionState::new(2);
+/// traj.sample_into(0.0, &mut state);
+/// assert_eq!(state, MotionState::at_rest(&[0.0, 0.0]));
+/// traj.sample_into(0.3, &mut state);
+/// assert!(state.velocity[0].abs() <= 2.0 && state.jerk[1].abs() <= 5000.0);
+/// # Ok::<(), reach_planning::PlanError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct SmoothTrajectory {
+    path: BlendedPath,
+    raw: RawProfile,
+    width: f64,
+    scales: Vec<f64>,
+}
+
+impl SmoothTrajectory {
+    /// Blends `path` (checking each blend with `validity`, see [`BlendedPath::new`]) and
+    /// times it at `limits`.
+    ///
+    /// # Errors
+    /// [`PlanError::WrongLength`] for an empty path or limits of another length,
+    /// [`PlanError::InvalidParameter`] for options out of range.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, PlanError, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [1.0]])?;
+    /// let limits = JointLimits::new(&[1.0, 1.0], &[1.0, 1.0], None)?;
+    /// let err = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true);
+    /// assert!(matches!(err, Err(PlanError::WrongLength { what: "limits", .. })));
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn plan(
+        path: &Path,
+        limits: &JointLimits,
+        options: &TimingOptions,
+        validity: &mut dyn StateValidityChecker,
+    ) -> Result<Self, PlanError> {
+        check_options(path.dof(), limits, options)?;
+        let blended = BlendedPath::new(path, options.blend_fraction, options.resolution, validity)?;
+        Self::from_blended(blended, limits, options)
+    }
+
+    /// Times an already blended path (see [`plan`](Self::plan)).
+    ///
+    /// # Errors
+    /// As [`plan`](Self::plan).
+    ///
+    /// ```
+    /// use reach_planning::{BlendedPath, JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [1.0]])?;
+    /// let blended = BlendedPath::new(&path, 0.5, 0.01, &mut |_: &[f64]| true)?;
+    /// let limits = JointLimits::new(&[1.0], &[1.0], None)?;
+    /// let t = SmoothTrajectory::from_blended(blended, &limits, &TimingOptions::default())?;
+    /// assert!((t.duration() - 2.0).abs() < 1e-9); // 1 rad at 1 rad/s^2 peak 1 rad/s: a triangle
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn from_blended(
+        path: BlendedPath,
+        limits: &JointLimits,
+        options: &TimingOptions,
+    ) -> Result<Self, PlanError> {
+        check_options(path.dof(), limits, options)?;
+        let mut path = path;
+        let mut scales = vec![1.0; path.corners().len()];
+        for round in 0..SLOW_ROUNDS + CORNER_ROUNDS {
+            let traj = Self::timed(path, limits, &scales, options.grid_per_blend);
+            let Some(bad) = traj.violations(limits, options.period) else {
+                return Ok(traj);
+            };
+            path = traj.path;
+            if round < SLOW_ROUNDS && bad.iter().any(|&b| b) {
+                for (s, b) in scales.iter_mut().zip(&bad) {
+                    if *b {
+                        *s *= SLOW_FACTOR;
+                    }
+                }
+            } else if bad.iter().any(|&b| b) {
+                path = path.without_blends(&bad);
+            } else {
+                break;
+            }
+        }
+        // Exact corners everywhere: straight pieces only, within the limits by construction.
+        let exact = vec![true; path.corners().len()];
+        Ok(Self::timed(
+            path.without_blends(&exact),
+            limits,
+            &scales,
+            options.grid_per_blend,
+        ))
+    }
+
+    fn timed(path: BlendedPath, limits: &JointLimits, scales: &[f64], grid: usize) -> Self {
+        let mut raw = parameterize(&path, limits, scales, grid);
+        let width = if limits.jerk().is_some() {
+            raw.filter_width()
+        } else {
+            0.0
+        };
+        Self {
+            path,
+            raw,
+            width,
+            scales: scales.to_vec(),
+        }
+    }
+
+    /// The factor on each blend's limits that the verification settled on (1 where the
+    /// first timing passed; see [`SmoothTrajectory`]).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [1.0], [0.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], None)?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.blend_scales().len(), 1);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn blend_scales(&self) -> &[f64] {
+        &self.scales
+    }
+
+    /// Which corners' blends hold a sample past a limit (`None` if no sample does). A
+    /// sample on a straight piece is charged to the blends at its ends.
+    fn violations(&self, limits: &JointLimits, period: f64) -> Option<Vec<bool>> {
+        let mut bad = vec![false; self.path.corners().len()];
+        let mut any = false;
+        let mut state = MotionState::new(self.path.dof());
+        let n = (self.duration() / period).ceil() as usize;
+        for k in 0..=n {
+            let s = self.eval((k as f64 * period).min(self.duration()), &mut state);
+            if within(&state, limits) {
+                continue;
+            }
+            any = true;
+            let p = self.path.piece_at(s);
+            let pieces = self.path.pieces();
+            for q in [p.wrapping_sub(1), p, p + 1] {
+                if let Some(PieceKind::Blend { corner }) = pieces.get(q).map(|x| x.kind) {
+                    bad[corner] = true;
+                }
+            }
+        }
+        any.then_some(bad)
+    }
+
+    /// Duration in seconds, from rest to rest.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let still = Path::from_waypoints(&[[0.5]])?;
+    /// let limits = JointLimits::new(&[1.0], &[1.0], Some(&[100.0]))?;
+    /// let t = SmoothTrajectory::plan(&still, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.duration(), 0.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn duration(&self) -> f64 {
+        self.raw.duration + self.width
+    }
+
+    /// Width of the moving-average filter in seconds (0 without jerk limits): the time the
+    /// jerk limits cost over the velocity-and-acceleration optimum.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], Some(&[1000.0]))?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert!((t.filter_width() - 2.0 / 1000.0).abs() < 1e-9); // a / j
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn filter_width(&self) -> f64 {
+        self.width
+    }
+
+    /// The blended path the trajectory follows.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], None)?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.path().length(), 2.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn path(&self) -> &BlendedPath {
+        &self.path
+    }
+
+    /// Number of joints.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0, 1.0]])?;
+    /// let limits = JointLimits::new(&[1.0; 2], &[2.0; 2], None)?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.dof(), 2);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn dof(&self) -> usize {
+        self.path.dof()
+    }
+
+    /// The state at time `t` (clamped to [0, duration]).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], Some(&[1000.0]))?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// let end = t.sample(t.duration() + 1.0);
+    /// assert!((end.position[0] - 2.0).abs() < 1e-12 && end.velocity[0] == 0.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn sample(&self, t: f64) -> MotionState {
+        let mut state = MotionState::new(self.dof());
+        self.sample_into(t, &mut state);
+        state
+    }
+
+    /// As [`sample`](Self::sample), into `out` (no allocation; its vectors need `dof`
+    /// entries, extra ones are left alone).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, MotionState, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], Some(&[1000.0]))?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// let mut s = MotionState::new(1);
+    /// t.sample_into(t.duration() / 2.0, &mut s);
+    /// assert!((s.position[0] - 1.0).abs() < 1e-9 && (s.velocity[0] - 1.0).abs() < 1e-9);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn sample_into(&self, t: f64, out: &mut MotionState) {
+        self.eval(t, out);
+    }
+
+    /// The path parameter at time `t` (see [`BlendedPath`]).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], None)?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.path_parameter(t.duration()), 2.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn path_parameter(&self, t: f64) -> f64 {
+        self.filtered(t).0
+    }
+
+    /// `(s, s', s'', s''')` of the filtered profile at `t`: the moving average of the raw
+    /// profile over `[t - width, t]`.
+    fn filtered(&self, t: f64) -> (f64, f64, f64, f64) {
+        let t = if t.is_nan() {
+            0.0
+        } else {
+            t.clamp(0.0, self.duration())
+        };
+        let w = self.width;
+        if w <= 0.0 {
+            let (s, v, a) = self.raw.at(t);
+            return (s, v, a, 0.0);
+        }
+        let a = t - w;
+        let (sa, va, aa) = self.raw.at(a);
+        let (sb, vb, ab) = self.raw.at(t);
+        let s = (sa + self.raw.window_excess(a, w, sa) / w).clamp(0.0, self.raw.end);
+        (s, (sb - sa) / w, (vb - va) / w, (ab - aa) / w)
+    }
+
+    /// Writes the state at `t` into `out` and returns the path parameter.
+    fn eval(&self, t: f64, out: &mut MotionState) -> f64 {
+        let (s, sd, sdd, sddd) = self.filtered(t);
+        let MotionState {
+            position,
+            velocity,
+            acceleration,
+            jerk,
+        } = out;
+        let p = self.path.piece_at(s);
+        self.path
+            .eval_piece(p, s, position, Some((velocity, acceleration, jerk)));
+        for ((v, a), j) in velocity
+            .iter_mut()
+            .zip(acceleration.iter_mut())
+            .zip(jerk.iter_mut())
+        {
+            let (d1, d2, d3) = (*v, *a, *j);
+            *v = d1 * sd;
+            *a = d1 * sdd + d2 * sd * sd;
+            *j = d3 * sd * sd * sd + 3.0 * d2 * sd * sdd + d1 * sddd;
+        }
+        s
+    }
+}
+
+/// Whether `state` is within `limits` (jerk only if bounded).
+fn within(state: &MotionState, limits: &JointLimits) -> bool {
+    let v = state
+        .velocity
+        .iter()
+        .zip(limits.velocity())
+        .all(|(x, l)| x.abs() <= *l);
+    let a = state
+        .acceleration
+        .iter()
+        .zip(limits.acceleration())
+        .all(|(x, l)| x.abs() <= *l);
+    let j = limits
+        .jerk()
+        .is_none_or(|jl| state.jerk.iter().zip(jl).all(|(x, l)| x.abs() <= *l));
+    v && a && j
+}
+
+fn check_options(
+    dof: usize,
+    limits: &JointLimits,
+    options: &TimingOptions,
+) -> Result<(), PlanError> {
+    if limits.dof() != dof {
+        return Err(PlanError::WrongLength {
+            what: "limits",
+            expected: dof,
+            got: limits.dof(),
+        });
+    }
+    if !(options.period.is_finite() && options.period > 0.0) {
+        return Err(PlanError::InvalidParameter {
+            name: "period",
+            value: options.period,
+            expected: "finite and > 0",
+        });
+    }
+    if options.grid_per_blend == 0 {
+        return Err(PlanError::InvalidParameter {
+            name: "grid_per_blend",
+            value: 0.0,
+            expected: ">= 1",
+        });
+    }
+    Ok(())
+}

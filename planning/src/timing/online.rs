@@ -1,0 +1,200 @@
+//! The online step: a jerk-limited, time-optimal move from the current state to a target
+//! state that may change every control cycle (Ruckig's problem, solved by `rsruckig`).
+
+use rsruckig::prelude::{
+    InputParameter, OutputParameter, Ruckig, RuckigResult, Synchronization, ThrowErrorHandler,
+};
+
+use super::{JointLimits, MotionState};
+use crate::PlanError;
+use crate::space::{check_finite, check_len};
+
+/// What an online step reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum OnlineStatus {
+    /// Still on the way to the target.
+    Moving,
+    /// The target state is reached within this step.
+    Reached,
+}
+
+/// One cycle at a time towards a moving target: each [`step`](Self::step) takes the
+/// current state (position, velocity, acceleration) and the target state, computes the
+/// time-optimal jerk-limited motion between them (time-synchronised over the joints,
+/// within the velocity, acceleration and jerk limits) and returns its state one period
+/// later. When neither changes from the state the previous step returned, nothing is
+/// recomputed. For following an intercept on the turntable, call it every 1 ms with the
+/// latest target.
+///
+/// ```
+/// use reach_planning::{JointLimits, MotionState, OnlineStatus, OnlineTrajectory};
+/// let limits = JointLimits::new(&[2.0], &[10.0], Some(&[5000.0]))?;
+/// let mut online = OnlineTrajectory::new(&limits, 0.001)?;
+/// let mut state = MotionState::at_rest(&[0.0]);
+/// let mut next = MotionState::new(1);
+/// let mut target = MotionState::at_rest(&[0.5]);
+/// for k in 0..2000 {
+///     target.position[0] = 0.5 + 0.1 * (k as f64 * 0.001); // drifting at 0.1 rad/s
+///     target.velocity[0] = 0.1;
+///     online.step(&state, &target, &mut next)?;
+///     assert!(next.velocity[0].abs() <= 2.0 && next.jerk[0].abs() <= 5000.0 * (1.0 + 1e-9));
+///     std::mem::swap(&mut state, &mut next);
+/// }
+/// assert!((state.position[0] - target.position[0]).abs() < 1e-6);
+/// # Ok::<(), reach_planning::PlanError>(())
+/// ```
+#[derive(Debug)]
+pub struct OnlineTrajectory {
+    dof: usize,
+    otg: Ruckig<0, ThrowErrorHandler>,
+    input: InputParameter<0>,
+    output: OutputParameter<0>,
+}
+
+impl OnlineTrajectory {
+    /// A step generator at `limits` (jerk limits required) and control `period` seconds.
+    ///
+    /// # Errors
+    /// [`PlanError::InvalidParameter`] without jerk limits or for a period that is not
+    /// finite and positive.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, OnlineTrajectory};
+    /// let no_jerk = JointLimits::new(&[2.0], &[10.0], None)?;
+    /// assert!(OnlineTrajectory::new(&no_jerk, 0.001).is_err());
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn new(limits: &JointLimits, period: f64) -> Result<Self, PlanError> {
+        let Some(jerk) = limits.jerk() else {
+            return Err(PlanError::InvalidParameter {
+                name: "max_jerk",
+                value: f64::INFINITY,
+                expected: "jerk limits for an online step",
+            });
+        };
+        if !(period.is_finite() && period > 0.0) {
+            return Err(PlanError::InvalidParameter {
+                name: "period",
+                value: period,
+                expected: "finite and > 0",
+            });
+        }
+        let dof = limits.dof();
+        let mut input = InputParameter::new(Some(dof));
+        input.max_velocity.copy_from_slice(limits.velocity());
+        input
+            .max_acceleration
+            .copy_from_slice(limits.acceleration());
+        input.max_jerk.copy_from_slice(jerk);
+        input.synchronization = Synchronization::Time;
+        Ok(Self {
+            dof,
+            otg: Ruckig::new(Some(dof), period),
+            input,
+            output: OutputParameter::new(Some(dof)),
+        })
+    }
+
+    /// From `current` towards `target` (positions, velocities and accelerations are used;
+    /// jerks ignored), writes the state one period later into `next` (its vectors need
+    /// `dof` entries), including the jerk.
+    ///
+    /// # Errors
+    /// [`PlanError::WrongLength`] or [`PlanError::NonFinite`] for a malformed state,
+    /// [`PlanError::InvalidParameter`] (`name: "target"`) for a target the limits cannot
+    /// hold (a target velocity or acceleration past them).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, MotionState, OnlineTrajectory, PlanError};
+    /// let limits = JointLimits::new(&[2.0], &[10.0], Some(&[5000.0]))?;
+    /// let mut online = OnlineTrajectory::new(&limits, 0.001)?;
+    /// let mut next = MotionState::new(1);
+    /// let mut too_fast = MotionState::at_rest(&[1.0]);
+    /// too_fast.velocity[0] = 3.0;
+    /// let err = online.step(&MotionState::at_rest(&[0.0]), &too_fast, &mut next).unwrap_err();
+    /// assert!(matches!(err, PlanError::InvalidParameter { name: "target", .. }));
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn step(
+        &mut self,
+        current: &MotionState,
+        target: &MotionState,
+        next: &mut MotionState,
+    ) -> Result<OnlineStatus, PlanError> {
+        self.check("current", current)?;
+        self.check("target", target)?;
+        for (what, v) in [
+            ("next", &next.position),
+            ("next", &next.velocity),
+            ("next", &next.acceleration),
+            ("next", &next.jerk),
+        ] {
+            check_len(what, self.dof, v.len())?;
+        }
+        let n = self.dof;
+        self.input
+            .current_position
+            .copy_from_slice(&current.position[..n]);
+        self.input
+            .current_velocity
+            .copy_from_slice(&current.velocity[..n]);
+        self.input
+            .current_acceleration
+            .copy_from_slice(&current.acceleration[..n]);
+        self.input
+            .target_position
+            .copy_from_slice(&target.position[..n]);
+        self.input
+            .target_velocity
+            .copy_from_slice(&target.velocity[..n]);
+        self.input
+            .target_acceleration
+            .copy_from_slice(&target.acceleration[..n]);
+        let result = self
+            .otg
+            .update(&self.input, &mut self.output)
+            .map_err(|_| unreachable_target())?;
+        next.position[..n].copy_from_slice(&self.output.new_position);
+        next.velocity[..n].copy_from_slice(&self.output.new_velocity);
+        next.acceleration[..n].copy_from_slice(&self.output.new_acceleration);
+        next.jerk[..n].copy_from_slice(&self.output.new_jerk);
+        match result {
+            RuckigResult::Working => Ok(OnlineStatus::Moving),
+            RuckigResult::Finished => Ok(OnlineStatus::Reached),
+            _ => Err(unreachable_target()),
+        }
+    }
+
+    /// Duration of the motion computed by the last step, from its start state to the
+    /// target, in seconds.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, MotionState, OnlineTrajectory};
+    /// let limits = JointLimits::new(&[1.0], &[1.0], Some(&[1000.0]))?;
+    /// let mut online = OnlineTrajectory::new(&limits, 0.001)?;
+    /// let mut next = MotionState::new(1);
+    /// online.step(&MotionState::at_rest(&[0.0]), &MotionState::at_rest(&[2.0]), &mut next)?;
+    /// assert!((online.motion_duration() - (2.0 + 1.0 + 0.001)).abs() < 1e-6); // L/v + v/a + a/j
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn motion_duration(&self) -> f64 {
+        self.output.trajectory.get_duration()
+    }
+
+    fn check(&self, what: &'static str, s: &MotionState) -> Result<(), PlanError> {
+        for v in [&s.position, &s.velocity, &s.acceleration] {
+            check_len(what, self.dof, v.len())?;
+            check_finite(what, v)?;
+        }
+        Ok(())
+    }
+}
+
+fn unreachable_target() -> PlanError {
+    PlanError::InvalidParameter {
+        name: "target",
+        value: f64::NAN,
+        expected: "a state the velocity and acceleration limits can hold",
+    }
+}
