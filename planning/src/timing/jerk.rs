@@ -13,6 +13,8 @@ const SLOW_ROUNDS: usize = 6;
 const CORNER_ROUNDS: usize = 3;
 /// Factor on a failing blend's limits per round.
 const SLOW_FACTOR: f64 = 0.8;
+/// A failing blend is slowed to this fraction of what its worst sample allowed.
+const SLOW_MARGIN: f64 = 0.99;
 
 /// A time-optimal (on its grid), jerk-limited trajectory along a [`BlendedPath`]: it
 /// starts and ends at rest, never stops at a blended waypoint, and sampled at
@@ -103,14 +105,16 @@ impl SmoothTrajectory {
                 return Ok(traj);
             };
             path = traj.path;
-            if round < SLOW_ROUNDS && bad.iter().any(|&b| b) {
-                for (s, b) in scales.iter_mut().zip(&bad) {
-                    if *b {
-                        *s *= SLOW_FACTOR;
+            let failing: Vec<bool> = bad.iter().map(|&r| r > 1.0).collect();
+            if round < SLOW_ROUNDS && failing.iter().any(|&b| b) {
+                for (s, &r) in scales.iter_mut().zip(&bad) {
+                    if r > 1.0 {
+                        // Slow by the excess, and at least by a little, so rounds converge.
+                        *s *= (SLOW_MARGIN / r).clamp(SLOW_FACTOR, 0.99);
                     }
                 }
-            } else if bad.iter().any(|&b| b) {
-                path = path.without_blends(&bad);
+            } else if failing.iter().any(|&b| b) {
+                path = path.without_blends(&failing);
             } else {
                 break;
             }
@@ -155,16 +159,18 @@ impl SmoothTrajectory {
         &self.scales
     }
 
-    /// Which corners' blends hold a sample past a limit (`None` if no sample does). A
-    /// sample on a straight piece is charged to the blends at its ends.
-    fn violations(&self, limits: &JointLimits, period: f64) -> Option<Vec<bool>> {
-        let mut bad = vec![false; self.path.corners().len()];
+    /// For each corner, the worst ratio of a sample to a limit charged to its blend (0 if
+    /// none; `None` if no sample passes a limit). A sample on a straight piece is charged to
+    /// the blends at its ends.
+    fn violations(&self, limits: &JointLimits, period: f64) -> Option<Vec<f64>> {
+        let mut bad = vec![0.0f64; self.path.corners().len()];
         let mut any = false;
         let mut state = MotionState::new(self.path.dof());
         let n = (self.duration() / period).ceil() as usize;
         for k in 0..=n {
             let s = self.eval((k as f64 * period).min(self.duration()), &mut state);
-            if within(&state, limits) {
+            let ratio = worst_ratio(&state, limits);
+            if ratio <= 1.0 {
                 continue;
             }
             any = true;
@@ -172,7 +178,7 @@ impl SmoothTrajectory {
             let pieces = self.path.pieces();
             for q in [p.wrapping_sub(1), p, p + 1] {
                 if let Some(PieceKind::Blend { corner }) = pieces.get(q).map(|x| x.kind) {
-                    bad[corner] = true;
+                    bad[corner] = bad[corner].max(ratio);
                 }
             }
         }
@@ -330,22 +336,18 @@ impl SmoothTrajectory {
     }
 }
 
-/// Whether `state` is within `limits` (jerk only if bounded).
-fn within(state: &MotionState, limits: &JointLimits) -> bool {
-    let v = state
-        .velocity
-        .iter()
-        .zip(limits.velocity())
-        .all(|(x, l)| x.abs() <= *l);
-    let a = state
-        .acceleration
-        .iter()
-        .zip(limits.acceleration())
-        .all(|(x, l)| x.abs() <= *l);
-    let j = limits
-        .jerk()
-        .is_none_or(|jl| state.jerk.iter().zip(jl).all(|(x, l)| x.abs() <= *l));
-    v && a && j
+/// The largest ratio of a joint's velocity, acceleration or (if bounded) jerk to its limit.
+fn worst_ratio(state: &MotionState, limits: &JointLimits) -> f64 {
+    let ratio = |x: &[f64], l: &[f64]| {
+        x.iter()
+            .zip(l)
+            .map(|(x, l)| x.abs() / l)
+            .fold(0.0, f64::max)
+    };
+    let v = ratio(&state.velocity, limits.velocity());
+    let a = ratio(&state.acceleration, limits.acceleration());
+    let j = limits.jerk().map_or(0.0, |jl| ratio(&state.jerk, jl));
+    v.max(a).max(j)
 }
 
 fn check_options(

@@ -22,6 +22,11 @@ const SAFETY: f64 = 1.0 - 1e-9;
 const BLEND_JERK_SHARE: f64 = 0.7;
 /// Share of the jerk limit allowed for `q''' s'^3` on blends: a velocity cap.
 const BLEND_CURVE_JERK: f64 = 0.2;
+/// Velocity limits on blends are used shrunk by this: between grid nodes `|q'|` varies,
+/// and the filter averages the speed over its window.
+const BLEND_VELOCITY_MARGIN: f64 = 0.998;
+/// Acceleration limits on blends are used shrunk by this, for the filter's averaging.
+const BLEND_ACCELERATION_MARGIN: f64 = 0.99;
 
 /// One piece of the raw (not yet jerk-filtered) profile: constant `sddot = acc`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +71,7 @@ struct Node {
     mvc: f64,
     scale: f64,
     stop: bool,
+    blend: bool,
 }
 
 /// Scratch of the two passes: nodes, their path derivatives (flat, `dof` per node).
@@ -105,14 +111,14 @@ impl<'a> Grid<'a> {
         };
         let pieces = path.pieces();
         let mut buf = vec![0.0; 4 * dof];
-        g.push_node(path, 0, 0.0, 1.0, &mut buf);
+        g.push_node(path, 0, 0.0, 1.0, false, &mut buf);
         for (p, piece) in pieces.iter().enumerate() {
             let next = (p + 1).min(pieces.len() - 1);
             let end = piece.s0 + piece.len;
             match piece.kind {
                 PieceKind::Line { .. } => {
                     g.intervals.push(g.line_interval(path, p, piece.len));
-                    g.push_node(path, next, end, 1.0, &mut buf);
+                    g.push_node(path, next, end, 1.0, false, &mut buf);
                 }
                 PieceKind::Blend { corner } => {
                     let scale = scales.get(corner).copied().unwrap_or(1.0);
@@ -120,6 +126,7 @@ impl<'a> Grid<'a> {
                         // The junction's own cap is the straight piece's (`q'' = 0` there);
                         // the scale slows the first grid interval's acceleration.
                         last.scale = last.scale.min(scale);
+                        last.blend = true;
                     }
                     let delta = piece.len / grid as f64;
                     for k in 1..=grid {
@@ -130,7 +137,7 @@ impl<'a> Grid<'a> {
                         } else {
                             (p, piece.s0 + k as f64 * delta)
                         };
-                        g.push_node(path, owner, s, scale, &mut buf);
+                        g.push_node(path, owner, s, scale, k < grid, &mut buf);
                     }
                 }
             }
@@ -139,7 +146,15 @@ impl<'a> Grid<'a> {
     }
 
     /// Node at `s`, derivatives from piece `owner` (the piece that starts there).
-    fn push_node(&mut self, path: &BlendedPath, owner: usize, s: f64, scale: f64, buf: &mut [f64]) {
+    fn push_node(
+        &mut self,
+        path: &BlendedPath,
+        owner: usize,
+        s: f64,
+        scale: f64,
+        blend: bool,
+        buf: &mut [f64],
+    ) {
         let dof = self.dof;
         let (q, rest) = buf.split_at_mut(dof);
         let (d1, rest) = rest.split_at_mut(dof);
@@ -153,8 +168,10 @@ impl<'a> Grid<'a> {
         ) && (s - path.pieces()[owner].s0).abs() <= 0.0;
         let mvc = if stop {
             0.0
+        } else if blend {
+            self.mvc(d1, d2, d3, scale, BLEND_VELOCITY_MARGIN)
         } else {
-            self.mvc(d1, d2, d3, scale)
+            self.mvc(d1, d2, d3, scale, 1.0)
         };
         self.d1.extend_from_slice(d1);
         self.d2.extend_from_slice(d2);
@@ -163,19 +180,26 @@ impl<'a> Grid<'a> {
             mvc,
             scale,
             stop,
+            blend,
         });
     }
 
     /// Largest admissible `x` at a point: velocity limits, the acceleration limits (the
     /// admissible `u` interval must be non-empty), and on curved pieces a cap keeping
     /// `|q'''| sdot^3` within a share of the jerk limit.
-    fn mvc(&self, d1: &[f64], d2: &[f64], d3: &[f64], scale: f64) -> f64 {
+    fn mvc(&self, d1: &[f64], d2: &[f64], d3: &[f64], scale: f64, v_margin: f64) -> f64 {
         let (v, a) = (self.limits.velocity(), self.limits.acceleration());
-        let scale = scale * SAFETY;
+        let a_margin = if v_margin < 1.0 {
+            BLEND_ACCELERATION_MARGIN
+        } else {
+            1.0
+        };
+        let v_scale = scale * SAFETY * v_margin;
+        let scale = scale * SAFETY * a_margin;
         let mut x = f64::INFINITY;
         for j in 0..self.dof {
             if d1[j].abs() > EPS {
-                x = x.min((v[j] * scale / d1[j]).powi(2));
+                x = x.min((v[j] * v_scale / d1[j]).powi(2));
             } else if d2[j].abs() > 0.0 {
                 x = x.min(a[j] * scale / d2[j].abs());
             }
@@ -248,7 +272,13 @@ impl<'a> Grid<'a> {
             return None;
         }
         let d2 = self.d2[i * self.dof + j];
-        let a = self.limits.acceleration()[j] * self.nodes[i].scale * SAFETY;
+        let node = &self.nodes[i];
+        let margin = if node.blend {
+            BLEND_ACCELERATION_MARGIN
+        } else {
+            1.0
+        };
+        let a = self.limits.acceleration()[j] * node.scale * SAFETY * margin;
         Some((a / d1.abs(), -d2 / d1))
     }
 
@@ -270,6 +300,15 @@ impl<'a> Grid<'a> {
                             let c = beta + inv;
                             if c > 0.0 {
                                 hi = hi.min((next * inv + big_a) / c);
+                            }
+                        }
+                        // The same `u` must also be admissible at the interval's end,
+                        // at `x + 2 delta u`: `u (1 - 2 delta beta') >= -A' + beta' x`.
+                        if let Some((big_a, beta)) = self.terms(i + 1, j) {
+                            let c_end = 1.0 - 2.0 * delta * beta;
+                            let c = beta / c_end + inv;
+                            if c_end > 0.0 && c > 0.0 {
+                                hi = hi.min((next * inv + big_a / c_end) / c);
                             }
                         }
                     }
@@ -297,6 +336,12 @@ impl<'a> Grid<'a> {
                     for j in 0..self.dof {
                         if let Some((big_a, beta)) = self.terms(i, j) {
                             u = u.min(big_a + beta * xi);
+                        }
+                        if let Some((big_a, beta)) = self.terms(i + 1, j) {
+                            let c_end = 1.0 - 2.0 * delta * beta;
+                            if c_end > 0.0 {
+                                u = u.min((big_a + beta * xi) / c_end);
+                            }
                         }
                     }
                     xi + 2.0 * delta * u

@@ -62,7 +62,55 @@ fn main() {
         rows.push(run_path(&path, &waypoints, &limits, &options, repeats, p));
         online_us.extend(online(&limits, &waypoints));
     }
+    if args.iter().any(|a| a == "--diag") {
+        diag(&data, &limits, &options);
+    }
     report(&rows, &mut online_us, json_out);
+}
+
+/// Where the compute goes: blending alone, timing with verification at 1 s (nearly none),
+/// and the blends the verification slowed.
+fn diag(data: &Value, limits: &JointLimits, options: &TimingOptions) {
+    let (mut blend, mut topp, mut full, mut slowed) = (Vec::new(), Vec::new(), Vec::new(), 0);
+    let coarse = TimingOptions {
+        period: 1.0,
+        ..options.clone()
+    };
+    for p in data["paths"].as_array().expect("paths") {
+        let waypoints: Vec<Vec<f64>> = p["waypoints"]
+            .as_array()
+            .expect("waypoints")
+            .iter()
+            .map(floats)
+            .collect();
+        let path = Path::from_waypoints(&waypoints).expect("path");
+        for _ in 0..11 {
+            let t0 = Instant::now();
+            let b = reach_planning::BlendedPath::new(
+                &path,
+                options.blend_fraction,
+                options.resolution,
+                &mut |_: &[f64]| true,
+            )
+            .expect("blend");
+            blend.push(t0.elapsed().as_secs_f64() * 1e3);
+            let t0 = Instant::now();
+            let _ = SmoothTrajectory::from_blended(b.clone(), limits, &coarse).expect("coarse");
+            topp.push(t0.elapsed().as_secs_f64() * 1e3);
+            let t0 = Instant::now();
+            let t = SmoothTrajectory::from_blended(b, limits, options).expect("full");
+            full.push(t0.elapsed().as_secs_f64() * 1e3);
+            slowed = t.blend_scales().iter().filter(|s| **s < 1.0).count();
+        }
+        print!("{slowed} ");
+    }
+    println!();
+    println!(
+        "median ms: blend {:.4} timing(coarse verify) {:.4} timing(1 kHz verify) {:.4}",
+        median(&mut blend),
+        median(&mut topp),
+        median(&mut full)
+    );
 }
 
 fn run_path(
