@@ -286,6 +286,19 @@ impl BlendedPath {
         self.pieces.partition_point(|p| p.s0 <= s).saturating_sub(1)
     }
 
+    /// As [`piece_at`](Self::piece_at), searching forward from `hint` (the answer for a
+    /// smaller `s`, or anything past the end).
+    pub(crate) fn piece_at_from(&self, s: f64, hint: &mut usize) -> usize {
+        let n = self.pieces.len();
+        if *hint >= n || self.pieces[*hint].s0 > s {
+            *hint = self.piece_at(s);
+        }
+        while *hint + 1 < n && self.pieces[*hint + 1].s0 <= s {
+            *hint += 1;
+        }
+        *hint
+    }
+
     /// Position at path parameter `s` (clamped to [0, length]), into `q` (`dof` entries).
     ///
     /// ```

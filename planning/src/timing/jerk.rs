@@ -166,15 +166,20 @@ impl SmoothTrajectory {
         let mut bad = vec![0.0f64; self.path.corners().len()];
         let mut any = false;
         let mut state = MotionState::new(self.path.dof());
+        let mut hints = Hints::default();
+        let mut line_hints = (usize::MAX, usize::MAX);
         let n = (self.duration() / period).ceil() as usize;
         for k in 0..=n {
-            let s = self.eval((k as f64 * period).min(self.duration()), &mut state);
-            let ratio = worst_ratio(&state, limits);
-            if ratio <= 1.0 {
+            let t = (k as f64 * period).min(self.duration());
+            if self.on_one_line(t, &mut hints, &mut line_hints) {
                 continue;
             }
+            let (_, p) = self.eval(t, &mut state, &mut hints);
+            if within(&state, limits) {
+                continue;
+            }
+            let ratio = worst_ratio(&state, limits);
             any = true;
-            let p = self.path.piece_at(s);
             let pieces = self.path.pieces();
             for q in [p.wrapping_sub(1), p, p + 1] {
                 if let Some(PieceKind::Blend { corner }) = pieces.get(q).map(|x| x.kind) {
@@ -183,6 +188,22 @@ impl SmoothTrajectory {
             }
         }
         any.then_some(bad)
+    }
+
+    /// Whether the filter window ending at `t` sees a single straight piece only: then the
+    /// sample is within the limits by construction (velocity and acceleration averages of
+    /// admissible values along a constant direction, jerk bounded by the filter width).
+    fn on_one_line(&self, t: f64, hints: &mut Hints, line: &mut (usize, usize)) -> bool {
+        let (mut ha, mut hb) = (hints.raw_a, hints.raw_b);
+        let sa = self.raw.at(t - self.width, &mut ha).0;
+        let sb = self.raw.at(t, &mut hb).0;
+        let pa = self.path.piece_at_from(sa, &mut line.0);
+        let pb = self.path.piece_at_from(sb, &mut line.1);
+        pa == pb
+            && matches!(
+                self.path.pieces().get(pa).map(|p| p.kind),
+                Some(PieceKind::Line { .. })
+            )
     }
 
     /// Duration in seconds, from rest to rest.
@@ -273,7 +294,7 @@ impl SmoothTrajectory {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn sample_into(&self, t: f64, out: &mut MotionState) {
-        self.eval(t, out);
+        self.eval(t, out, &mut Hints::default());
     }
 
     /// The path parameter at time `t` (see [`BlendedPath`]).
@@ -287,12 +308,12 @@ impl SmoothTrajectory {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn path_parameter(&self, t: f64) -> f64 {
-        self.filtered(t).0
+        self.filtered(t, &mut Hints::default()).0
     }
 
     /// `(s, s', s'', s''')` of the filtered profile at `t`: the moving average of the raw
     /// profile over `[t - width, t]`.
-    fn filtered(&self, t: f64) -> (f64, f64, f64, f64) {
+    fn filtered(&self, t: f64, hints: &mut Hints) -> (f64, f64, f64, f64) {
         let t = if t.is_nan() {
             0.0
         } else {
@@ -300,26 +321,27 @@ impl SmoothTrajectory {
         };
         let w = self.width;
         if w <= 0.0 {
-            let (s, v, a) = self.raw.at(t);
+            let (s, v, a) = self.raw.at(t, &mut hints.raw_b);
             return (s, v, a, 0.0);
         }
         let a = t - w;
-        let (sa, va, aa) = self.raw.at(a);
-        let (sb, vb, ab) = self.raw.at(t);
-        let s = (sa + self.raw.window_excess(a, w, sa) / w).clamp(0.0, self.raw.end);
+        let (sa, va, aa) = self.raw.at(a, &mut hints.raw_a);
+        let (sb, vb, ab) = self.raw.at(t, &mut hints.raw_b);
+        let mut from = hints.raw_a;
+        let s = (sa + self.raw.window_excess(a, w, sa, &mut from) / w).clamp(0.0, self.raw.end);
         (s, (sb - sa) / w, (vb - va) / w, (ab - aa) / w)
     }
 
     /// Writes the state at `t` into `out` and returns the path parameter.
-    fn eval(&self, t: f64, out: &mut MotionState) -> f64 {
-        let (s, sd, sdd, sddd) = self.filtered(t);
+    fn eval(&self, t: f64, out: &mut MotionState, hints: &mut Hints) -> (f64, usize) {
+        let (s, sd, sdd, sddd) = self.filtered(t, hints);
         let MotionState {
             position,
             velocity,
             acceleration,
             jerk,
         } = out;
-        let p = self.path.piece_at(s);
+        let p = self.path.piece_at_from(s, &mut hints.piece);
         self.path
             .eval_piece(p, s, position, Some((velocity, acceleration, jerk)));
         for ((v, a), j) in velocity
@@ -332,8 +354,34 @@ impl SmoothTrajectory {
             *a = d1 * sdd + d2 * sd * sd;
             *j = d3 * sd * sd * sd + 3.0 * d2 * sd * sdd + d1 * sddd;
         }
-        s
+        (s, p)
     }
+}
+
+/// Where the previous evaluation found its pieces: samples in time order start there.
+#[derive(Debug, Clone, Copy)]
+struct Hints {
+    raw_a: usize,
+    raw_b: usize,
+    piece: usize,
+}
+
+impl Default for Hints {
+    fn default() -> Self {
+        Self {
+            raw_a: usize::MAX,
+            raw_b: usize::MAX,
+            piece: usize::MAX,
+        }
+    }
+}
+
+/// Whether every joint is within its limits (no division: the common case).
+fn within(state: &MotionState, limits: &JointLimits) -> bool {
+    let ok = |x: &[f64], l: &[f64]| x.iter().zip(l).all(|(x, l)| x.abs() <= *l);
+    ok(&state.velocity, limits.velocity())
+        && ok(&state.acceleration, limits.acceleration())
+        && limits.jerk().is_none_or(|jl| ok(&state.jerk, jl))
 }
 
 /// The largest ratio of a joint's velocity, acceleration or (if bounded) jerk to its limit.

@@ -96,6 +96,26 @@ impl OnlineTrajectory {
         })
     }
 
+    /// Each joint moves time-optimally on its own instead of all arriving together:
+    /// cheaper per step (no synchronisation) and what Ruckig recommends for tracking a
+    /// target that moves every cycle, but the joints reach the target at different times,
+    /// so the motion leaves the straight line between the states.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, MotionState, OnlineTrajectory};
+    /// let limits = JointLimits::new(&[1.0; 2], &[1.0; 2], Some(&[1000.0; 2]))?;
+    /// let mut online = OnlineTrajectory::new(&limits, 0.001)?.unsynchronized();
+    /// let mut next = MotionState::new(2);
+    /// online.step(&MotionState::at_rest(&[0.0, 0.0]), &MotionState::at_rest(&[2.0, 0.1]), &mut next)?;
+    /// // Joint 1 takes its own short time, so it is ahead of joint 0 proportionally.
+    /// assert!(next.position[1] / 0.1 > next.position[0] / 2.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn unsynchronized(mut self) -> Self {
+        self.input.synchronization = Synchronization::None;
+        self
+    }
+
     /// From `current` towards `target` (positions, velocities and accelerations are used;
     /// jerks ignored), writes the state one period later into `next` (its vectors need
     /// `dof` entries), including the jerk.

@@ -24,9 +24,12 @@ const BLEND_JERK_SHARE: f64 = 0.7;
 const BLEND_CURVE_JERK: f64 = 0.2;
 /// Velocity limits on blends are used shrunk by this: between grid nodes `|q'|` varies,
 /// and the filter averages the speed over its window.
-const BLEND_VELOCITY_MARGIN: f64 = 0.998;
+const BLEND_VELOCITY_MARGIN: f64 = 0.995;
 /// Acceleration limits on blends are used shrunk by this, for the filter's averaging.
-const BLEND_ACCELERATION_MARGIN: f64 = 0.99;
+const BLEND_ACCELERATION_MARGIN: f64 = 0.97;
+/// Velocity limits on straight pieces are used shrunk by this: where a straight piece
+/// cruising at its limit meets a blend, the filter averages speeds from both.
+const LINE_VELOCITY_MARGIN: f64 = 0.9995;
 
 /// One piece of the raw (not yet jerk-filtered) profile: constant `sddot = acc`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,6 +85,10 @@ struct Grid<'a> {
     intervals: Vec<Interval>,
     d1: Vec<f64>,
     d2: Vec<f64>,
+    /// `(A_j, beta_j)` of one node's moving joints, reused.
+    terms_scratch: Vec<(f64, f64)>,
+    /// `(A_j, beta_j)` per node and joint, after the build.
+    ab: Vec<(f64, f64)>,
 }
 
 /// Times `path` at `limits`, blends slowed by `scales[corner]` (1 = the full limits),
@@ -92,7 +99,8 @@ pub(crate) fn parameterize(
     scales: &[f64],
     grid: usize,
 ) -> RawProfile {
-    let g = Grid::build(path, limits, scales, grid.max(1));
+    let mut g = Grid::build(path, limits, scales, grid.max(1));
+    g.cache_terms();
     let k = g.backward();
     let x = g.forward(&k);
     g.pieces(&x, path.length())
@@ -108,6 +116,8 @@ impl<'a> Grid<'a> {
             intervals: Vec::new(),
             d1: Vec::new(),
             d2: Vec::new(),
+            terms_scratch: Vec::new(),
+            ab: Vec::new(),
         };
         let pieces = path.pieces();
         let mut buf = vec![0.0; 4 * dof];
@@ -117,7 +127,11 @@ impl<'a> Grid<'a> {
             let end = piece.s0 + piece.len;
             match piece.kind {
                 PieceKind::Line { .. } => {
-                    g.intervals.push(g.line_interval(path, p, piece.len));
+                    let near_blend = [p.wrapping_sub(1), p + 1].iter().any(|&q| {
+                        matches!(pieces.get(q).map(|x| x.kind), Some(PieceKind::Blend { .. }))
+                    });
+                    g.intervals
+                        .push(g.line_interval(path, p, piece.len, near_blend));
                     g.push_node(path, next, end, 1.0, false, &mut buf);
                 }
                 PieceKind::Blend { corner } => {
@@ -187,7 +201,7 @@ impl<'a> Grid<'a> {
     /// Largest admissible `x` at a point: velocity limits, the acceleration limits (the
     /// admissible `u` interval must be non-empty), and on curved pieces a cap keeping
     /// `|q'''| sdot^3` within a share of the jerk limit.
-    fn mvc(&self, d1: &[f64], d2: &[f64], d3: &[f64], scale: f64, v_margin: f64) -> f64 {
+    fn mvc(&mut self, d1: &[f64], d2: &[f64], d3: &[f64], scale: f64, v_margin: f64) -> f64 {
         let (v, a) = (self.limits.velocity(), self.limits.acceleration());
         let a_margin = if v_margin < 1.0 {
             BLEND_ACCELERATION_MARGIN
@@ -203,21 +217,35 @@ impl<'a> Grid<'a> {
             } else if d2[j].abs() > 0.0 {
                 x = x.min(a[j] * scale / d2[j].abs());
             }
-            if let (Some(jerk), true) = (self.limits.jerk(), d3[j] != 0.0) {
-                x = x.min((BLEND_CURVE_JERK * jerk[j] * scale / d3[j].abs()).powf(2.0 / 3.0));
+        }
+        if let Some(jerk) = self.limits.jerk() {
+            // One cube root for the tightest joint: `x^(3/2) |q'''_j| <= share J_j`.
+            let tightest = (0..self.dof)
+                .filter(|&j| d3[j] != 0.0)
+                .map(|j| BLEND_CURVE_JERK * jerk[j] * scale / d3[j].abs())
+                .fold(f64::INFINITY, f64::min);
+            if tightest.is_finite() {
+                x = x.min(tightest.cbrt().powi(2));
             }
-            for k in 0..self.dof {
-                if d1[j].abs() <= EPS || d1[k].abs() <= EPS {
-                    continue;
-                }
-                // lo_j(x) <= hi_k(x): (beta_j - beta_k) x <= A_j + A_k.
-                let slope = d2[k] / d1[k] - d2[j] / d1[j];
+        }
+        // lo_j(x) <= hi_k(x) and lo_k(x) <= hi_j(x) for every pair of moving joints:
+        // |beta_j - beta_k| x <= A_j + A_k, with A = a / |q'| and beta = -q'' / q'.
+        let mut terms = std::mem::take(&mut self.terms_scratch);
+        terms.clear();
+        terms.extend(
+            (0..self.dof)
+                .filter(|&j| d1[j].abs() > EPS)
+                .map(|j| (a[j] * scale / d1[j].abs(), -d2[j] / d1[j])),
+        );
+        for (n, &(aj, bj)) in terms.iter().enumerate() {
+            for &(ak, bk) in &terms[n + 1..] {
+                let slope = (bj - bk).abs();
                 if slope > 0.0 {
-                    let room = (a[j] / d1[j].abs() + a[k] / d1[k].abs()) * scale;
-                    x = x.min(room / slope);
+                    x = x.min((aj + ak) / slope);
                 }
             }
         }
+        self.terms_scratch = terms;
         x
     }
 
@@ -234,7 +262,12 @@ impl<'a> Grid<'a> {
         }
     }
 
-    fn line_interval(&self, path: &BlendedPath, p: usize, len: f64) -> Interval {
+    fn line_interval(&self, path: &BlendedPath, p: usize, len: f64, near_blend: bool) -> Interval {
+        let margin = if near_blend {
+            LINE_VELOCITY_MARGIN
+        } else {
+            1.0
+        };
         let dof = self.dof;
         let mut q = vec![0.0; 4 * dof];
         let (q0, rest) = q.split_at_mut(dof);
@@ -246,7 +279,7 @@ impl<'a> Grid<'a> {
         for j in 0..dof {
             if d1[j].abs() > EPS {
                 acc = acc.min(a[j] * SAFETY / d1[j].abs());
-                vel = vel.min(v[j] * SAFETY / d1[j].abs());
+                vel = vel.min(v[j] * SAFETY * margin / d1[j].abs());
             }
         }
         let weight = match self.limits.jerk() {
@@ -265,21 +298,33 @@ impl<'a> Grid<'a> {
         }
     }
 
-    /// `u` bounds' terms of joint `j` at node `i`: `lo = -A + beta x`, `hi = A + beta x`.
-    fn terms(&self, i: usize, j: usize) -> Option<(f64, f64)> {
-        let d1 = self.d1[i * self.dof + j];
-        if d1.abs() <= EPS {
-            return None;
+    /// Caches every node's `u`-bound terms (`lo = -A + beta x`, `hi = A + beta x` per
+    /// joint; `A = inf`, `beta = 0` for a joint that does not move there, which leaves
+    /// every bound alone), so the passes divide nothing.
+    fn cache_terms(&mut self) {
+        let mut ab = Vec::with_capacity(self.nodes.len() * self.dof);
+        for (i, node) in self.nodes.iter().enumerate() {
+            let margin = if node.blend {
+                BLEND_ACCELERATION_MARGIN
+            } else {
+                1.0
+            };
+            for j in 0..self.dof {
+                let (d1, d2) = (self.d1[i * self.dof + j], self.d2[i * self.dof + j]);
+                ab.push(if d1.abs() <= EPS {
+                    (f64::INFINITY, 0.0)
+                } else {
+                    let a = self.limits.acceleration()[j] * node.scale * SAFETY * margin;
+                    (a / d1.abs(), -d2 / d1)
+                });
+            }
         }
-        let d2 = self.d2[i * self.dof + j];
-        let node = &self.nodes[i];
-        let margin = if node.blend {
-            BLEND_ACCELERATION_MARGIN
-        } else {
-            1.0
-        };
-        let a = self.limits.acceleration()[j] * node.scale * SAFETY * margin;
-        Some((a / d1.abs(), -d2 / d1))
+        self.ab = ab;
+    }
+
+    /// `(A, beta)` of joint `j` at node `i` (see [`cache_terms`](Self::cache_terms)).
+    fn terms(&self, i: usize, j: usize) -> Option<(f64, f64)> {
+        Some(self.ab[i * self.dof + j])
     }
 
     /// The largest controllable `x` at each node (ending at rest).
@@ -464,23 +509,37 @@ impl RawProfile {
         self.duration = t;
     }
 
-    /// `(s, sdot, sddot)` at raw time `t` (at rest outside [0, duration]).
-    pub(crate) fn at(&self, t: f64) -> (f64, f64, f64) {
+    /// Index of the piece holding raw time `t` (in [0, duration)), starting the search at
+    /// `hint` (the answer for an earlier time, or anything past the end): samples in time
+    /// order then cost O(1) each.
+    pub(crate) fn locate(&self, t: f64, hint: &mut usize) -> usize {
+        let n = self.pieces.len();
+        if *hint >= n || self.pieces[*hint].t0 > t {
+            *hint = self.pieces.partition_point(|p| p.t0 <= t).saturating_sub(1);
+        }
+        while *hint + 1 < n && self.pieces[*hint + 1].t0 <= t {
+            *hint += 1;
+        }
+        *hint
+    }
+
+    /// `(s, sdot, sddot)` at raw time `t` (at rest outside [0, duration]); `hint` as in
+    /// [`locate`](Self::locate).
+    pub(crate) fn at(&self, t: f64, hint: &mut usize) -> (f64, f64, f64) {
         if t <= 0.0 {
             return (0.0, 0.0, 0.0);
         }
         if t >= self.duration {
             return (self.end, 0.0, 0.0);
         }
-        let i = self.pieces.partition_point(|p| p.t0 <= t).saturating_sub(1);
-        let p = &self.pieces[i];
+        let p = &self.pieces[self.locate(t, hint)];
         let x = t - p.t0;
         (p.s0 + x * (p.v0 + 0.5 * p.acc * x), p.v0 + p.acc * x, p.acc)
     }
 
     /// `integral over [a, a + width] of (s(t) - s(a)) dt`: small terms only, so the
     /// filtered position keeps full precision.
-    pub(crate) fn window_excess(&self, a: f64, width: f64, s_a: f64) -> f64 {
+    pub(crate) fn window_excess(&self, a: f64, width: f64, s_a: f64, hint: &mut usize) -> f64 {
         let b = a + width;
         let mut sum = 0.0;
         // Before the start s = 0, after the end s = end.
@@ -490,11 +549,7 @@ impl RawProfile {
         if b > self.duration {
             sum += (self.end - s_a) * (b - a.max(self.duration));
         }
-        let lo_t = a.max(0.0);
-        let mut i = self
-            .pieces
-            .partition_point(|p| p.t0 <= lo_t)
-            .saturating_sub(1);
+        let mut i = self.locate(a.max(0.0), hint);
         while let Some(p) = self.pieces.get(i) {
             if p.t0 >= b {
                 break;
