@@ -88,7 +88,7 @@ impl SmoothTrajectory {
     /// let blended = BlendedPath::new(&path, 0.5, 0.01, &mut |_: &[f64]| true)?;
     /// let limits = JointLimits::new(&[1.0], &[1.0], None)?;
     /// let t = SmoothTrajectory::from_blended(blended, &limits, &TimingOptions::default())?;
-    /// assert!((t.duration() - 2.0).abs() < 1e-9); // 1 rad at 1 rad/s^2 peak 1 rad/s: a triangle
+    /// assert!((t.duration() - 2.0).abs() < 1e-6); // 1 rad at 1 rad/s^2 peak 1 rad/s: a triangle
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn from_blended(

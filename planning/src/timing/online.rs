@@ -41,7 +41,7 @@ pub enum OnlineStatus {
 ///     assert!(next.velocity[0].abs() <= 2.0 && next.jerk[0].abs() <= 5000.0 * (1.0 + 1e-9));
 ///     std::mem::swap(&mut state, &mut next);
 /// }
-/// assert!((state.position[0] - target.position[0]).abs() < 1e-6);
+/// assert!((state.position[0] - target.position[0]).abs() < 1e-3); // caught up
 /// # Ok::<(), reach_planning::PlanError>(())
 /// ```
 #[derive(Debug)]

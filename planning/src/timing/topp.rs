@@ -323,8 +323,8 @@ impl<'a> Grid<'a> {
     }
 
     /// `(A, beta)` of joint `j` at node `i` (see [`cache_terms`](Self::cache_terms)).
-    fn terms(&self, i: usize, j: usize) -> Option<(f64, f64)> {
-        Some(self.ab[i * self.dof + j])
+    fn terms(&self, i: usize, j: usize) -> (f64, f64) {
+        self.ab[i * self.dof + j]
     }
 
     /// The largest controllable `x` at each node (ending at rest).
@@ -341,7 +341,8 @@ impl<'a> Grid<'a> {
                 Interval::Grid { delta, .. } => {
                     let inv = 1.0 / (2.0 * delta);
                     for j in 0..self.dof {
-                        if let Some((big_a, beta)) = self.terms(i, j) {
+                        {
+                            let (big_a, beta) = self.terms(i, j);
                             let c = beta + inv;
                             if c > 0.0 {
                                 hi = hi.min((next * inv + big_a) / c);
@@ -349,7 +350,8 @@ impl<'a> Grid<'a> {
                         }
                         // The same `u` must also be admissible at the interval's end,
                         // at `x + 2 delta u`: `u (1 - 2 delta beta') >= -A' + beta' x`.
-                        if let Some((big_a, beta)) = self.terms(i + 1, j) {
+                        {
+                            let (big_a, beta) = self.terms(i + 1, j);
                             let c_end = 1.0 - 2.0 * delta * beta;
                             let c = beta / c_end + inv;
                             if c_end > 0.0 && c > 0.0 {
@@ -379,10 +381,12 @@ impl<'a> Grid<'a> {
                 Interval::Grid { delta, .. } => {
                     let mut u = (k[i + 1] - xi) / (2.0 * delta);
                     for j in 0..self.dof {
-                        if let Some((big_a, beta)) = self.terms(i, j) {
+                        {
+                            let (big_a, beta) = self.terms(i, j);
                             u = u.min(big_a + beta * xi);
                         }
-                        if let Some((big_a, beta)) = self.terms(i + 1, j) {
+                        {
+                            let (big_a, beta) = self.terms(i + 1, j);
                             let c_end = 1.0 - 2.0 * delta * beta;
                             if c_end > 0.0 {
                                 u = u.min((big_a + beta * xi) / c_end);
