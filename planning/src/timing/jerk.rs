@@ -1,0 +1,428 @@
+//! The jerk-limited trajectory: the reachability profile filtered by a moving average in
+//! time, verified at the control period, with blends slowed (and at last dropped) until
+//! every sample is within the limits.
+
+use super::blend::{BlendedPath, PieceKind};
+use super::topp::{RawProfile, parameterize};
+use super::{JointLimits, MotionState, TimingOptions};
+use crate::{Path, PlanError, StateValidityChecker};
+
+/// Rounds of slowing the blends whose samples break a limit.
+const SLOW_ROUNDS: usize = 6;
+/// Rounds (after those) of replacing such blends by exact corners.
+const CORNER_ROUNDS: usize = 3;
+/// Factor on a failing blend's limits per round.
+const SLOW_FACTOR: f64 = 0.8;
+/// A failing blend is slowed to this fraction of what its worst sample allowed.
+const SLOW_MARGIN: f64 = 0.99;
+
+/// A time-optimal (on its grid), jerk-limited trajectory along a [`BlendedPath`]: it
+/// starts and ends at rest, never stops at a blended waypoint, and sampled at
+/// [`TimingOptions::period`] every joint's velocity, acceleration and jerk is within
+/// [`JointLimits`] (verified when it is built). Every sample lies on the blended path,
+/// whose blends the validity checker has seen.
+///
+/// This is what a controller streams: `sample_into(k * period, &mut state)` for `k = 0,
+/// 1, ...` until [`duration`](Self::duration) (sample 0 is the start at rest, and after
+/// the end the state stays at rest at the goal).
+///
+/// ```
+/// use reach_planning::{JointLimits, MotionState, Path, SmoothTrajectory, TimingOptions};
+///
+/// let path = Path::from_waypoints(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])?;
+/// let limits = JointLimits::new(&[2.0, 2.0], &[10.0, 10.0], Some(&[5000.0, 5000.0]))?;
+/// let mut free = |_: &[f64]| true;
+/// let traj = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut free)?;
+/// // Faster than stopping at the corner: two rest-to-rest moves of 1 rad take 2 x 0.7 s.
+/// assert!(traj.duration() < 1.3);
+/// let mut state = MotionState::new(2);
+/// traj.sample_into(0.0, &mut state);
+/// assert_eq!(state, MotionState::at_rest(&[0.0, 0.0]));
+/// traj.sample_into(0.3, &mut state);
+/// assert!(state.velocity[0].abs() <= 2.0 && state.jerk[1].abs() <= 5000.0);
+/// # Ok::<(), reach_planning::PlanError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct SmoothTrajectory {
+    path: BlendedPath,
+    raw: RawProfile,
+    width: f64,
+    scales: Vec<f64>,
+}
+
+impl SmoothTrajectory {
+    /// Blends `path` (checking each blend with `validity`, see [`BlendedPath::new`]) and
+    /// times it at `limits`.
+    ///
+    /// # Errors
+    /// [`PlanError::WrongLength`] for an empty path or limits of another length,
+    /// [`PlanError::InvalidParameter`] for options out of range.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, PlanError, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [1.0]])?;
+    /// let limits = JointLimits::new(&[1.0, 1.0], &[1.0, 1.0], None)?;
+    /// let err = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true);
+    /// assert!(matches!(err, Err(PlanError::WrongLength { what: "limits", .. })));
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn plan(
+        path: &Path,
+        limits: &JointLimits,
+        options: &TimingOptions,
+        validity: &mut dyn StateValidityChecker,
+    ) -> Result<Self, PlanError> {
+        check_options(path.dof(), limits, options)?;
+        let blended = BlendedPath::new(path, options.blend_fraction, options.resolution, validity)?;
+        Self::from_blended(blended, limits, options)
+    }
+
+    /// Times an already blended path (see [`plan`](Self::plan)).
+    ///
+    /// # Errors
+    /// As [`plan`](Self::plan).
+    ///
+    /// ```
+    /// use reach_planning::{BlendedPath, JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [1.0]])?;
+    /// let blended = BlendedPath::new(&path, 0.5, 0.01, &mut |_: &[f64]| true)?;
+    /// let limits = JointLimits::new(&[1.0], &[1.0], None)?;
+    /// let t = SmoothTrajectory::from_blended(blended, &limits, &TimingOptions::default())?;
+    /// assert!((t.duration() - 2.0).abs() < 1e-6); // 1 rad at 1 rad/s^2 peak 1 rad/s: a triangle
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn from_blended(
+        path: BlendedPath,
+        limits: &JointLimits,
+        options: &TimingOptions,
+    ) -> Result<Self, PlanError> {
+        check_options(path.dof(), limits, options)?;
+        let mut path = path;
+        let mut scales = vec![1.0; path.corners().len()];
+        for round in 0..SLOW_ROUNDS + CORNER_ROUNDS {
+            let traj = Self::timed(path, limits, &scales, options.grid_per_blend);
+            let Some(bad) = traj.violations(limits, options.period) else {
+                return Ok(traj);
+            };
+            path = traj.path;
+            let failing: Vec<bool> = bad.iter().map(|&r| r > 1.0).collect();
+            if round < SLOW_ROUNDS && failing.iter().any(|&b| b) {
+                for (s, &r) in scales.iter_mut().zip(&bad) {
+                    if r > 1.0 {
+                        // Slow by the excess, and at least by a little, so rounds converge.
+                        *s *= (SLOW_MARGIN / r).clamp(SLOW_FACTOR, 0.99);
+                    }
+                }
+            } else if failing.iter().any(|&b| b) {
+                path = path.without_blends(&failing);
+            } else {
+                break;
+            }
+        }
+        // Exact corners everywhere: straight pieces only, within the limits by construction.
+        let exact = vec![true; path.corners().len()];
+        Ok(Self::timed(
+            path.without_blends(&exact),
+            limits,
+            &scales,
+            options.grid_per_blend,
+        ))
+    }
+
+    fn timed(path: BlendedPath, limits: &JointLimits, scales: &[f64], grid: usize) -> Self {
+        let mut raw = parameterize(&path, limits, scales, grid);
+        let width = if limits.jerk().is_some() {
+            raw.filter_width()
+        } else {
+            0.0
+        };
+        Self {
+            path,
+            raw,
+            width,
+            scales: scales.to_vec(),
+        }
+    }
+
+    /// The factor on each blend's limits that the verification settled on (1 where the
+    /// first timing passed; see [`SmoothTrajectory`]).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [1.0], [0.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], None)?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.blend_scales().len(), 1);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn blend_scales(&self) -> &[f64] {
+        &self.scales
+    }
+
+    /// For each corner, the worst ratio of a sample to a limit charged to its blend (0 if
+    /// none; `None` if no sample passes a limit). A sample on a straight piece is charged to
+    /// the blends at its ends.
+    fn violations(&self, limits: &JointLimits, period: f64) -> Option<Vec<f64>> {
+        let mut bad = vec![0.0f64; self.path.corners().len()];
+        let mut any = false;
+        let mut state = MotionState::new(self.path.dof());
+        let mut hints = Hints::default();
+        let mut line_hints = (usize::MAX, usize::MAX);
+        let n = (self.duration() / period).ceil() as usize;
+        for k in 0..=n {
+            let t = (k as f64 * period).min(self.duration());
+            if self.on_one_line(t, &mut hints, &mut line_hints) {
+                continue;
+            }
+            let (_, p) = self.eval(t, &mut state, &mut hints);
+            if within(&state, limits) {
+                continue;
+            }
+            let ratio = worst_ratio(&state, limits);
+            any = true;
+            let pieces = self.path.pieces();
+            for q in [p.wrapping_sub(1), p, p + 1] {
+                if let Some(PieceKind::Blend { corner }) = pieces.get(q).map(|x| x.kind) {
+                    bad[corner] = bad[corner].max(ratio);
+                }
+            }
+        }
+        any.then_some(bad)
+    }
+
+    /// Whether the filter window ending at `t` sees a single straight piece only: then the
+    /// sample is within the limits by construction (velocity and acceleration averages of
+    /// admissible values along a constant direction, jerk bounded by the filter width).
+    fn on_one_line(&self, t: f64, hints: &mut Hints, line: &mut (usize, usize)) -> bool {
+        let (mut ha, mut hb) = (hints.raw_a, hints.raw_b);
+        let sa = self.raw.at(t - self.width, &mut ha).0;
+        let sb = self.raw.at(t, &mut hb).0;
+        let pa = self.path.piece_at_from(sa, &mut line.0);
+        let pb = self.path.piece_at_from(sb, &mut line.1);
+        pa == pb
+            && matches!(
+                self.path.pieces().get(pa).map(|p| p.kind),
+                Some(PieceKind::Line { .. })
+            )
+    }
+
+    /// Duration in seconds, from rest to rest.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let still = Path::from_waypoints(&[[0.5]])?;
+    /// let limits = JointLimits::new(&[1.0], &[1.0], Some(&[100.0]))?;
+    /// let t = SmoothTrajectory::plan(&still, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.duration(), 0.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn duration(&self) -> f64 {
+        self.raw.duration + self.width
+    }
+
+    /// Width of the moving-average filter in seconds (0 without jerk limits): the time the
+    /// jerk limits cost over the velocity-and-acceleration optimum.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], Some(&[1000.0]))?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert!((t.filter_width() - 2.0 / 1000.0).abs() < 1e-9); // a / j
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn filter_width(&self) -> f64 {
+        self.width
+    }
+
+    /// The blended path the trajectory follows.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], None)?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.path().length(), 2.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn path(&self) -> &BlendedPath {
+        &self.path
+    }
+
+    /// Number of joints.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0, 1.0]])?;
+    /// let limits = JointLimits::new(&[1.0; 2], &[2.0; 2], None)?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.dof(), 2);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn dof(&self) -> usize {
+        self.path.dof()
+    }
+
+    /// The state at time `t` (clamped to [0, duration]).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], Some(&[1000.0]))?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// let end = t.sample(t.duration() + 1.0);
+    /// assert!((end.position[0] - 2.0).abs() < 1e-12 && end.velocity[0] == 0.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn sample(&self, t: f64) -> MotionState {
+        let mut state = MotionState::new(self.dof());
+        self.sample_into(t, &mut state);
+        state
+    }
+
+    /// As [`sample`](Self::sample), into `out` (no allocation; its vectors need `dof`
+    /// entries, extra ones are left alone).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, MotionState, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], Some(&[1000.0]))?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// let mut s = MotionState::new(1);
+    /// t.sample_into(t.duration() / 2.0, &mut s);
+    /// assert!((s.position[0] - 1.0).abs() < 1e-9 && (s.velocity[0] - 1.0).abs() < 1e-9);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn sample_into(&self, t: f64, out: &mut MotionState) {
+        self.eval(t, out, &mut Hints::default());
+    }
+
+    /// The path parameter at time `t` (see [`BlendedPath`]).
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+    /// let path = Path::from_waypoints(&[[0.0], [2.0]])?;
+    /// let limits = JointLimits::new(&[1.0], &[2.0], None)?;
+    /// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+    /// assert_eq!(t.path_parameter(t.duration()), 2.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn path_parameter(&self, t: f64) -> f64 {
+        self.filtered(t, &mut Hints::default()).0
+    }
+
+    /// `(s, s', s'', s''')` of the filtered profile at `t`: the moving average of the raw
+    /// profile over `[t - width, t]`.
+    fn filtered(&self, t: f64, hints: &mut Hints) -> (f64, f64, f64, f64) {
+        let t = if t.is_nan() {
+            0.0
+        } else {
+            t.clamp(0.0, self.duration())
+        };
+        let w = self.width;
+        if w <= 0.0 {
+            let (s, v, a) = self.raw.at(t, &mut hints.raw_b);
+            return (s, v, a, 0.0);
+        }
+        let a = t - w;
+        let (sa, va, aa) = self.raw.at(a, &mut hints.raw_a);
+        let (sb, vb, ab) = self.raw.at(t, &mut hints.raw_b);
+        let mut from = hints.raw_a;
+        let s = (sa + self.raw.window_excess(a, w, sa, &mut from) / w).clamp(0.0, self.raw.end);
+        (s, (sb - sa) / w, (vb - va) / w, (ab - aa) / w)
+    }
+
+    /// Writes the state at `t` into `out` and returns the path parameter.
+    fn eval(&self, t: f64, out: &mut MotionState, hints: &mut Hints) -> (f64, usize) {
+        let (s, sd, sdd, sddd) = self.filtered(t, hints);
+        let MotionState {
+            position,
+            velocity,
+            acceleration,
+            jerk,
+        } = out;
+        let p = self.path.piece_at_from(s, &mut hints.piece);
+        self.path
+            .eval_piece(p, s, position, Some((velocity, acceleration, jerk)));
+        for ((v, a), j) in velocity
+            .iter_mut()
+            .zip(acceleration.iter_mut())
+            .zip(jerk.iter_mut())
+        {
+            let (d1, d2, d3) = (*v, *a, *j);
+            *v = d1 * sd;
+            *a = d1 * sdd + d2 * sd * sd;
+            *j = d3 * sd * sd * sd + 3.0 * d2 * sd * sdd + d1 * sddd;
+        }
+        (s, p)
+    }
+}
+
+/// Where the previous evaluation found its pieces: samples in time order start there.
+#[derive(Debug, Clone, Copy)]
+struct Hints {
+    raw_a: usize,
+    raw_b: usize,
+    piece: usize,
+}
+
+impl Default for Hints {
+    fn default() -> Self {
+        Self {
+            raw_a: usize::MAX,
+            raw_b: usize::MAX,
+            piece: usize::MAX,
+        }
+    }
+}
+
+/// Whether every joint is within its limits (no division: the common case).
+fn within(state: &MotionState, limits: &JointLimits) -> bool {
+    let ok = |x: &[f64], l: &[f64]| x.iter().zip(l).all(|(x, l)| x.abs() <= *l);
+    ok(&state.velocity, limits.velocity())
+        && ok(&state.acceleration, limits.acceleration())
+        && limits.jerk().is_none_or(|jl| ok(&state.jerk, jl))
+}
+
+/// The largest ratio of a joint's velocity, acceleration or (if bounded) jerk to its limit.
+fn worst_ratio(state: &MotionState, limits: &JointLimits) -> f64 {
+    let ratio = |x: &[f64], l: &[f64]| {
+        x.iter()
+            .zip(l)
+            .map(|(x, l)| x.abs() / l)
+            .fold(0.0, f64::max)
+    };
+    let v = ratio(&state.velocity, limits.velocity());
+    let a = ratio(&state.acceleration, limits.acceleration());
+    let j = limits.jerk().map_or(0.0, |jl| ratio(&state.jerk, jl));
+    v.max(a).max(j)
+}
+
+fn check_options(
+    dof: usize,
+    limits: &JointLimits,
+    options: &TimingOptions,
+) -> Result<(), PlanError> {
+    if limits.dof() != dof {
+        return Err(PlanError::WrongLength {
+            what: "limits",
+            expected: dof,
+            got: limits.dof(),
+        });
+    }
+    if !(options.period.is_finite() && options.period > 0.0) {
+        return Err(PlanError::InvalidParameter {
+            name: "period",
+            value: options.period,
+            expected: "finite and > 0",
+        });
+    }
+    if options.grid_per_blend == 0 {
+        return Err(PlanError::InvalidParameter {
+            name: "grid_per_blend",
+            value: 0.0,
+            expected: ">= 1",
+        });
+    }
+    Ok(())
+}
