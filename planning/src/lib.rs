@@ -21,7 +21,7 @@ pub use planners::hybrid::{Hybrid, HybridOptions};
 pub use planners::linear::LinearPlanner;
 pub use planners::rrt::{Rrt, RrtOptions};
 pub use planners::rrt_connect::{DynamicDomain, RrtConnect, RrtConnectOptions};
-pub use problem::{GOAL_SAMPLE_ATTEMPTS, Goal, GoalRegion, GoalTolerance, Problem};
+pub use problem::{GOAL_SAMPLE_ATTEMPTS, Goal, GoalRegion, GoalSet, GoalTolerance, Problem};
 pub use simplify::Simplifier;
 pub use space::JointSpace;
 pub use termination::Termination;

@@ -18,7 +18,9 @@ use crate::{Path, PlanError, Problem, StateValidityChecker, Termination};
 /// [`PlanError::InvalidGoal`]), returns a path whose first waypoint is the start and whose
 /// last is the goal (a sampled state of a goal region), inside the bounds, with every
 /// segment accepted by its [`MotionValidator`](crate::MotionValidator), and returns
-/// [`PlanError::Timeout`] when `stop` fires first.
+/// [`PlanError::Timeout`] when `stop` fires first. In a space with continuous joints the
+/// path is unwrapped ([`JointSpace::unwrap_path`](crate::JointSpace::unwrap_path)): its
+/// last waypoint is the goal modulo 2 pi on those joints.
 ///
 /// ```
 /// use rand::SeedableRng;
@@ -90,7 +92,13 @@ pub(crate) fn solve<P: Search + ?Sized>(
     goal.resize(problem.space().dof(), 0.0);
     let result = problem
         .prepare(validity, rng, &mut goal)
-        .and_then(|()| planner.search(problem, &goal, validity, rng, stop));
+        .and_then(|()| planner.search(problem, &goal, validity, rng, stop))
+        .map(|mut path| {
+            // Continuous joints: every planner's paths come out unwrapped (the short way
+            // between consecutive waypoints), whatever its trees held.
+            problem.space().unwrap_path(&mut path);
+            path
+        });
     *planner.goal_buffer() = goal;
     result
 }

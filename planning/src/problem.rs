@@ -27,6 +27,157 @@ pub trait GoalRegion: std::fmt::Debug {
 
     /// Writes a state of the region into `out`; `false` if the region could not produce one.
     fn sample_goal(&self, rng: &mut dyn Rng, out: &mut [f64]) -> bool;
+
+    /// Goal states known in advance, flat (`dof` values each), best first: for a pose goal,
+    /// the collision-free IK solutions nearest the start first. Empty (the default) for a
+    /// region that only samples. When there are some, [`Problem::prepare`] takes the first
+    /// valid one instead of sampling, and [`RrtConnect`](crate::RrtConnect) grows its goal
+    /// tree from all of them at once, so the path ends at whichever it reaches first.
+    ///
+    /// ```
+    /// use reach_planning::{GoalRegion, GoalTolerance};
+    /// let region = GoalTolerance::new(vec![0.0], 0.1)?;
+    /// assert!(region.goal_states().is_empty());
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    fn goal_states(&self) -> &[f64] {
+        &[]
+    }
+}
+
+/// A finite set of goal configurations, such as the IK solutions of a tool pose (the
+/// pose-goal adapter: `reach_ik::PoseGoal::solutions` computes collision-free solutions
+/// nearest the start first, and this set hands them to the planners).
+///
+/// A state satisfies the set when it equals one of its states to within 1e-9 in every
+/// joint (modulo 2 pi on the space's continuous joints, since planned paths are unwrapped).
+/// [`GoalRegion::goal_states`] returns the states in the order given, so single-goal
+/// planners plan to the first valid one and [`RrtConnect`](crate::RrtConnect) to all.
+///
+/// ```
+/// use rand::SeedableRng;
+/// use reach_planning::{GoalSet, JointSpace, Planner, Problem, RrtConnect, Termination};
+///
+/// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?;
+/// // Two goals; the nearer one is walled off, so the path ends at the other.
+/// let goals = GoalSet::new(&space, vec![0.5, 0.0, -0.5, 0.0])?;
+/// let problem = Problem::with_region(space, vec![0.0, 0.0], Box::new(goals))?;
+/// let mut validity = |q: &[f64]| (q[0] - 0.25).abs() > 0.05;
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+/// let path = RrtConnect::default().solve(&problem, &mut validity, &mut rng, &mut Termination::iterations(1000))?;
+/// assert_eq!(path.last(), Some(&[-0.5, 0.0][..]));
+/// assert!(problem.is_goal(path.last().unwrap()));
+/// # Ok::<(), reach_planning::PlanError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct GoalSet {
+    dof: usize,
+    states: Vec<f64>,
+    continuous: Vec<bool>,
+}
+
+/// Per-joint slack of [`GoalSet`]'s membership test.
+const GOAL_SET_SLACK: f64 = 1e-9;
+
+impl GoalSet {
+    /// The set of `states` (flat, `space.dof()` values each, best first).
+    ///
+    /// # Errors
+    /// [`PlanError::WrongLength`] for an empty set or a length that is not a multiple of
+    /// the space's dof, [`PlanError::NonFinite`] or [`PlanError::OutOfBounds`] for a state
+    /// that does not fit the space (named `"goal state"`).
+    ///
+    /// ```
+    /// use reach_planning::{GoalSet, JointSpace, PlanError};
+    /// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?;
+    /// assert_eq!(GoalSet::new(&space, vec![0.0; 4])?.len(), 2);
+    /// assert!(matches!(GoalSet::new(&space, vec![0.0; 3]), Err(PlanError::WrongLength { .. })));
+    /// assert!(matches!(GoalSet::new(&space, vec![0.0, f64::NAN]), Err(PlanError::NonFinite { .. })));
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn new(space: &JointSpace, states: Vec<f64>) -> Result<Self, PlanError> {
+        let dof = space.dof();
+        if states.is_empty() || !states.len().is_multiple_of(dof) {
+            return Err(PlanError::WrongLength {
+                what: "goal states",
+                expected: dof,
+                got: states.len() % dof,
+            });
+        }
+        for q in states.chunks_exact(dof) {
+            space.check_state("goal state", q)?;
+        }
+        Ok(Self {
+            dof,
+            states,
+            continuous: space.continuous().to_vec(),
+        })
+    }
+
+    /// Number of states.
+    ///
+    /// ```
+    /// let space = reach_planning::JointSpace::new(vec![-1.0], vec![1.0])?;
+    /// assert_eq!(reach_planning::GoalSet::new(&space, vec![0.1, 0.2, 0.3])?.len(), 3);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn len(&self) -> usize {
+        self.states.len() / self.dof
+    }
+
+    /// Whether the set is empty (never, for a set that was built).
+    ///
+    /// ```
+    /// let space = reach_planning::JointSpace::new(vec![-1.0], vec![1.0])?;
+    /// assert!(!reach_planning::GoalSet::new(&space, vec![0.0])?.is_empty());
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn is_empty(&self) -> bool {
+        self.states.is_empty()
+    }
+
+    /// State `i`, if there is one.
+    ///
+    /// ```
+    /// let space = reach_planning::JointSpace::new(vec![-1.0], vec![1.0])?;
+    /// let set = reach_planning::GoalSet::new(&space, vec![0.1, 0.2])?;
+    /// assert_eq!(set.state(1), Some(&[0.2][..]));
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn state(&self, i: usize) -> Option<&[f64]> {
+        self.states.get(i * self.dof..(i + 1) * self.dof)
+    }
+
+    fn matches(&self, q: &[f64], s: &[f64]) -> bool {
+        q.iter().zip(s).zip(&self.continuous).all(|((x, y), &c)| {
+            let d = if c { crate::space::wrap(x - y) } else { x - y };
+            d.abs() <= GOAL_SET_SLACK
+        })
+    }
+}
+
+impl GoalRegion for GoalSet {
+    fn is_satisfied(&self, q: &[f64]) -> bool {
+        q.len() == self.dof
+            && self
+                .states
+                .chunks_exact(self.dof)
+                .any(|s| self.matches(q, s))
+    }
+
+    fn sample_goal(&self, rng: &mut dyn Rng, out: &mut [f64]) -> bool {
+        use rand::RngExt;
+        if out.len() != self.dof {
+            return false;
+        }
+        let i = rng.random_range(0..self.len());
+        out.copy_from_slice(&self.states[i * self.dof..(i + 1) * self.dof]);
+        true
+    }
+
+    fn goal_states(&self) -> &[f64] {
+        &self.states
+    }
 }
 
 /// Tries of [`GoalRegion::sample_goal`] before a planner reports
@@ -254,7 +405,8 @@ impl Problem {
         }
     }
 
-    /// Whether `q` reaches the goal (equals the goal state, or satisfies the region).
+    /// Whether `q` reaches the goal (equals the goal state, modulo 2 pi to within 1e-9 on
+    /// continuous joints, or satisfies the region).
     ///
     /// ```
     /// use reach_planning::{JointSpace, Problem};
@@ -265,14 +417,26 @@ impl Problem {
     /// ```
     pub fn is_goal(&self, q: &[f64]) -> bool {
         match &self.goal {
+            Goal::State(g) if self.space.has_continuous() => {
+                // Unwrapped paths end at the goal modulo 2 pi on continuous joints.
+                q.len() == g.len()
+                    && (0..g.len()).all(|j| {
+                        let d = q[j] - g[j];
+                        if self.space.continuous()[j] {
+                            crate::space::wrap(d).abs() <= 1e-9
+                        } else {
+                            d == 0.0
+                        }
+                    })
+            }
             Goal::State(g) => g.as_slice() == q,
             Goal::Region(r) => r.is_satisfied(q),
         }
     }
 
     /// Checks the start and goal with `validity` and writes the goal state to plan to into
-    /// `goal_out` (sampled from a region: the first in-bounds valid sample). Planners call
-    /// this first.
+    /// `goal_out` (for a region: its first valid [`goal_states`](GoalRegion::goal_states)
+    /// entry, else the first in-bounds valid sample). Planners call this first.
     ///
     /// # Errors
     /// [`PlanError::InvalidStart`], [`PlanError::InvalidGoal`], or
@@ -319,6 +483,13 @@ impl Problem {
         rng: &mut dyn Rng,
         out: &mut [f64],
     ) -> Result<(), PlanError> {
+        let dof = self.space.dof();
+        for g in region.goal_states().chunks_exact(dof) {
+            if self.space.contains(g) && validity.is_valid(g) {
+                out.copy_from_slice(g);
+                return Ok(());
+            }
+        }
         for _ in 0..GOAL_SAMPLE_ATTEMPTS {
             if region.sample_goal(rng, out)
                 && self.space.contains(out)

@@ -2,12 +2,12 @@
 
 use rand::{Rng, RngExt};
 
-use crate::space::lerp_into;
 use crate::{JointSpace, MotionValidator, Path, StateValidityChecker};
 
 /// Shortens valid paths while keeping them valid: every new segment is checked with the
 /// given [`MotionValidator`]. Holds its scratch buffers, so repeated use allocates nothing
-/// once they have grown.
+/// once they have grown. In a space with continuous joints the result is unwrapped
+/// ([`JointSpace::unwrap_path`]).
 ///
 /// ```
 /// use reach_planning::{DiscreteMotionValidator, JointSpace, Path, Simplifier};
@@ -101,6 +101,8 @@ impl Simplifier {
         flat.truncate(keep.len() * dof);
         let removed = n - keep.len();
         self.keep = keep;
+        // A new segment between unwrapped waypoints may be the short way the other way round.
+        space.unwrap_path(path);
         removed
     }
 
@@ -153,6 +155,7 @@ impl Simplifier {
             let (s, t): (f64, f64) = (rng.random(), rng.random());
             if self.try_shortcut(path, space, validity, motion, (i, s), (j, t)) {
                 made += 1;
+                space.unwrap_path(path);
             }
         }
         made
@@ -171,8 +174,8 @@ impl Simplifier {
     ) -> bool {
         let dof = path.dof();
         let w = |k: usize| &path.as_flat()[k * dof..(k + 1) * dof];
-        lerp_into(w(i), w(i + 1), s, &mut self.a);
-        lerp_into(w(j), w(j + 1), t, &mut self.b);
+        space.interpolate(w(i), w(i + 1), s, &mut self.a);
+        space.interpolate(w(j), w(j + 1), t, &mut self.b);
         let old = space.distance(&self.a, w(i + 1))
             + (i + 1..j)
                 .map(|k| space.distance(w(k), w(k + 1)))

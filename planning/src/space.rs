@@ -1,11 +1,25 @@
 //! The configuration space: joint bounds, distance, interpolation and sampling.
 
+use std::f64::consts::{PI, TAU};
+
 use rand::{Rng, RngExt};
 
-use crate::PlanError;
+use crate::{Path, PlanError};
 
 /// A box-shaped joint space `[lower, upper]` (radians, or metres for prismatic joints),
-/// with optional per-joint weights for the distance.
+/// with optional per-joint weights for the distance, and optional continuous (unbounded
+/// revolute) joints.
+///
+/// **Continuous joints** ([`with_continuous`](Self::with_continuous), or infinite bounds
+/// through [`from_limits`](Self::from_limits)) have period 2 pi: their distance is the
+/// short way round (at most pi), interpolation turns the short way, samples are drawn from
+/// `[-pi, pi)` (what [`lower`](Self::lower) and [`upper`](Self::upper) report for them), and
+/// any finite value is inside the space. Paths returned by every planner and by the
+/// [`Simplifier`](crate::Simplifier) are **unwrapped** ([`unwrap_path`](Self::unwrap_path)):
+/// consecutive waypoints differ by the short way, so values may leave `[-pi, pi]`, and the
+/// plain straight segments between waypoints are the motions that were checked. Downstream
+/// tools ([`Path::resample`], [`Path::length`], [`Trajectory`](crate::Trajectory)) then need
+/// nothing special; the last waypoint equals the goal modulo 2 pi (the same joint angle).
 ///
 /// Built once and checked in the constructor; the hot-path methods (`distance`,
 /// `interpolate`, `sample`) then never fail. They iterate over the common length of their
@@ -27,6 +41,10 @@ pub struct JointSpace {
     weights: Vec<f64>,
     /// Squared weights, so nearest-neighbour scans skip a multiply and a square root.
     weights_sq: Vec<f64>,
+    /// Which joints are continuous (all `false` unless set).
+    continuous: Vec<bool>,
+    /// Whether any joint is: spaces without continuous joints keep the plain loops.
+    wraps: bool,
 }
 
 impl JointSpace {
@@ -70,7 +88,94 @@ impl JointSpace {
             upper,
             weights: vec![1.0; dof],
             weights_sq: vec![1.0; dof],
+            continuous: vec![false; dof],
+            wraps: false,
         })
+    }
+
+    /// A space from joint limits as a kinematic chain reports them: a joint whose bounds
+    /// are both infinite (`-inf`, `+inf`, what `reach_kinematics` gives continuous joints)
+    /// is continuous, every other joint as in [`new`](Self::new).
+    ///
+    /// # Errors
+    /// As [`new`](Self::new); a joint with one infinite bound (an unbounded prismatic
+    /// joint, say) is [`PlanError::NonFinite`].
+    ///
+    /// ```
+    /// use reach_planning::JointSpace;
+    ///
+    /// let space = JointSpace::from_limits(vec![f64::NEG_INFINITY, -1.0], vec![f64::INFINITY, 1.0])?;
+    /// assert_eq!(space.continuous(), &[true, false]);
+    /// // 3.0 and -3.0 are 0.28 rad apart the short way, through the seam.
+    /// assert!((space.distance(&[3.0, 0.0], &[-3.0, 0.0]) - (std::f64::consts::TAU - 6.0)).abs() < 1e-12);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn from_limits(mut lower: Vec<f64>, mut upper: Vec<f64>) -> Result<Self, PlanError> {
+        check_len("upper bounds", lower.len(), upper.len())?;
+        let continuous: Vec<bool> = lower
+            .iter()
+            .zip(&upper)
+            .map(|(&lo, &hi)| lo == f64::NEG_INFINITY && hi == f64::INFINITY)
+            .collect();
+        for ((lo, hi), &c) in lower.iter_mut().zip(upper.iter_mut()).zip(&continuous) {
+            if c {
+                (*lo, *hi) = (-PI, PI);
+            }
+        }
+        Self::new(lower, upper)?.with_continuous(continuous)
+    }
+
+    /// The same space with the joints flagged in `continuous` made continuous (period 2 pi,
+    /// see the type's docs); their bounds become `[-pi, pi]`, the interval samples come from.
+    ///
+    /// # Errors
+    /// [`PlanError::WrongLength`] unless there is one flag per joint.
+    ///
+    /// ```
+    /// use reach_planning::JointSpace;
+    ///
+    /// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?.with_continuous(vec![true, false])?;
+    /// assert!(space.contains(&[7.0, 0.5])); // any angle of a continuous joint
+    /// assert!(!space.contains(&[0.0, 1.5]));
+    /// let mut mid = [0.0; 2];
+    /// space.interpolate(&[3.0, 0.0], &[-3.0, 0.0], 0.5, &mut mid);
+    /// assert!((mid[0] - std::f64::consts::PI).abs() < 1e-12); // through the seam
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn with_continuous(mut self, continuous: Vec<bool>) -> Result<Self, PlanError> {
+        check_len("continuous flags", self.dof(), continuous.len())?;
+        for (j, &c) in continuous.iter().enumerate() {
+            if c {
+                (self.lower[j], self.upper[j]) = (-PI, PI);
+            }
+        }
+        self.wraps = continuous.iter().any(|&c| c);
+        self.continuous = continuous;
+        Ok(self)
+    }
+
+    /// Which joints are continuous.
+    ///
+    /// ```
+    /// let space = reach_planning::JointSpace::new(vec![-1.0; 3], vec![1.0; 3])?;
+    /// assert_eq!(space.continuous(), &[false; 3]);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn continuous(&self) -> &[bool] {
+        &self.continuous
+    }
+
+    /// Whether any joint is continuous.
+    ///
+    /// ```
+    /// use reach_planning::JointSpace;
+    /// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?;
+    /// assert!(!space.has_continuous());
+    /// assert!(space.with_continuous(vec![false, true])?.has_continuous());
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn has_continuous(&self) -> bool {
+        self.wraps
     }
 
     /// The same space with per-joint distance weights: `distance(a, b) = sqrt(sum_j (w_j
@@ -181,11 +286,123 @@ impl JointSpace {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn distance_squared(&self, a: &[f64], b: &[f64]) -> f64 {
-        weighted_sq(a, b, &self.weights_sq)
+        if self.wraps {
+            weighted_sq_wrapped(a, b, &self.weights_sq, &self.continuous)
+        } else {
+            weighted_sq(a, b, &self.weights_sq)
+        }
+    }
+
+    /// Unweighted Euclidean distance in joint units, the short way round for continuous
+    /// joints: what motion validation counts its states with.
+    ///
+    /// ```
+    /// use reach_planning::JointSpace;
+    /// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?.with_weights(vec![4.0, 1.0])?;
+    /// assert_eq!(space.joint_distance(&[0.0, 0.0], &[0.3, 0.4]), 0.5);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn joint_distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        if self.wraps {
+            a.iter()
+                .zip(b)
+                .zip(&self.continuous)
+                .map(|((x, y), &c)| {
+                    let d = if c { wrap(y - x) } else { y - x };
+                    d * d
+                })
+                .sum::<f64>()
+                .sqrt()
+        } else {
+            l2(a, b)
+        }
+    }
+
+    /// Writes `to - from` into `out`, the short way round (in `[-pi, pi]`) for continuous
+    /// joints.
+    ///
+    /// ```
+    /// use reach_planning::JointSpace;
+    /// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?.with_continuous(vec![true, false])?;
+    /// let mut d = [0.0; 2];
+    /// space.difference_into(&[3.0, 0.5], &[-3.0, -0.5], &mut d);
+    /// assert!((d[0] - (std::f64::consts::TAU - 6.0)).abs() < 1e-12 && d[1] == -1.0);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn difference_into(&self, from: &[f64], to: &[f64], out: &mut [f64]) {
+        for (j, ((o, &x), &y)) in out.iter_mut().zip(from).zip(to).enumerate() {
+            *o = if self.is_continuous(j) {
+                wrap(y - x)
+            } else {
+                y - x
+            };
+        }
+    }
+
+    /// Writes into `out` the state `to` as seen from `from`: continuous joints shifted by a
+    /// multiple of 2 pi to within pi of `from`, the others copied. The plain straight line
+    /// from `from` to `out` is then the motion [`interpolate`](Self::interpolate) describes.
+    ///
+    /// ```
+    /// use reach_planning::JointSpace;
+    /// let space = JointSpace::new(vec![-1.0], vec![1.0])?.with_continuous(vec![true])?;
+    /// let mut q = [0.0];
+    /// space.unwrap_towards(&[3.0], &[-3.0], &mut q);
+    /// assert!((q[0] - (std::f64::consts::TAU - 3.0)).abs() < 1e-12);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn unwrap_towards(&self, from: &[f64], to: &[f64], out: &mut [f64]) {
+        for (j, ((o, &x), &y)) in out.iter_mut().zip(from).zip(to).enumerate() {
+            *o = if self.is_continuous(j) && (y - x).abs() > PI {
+                x + wrap(y - x)
+            } else {
+                y
+            };
+        }
+    }
+
+    /// Unwraps `path` in place: each waypoint's continuous joints are shifted by multiples
+    /// of 2 pi so that they differ from the previous waypoint's by at most pi (the short
+    /// way). The first waypoint is kept; a space without continuous joints changes nothing.
+    /// Every planner returns its paths unwrapped.
+    ///
+    /// ```
+    /// use reach_planning::{JointSpace, Path};
+    /// let space = JointSpace::new(vec![-1.0], vec![1.0])?.with_continuous(vec![true])?;
+    /// let mut path = Path::from_waypoints(&[[3.0], [-3.0], [-2.0]])?;
+    /// space.unwrap_path(&mut path);
+    /// let tau = std::f64::consts::TAU;
+    /// assert_eq!(path.first(), Some(&[3.0][..]));
+    /// assert!((path.waypoint(1).unwrap()[0] - (tau - 3.0)).abs() < 1e-12);
+    /// assert!((path.waypoint(2).unwrap()[0] - (tau - 2.0)).abs() < 1e-12);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn unwrap_path(&self, path: &mut Path) {
+        let dof = path.dof();
+        if !self.wraps || dof != self.dof() {
+            return;
+        }
+        let flat = path.flat_mut();
+        for i in dof..flat.len() {
+            let j = i % dof;
+            if self.continuous[j] {
+                let prev = flat[i - dof];
+                let d = flat[i] - prev;
+                if d.abs() > PI {
+                    flat[i] = prev + wrap(d);
+                }
+            }
+        }
+    }
+
+    fn is_continuous(&self, j: usize) -> bool {
+        self.wraps && self.continuous.get(j).copied().unwrap_or(false)
     }
 
     /// Eq. 21 of the seed: `out_j = (1 - t) a_j + t b_j`. Exact at both ends (`t = 0`
-    /// gives `a`, `t = 1` gives `b`, bit for bit).
+    /// gives `a`, `t = 1` gives `b`, bit for bit). A continuous joint more than pi from
+    /// `a` turns the short way instead, `a_j + t wrap(b_j - a_j)` (exact at `t = 0`; at
+    /// `t = 1` it is `b_j` modulo 2 pi).
     ///
     /// ```
     /// let space = reach_planning::JointSpace::new(vec![-5.0; 2], vec![5.0; 2])?;
@@ -196,6 +413,14 @@ impl JointSpace {
     /// ```
     pub fn interpolate(&self, a: &[f64], b: &[f64], t: f64, out: &mut [f64]) {
         lerp_into(a, b, t, out);
+        if self.wraps {
+            for (j, ((o, &x), &y)) in out.iter_mut().zip(a).zip(b).enumerate() {
+                // Only a step over pi needs the short way; shorter ones are already it.
+                if self.continuous[j] && (y - x).abs() > PI {
+                    *o = x + t * wrap(y - x);
+                }
+            }
+        }
     }
 
     /// A state drawn uniformly from the bounds, written into `out`.
@@ -233,6 +458,7 @@ impl JointSpace {
     }
 
     /// Clamps each entry of `q` into its bounds (NaN entries become the lower bound).
+    /// Continuous joints keep any finite value.
     ///
     /// ```
     /// let space = reach_planning::JointSpace::new(vec![0.0; 2], vec![1.0; 2])?;
@@ -242,13 +468,20 @@ impl JointSpace {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn clamp(&self, q: &mut [f64]) {
-        for ((x, &lo), &hi) in q.iter_mut().zip(&self.lower).zip(&self.upper) {
-            *x = if x.is_nan() { lo } else { x.clamp(lo, hi) };
+        for (j, ((x, &lo), &hi)) in q.iter_mut().zip(&self.lower).zip(&self.upper).enumerate() {
+            *x = if x.is_nan() {
+                lo
+            } else if self.is_continuous(j) {
+                // Any finite angle is inside; infinities come back to the seam.
+                x.clamp(-f64::MAX, f64::MAX)
+            } else {
+                x.clamp(lo, hi)
+            };
         }
     }
 
-    /// Checks that `q` has `dof` finite entries inside the bounds; `what` names it in the
-    /// error.
+    /// Checks that `q` has `dof` finite entries inside the bounds (any finite value for a
+    /// continuous joint); `what` names it in the error.
     ///
     /// # Errors
     /// [`PlanError::WrongLength`], [`PlanError::NonFinite`] or [`PlanError::OutOfBounds`].
@@ -269,7 +502,7 @@ impl JointSpace {
         for (joint, ((&value, &lower), &upper)) in
             q.iter().zip(&self.lower).zip(&self.upper).enumerate()
         {
-            if value < lower || value > upper {
+            if !self.is_continuous(joint) && (value < lower || value > upper) {
                 return Err(PlanError::OutOfBounds {
                     what,
                     joint,
@@ -283,7 +516,7 @@ impl JointSpace {
     }
 
     /// Length of the diagonal of the bounds box in the weighted metric, the natural scale
-    /// for step sizes.
+    /// for step sizes. A continuous joint counts with its largest distance, pi.
     ///
     /// ```
     /// let space = reach_planning::JointSpace::new(vec![0.0; 2], vec![3.0, 4.0])?;
@@ -291,7 +524,20 @@ impl JointSpace {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn extent(&self) -> f64 {
-        self.distance(&self.lower, &self.upper)
+        if !self.wraps {
+            return self.distance(&self.lower, &self.upper);
+        }
+        (0..self.dof())
+            .map(|j| {
+                let span = if self.continuous[j] {
+                    PI
+                } else {
+                    self.upper[j] - self.lower[j]
+                };
+                self.weights_sq[j] * span * span
+            })
+            .sum::<f64>()
+            .sqrt()
     }
 }
 
@@ -311,6 +557,24 @@ pub(crate) fn weighted_sq(a: &[f64], b: &[f64], w_sq: &[f64]) -> f64 {
         .zip(w_sq)
         .map(|((x, y), w)| w * (x - y) * (x - y))
         .sum()
+}
+
+/// As [`weighted_sq`], the short way round for the joints flagged in `continuous`.
+pub(crate) fn weighted_sq_wrapped(a: &[f64], b: &[f64], w_sq: &[f64], continuous: &[bool]) -> f64 {
+    a.iter()
+        .zip(b)
+        .zip(w_sq)
+        .zip(continuous)
+        .map(|(((x, y), w), &c)| {
+            let d = if c { wrap(x - y) } else { x - y };
+            w * d * d
+        })
+        .sum()
+}
+
+/// `d` shifted by a multiple of 2 pi into `[-pi, pi]`.
+pub(crate) fn wrap(d: f64) -> f64 {
+    d - TAU * (d / TAU).round()
 }
 
 pub(crate) fn lerp_into(a: &[f64], b: &[f64], t: f64, out: &mut [f64]) {

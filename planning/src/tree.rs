@@ -1,6 +1,7 @@
 //! Flat-arena search trees: states in one `Vec<f64>` with stride `dof`, parent indices.
 
-use crate::Path;
+use crate::space::weighted_sq_wrapped;
+use crate::{JointSpace, Path};
 
 const ROOT: u32 = u32::MAX;
 
@@ -22,6 +23,12 @@ impl Tree {
         self.states.clear();
         self.parents.clear();
         self.states.extend_from_slice(root);
+        self.parents.push(ROOT);
+    }
+
+    /// Adds `q` as another root (a tree grown from several goals at once).
+    pub(crate) fn push_root(&mut self, q: &[f64]) {
+        self.states.extend_from_slice(q);
         self.parents.push(ROOT);
     }
 
@@ -49,8 +56,12 @@ impl Tree {
         }
     }
 
-    /// Index of the node nearest to `q` under the weighted metric `w_sq` (squared weights).
-    pub(crate) fn nearest(&self, q: &[f64], w_sq: &[f64]) -> usize {
+    /// Index of the node nearest to `q` under the space's metric.
+    pub(crate) fn nearest(&self, q: &[f64], space: &JointSpace) -> usize {
+        let w_sq = space.weights_squared();
+        if space.has_continuous() {
+            return nearest_wrapped(&self.states, self.dof, q, w_sq, space.continuous());
+        }
         // Fixed sizes let the compiler unroll the inner loop; the common arms get one.
         match self.dof {
             2 => nearest_fixed::<2>(&self.states, q, w_sq),
@@ -118,6 +129,19 @@ fn nearest_dyn(states: &[f64], dof: usize, q: &[f64], w_sq: &[f64]) -> usize {
     best
 }
 
+/// The scan for spaces with continuous joints (the short way round on those).
+fn nearest_wrapped(states: &[f64], dof: usize, q: &[f64], w_sq: &[f64], cont: &[bool]) -> usize {
+    let (mut best, mut best_d) = (0, f64::INFINITY);
+    for (i, s) in states.chunks_exact(dof.max(1)).enumerate() {
+        let d = weighted_sq_wrapped(s, q, w_sq, cont);
+        if d < best_d {
+            best_d = d;
+            best = i;
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -129,8 +153,14 @@ mod tests {
         let a = t.push(&[1.0, 0.0], 0);
         let b = t.push(&[2.0, 0.0], a);
         let _ = t.push(&[0.0, 5.0], 0);
-        assert_eq!(t.nearest(&[1.9, 0.2], &[1.0, 1.0]), b);
-        assert_eq!(t.nearest(&[0.0, 0.6], &[1.0, 1.0]), 0);
+        let space = JointSpace::new(vec![-10.0; 2], vec![10.0; 2]).unwrap();
+        assert_eq!(t.nearest(&[1.9, 0.2], &space), b);
+        assert_eq!(t.nearest(&[0.0, 0.6], &space), 0);
+        // With joint 1 continuous, 5.9 is 0.38 from 0 (through the seam): the root wins
+        // over (0, 5).
+        let wrapped = space.clone().with_continuous(vec![false, true]).unwrap();
+        assert_eq!(t.nearest(&[0.0, 5.9], &space), 3);
+        assert_eq!(t.nearest(&[0.0, 5.9], &wrapped), 0);
         let mut p = Path::new(2);
         t.push_branch_reversed(b, &mut p);
         assert_eq!(p.as_flat(), &[0.0, 0.0, 1.0, 0.0, 2.0, 0.0]);
@@ -154,9 +184,17 @@ mod tests {
             t.push(&q, i / 2);
         }
         let w = [1.0, 2.0, 0.5, 1.0, 1.0, 3.0, 1.0];
+        let w_root: Vec<f64> = w.iter().map(|x: &f64| x.sqrt()).collect();
+        let space = JointSpace::new(vec![-10.0; 7], vec![10.0; 7])
+            .unwrap()
+            .with_weights(w_root)
+            .unwrap();
         for _ in 0..50 {
             let q: Vec<f64> = (0..7).map(|_| next()).collect();
-            assert_eq!(t.nearest(&q, &w), nearest_dyn(&t.states, 7, &q, &w));
+            assert_eq!(
+                t.nearest(&q, &space),
+                nearest_dyn(&t.states, 7, &q, space.weights_squared())
+            );
         }
     }
 }

@@ -1,6 +1,6 @@
 //! State validity and motion validation.
 
-use crate::space::{l2, lerp_into};
+use crate::space::lerp_into;
 use crate::{JointSpace, PlanError};
 
 /// Decides whether one joint state is valid (collision free, within extra constraints).
@@ -183,7 +183,9 @@ const MAX_STATES: usize = 1 << 40;
 /// Euclidean norm, so each joint moves at most `resolution` between checked states).
 ///
 /// The edge of length `d` gets `ceil(d / resolution)` states (at least one, `to`), handed
-/// to [`StateValidityChecker::is_segment_valid`]. Note that a discrete check can step over
+/// to [`StateValidityChecker::is_segment_valid`]. In a space with continuous joints the
+/// edge is the short way round: the checker gets `to` unwrapped towards `from`
+/// ([`JointSpace::unwrap_towards`]), so its plain interpolation follows it. Note that a discrete check can step over
 /// an obstacle thinner than the resolution: pad the collision geometry by the distance a
 /// robot point can move in `resolution / 2` of joint motion.
 ///
@@ -198,6 +200,8 @@ const MAX_STATES: usize = 1 << 40;
 pub struct DiscreteMotionValidator {
     resolution: f64,
     scratch: Vec<f64>,
+    /// `to` unwrapped towards `from` when the space has continuous joints.
+    to: Vec<f64>,
 }
 
 impl DiscreteMotionValidator {
@@ -222,6 +226,7 @@ impl DiscreteMotionValidator {
         Ok(Self {
             resolution,
             scratch: Vec::new(),
+            to: Vec::new(),
         })
     }
 
@@ -264,6 +269,7 @@ impl Default for DiscreteMotionValidator {
         Self {
             resolution: 1.0 / 32.0,
             scratch: Vec::new(),
+            to: Vec::new(),
         }
     }
 }
@@ -271,7 +277,7 @@ impl Default for DiscreteMotionValidator {
 impl MotionValidator for DiscreteMotionValidator {
     fn is_motion_valid(
         &mut self,
-        _space: &JointSpace,
+        space: &JointSpace,
         validity: &mut dyn StateValidityChecker,
         from: &[f64],
         to: &[f64],
@@ -280,8 +286,18 @@ impl MotionValidator for DiscreteMotionValidator {
             // Grows once per dof; every later edge reuses it.
             self.scratch.resize(from.len(), 0.0);
         }
-        let states = self.states_for(l2(from, to));
-        validity.is_segment_valid(from, to, states, &mut self.scratch)
+        let states = self.states_for(space.joint_distance(from, to));
+        if !space.has_continuous() {
+            return validity.is_segment_valid(from, to, states, &mut self.scratch);
+        }
+        // The checker interpolates plainly: hand it `to` unwrapped, so its straight line
+        // is the short way round (the unwrapped end is the same joint angle).
+        let mut end = std::mem::take(&mut self.to);
+        end.resize(from.len(), 0.0);
+        space.unwrap_towards(from, to, &mut end);
+        let valid = validity.is_segment_valid(from, &end, states, &mut self.scratch);
+        self.to = end;
+        valid
     }
 }
 

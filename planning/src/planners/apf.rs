@@ -5,7 +5,6 @@ use std::fmt;
 use rand::{Rng, RngExt};
 
 use crate::planner::{Search, check_positive};
-use crate::space::l2;
 use crate::{
     DiscreteMotionValidator, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
     Simplifier, StateValidityChecker, Termination,
@@ -206,7 +205,7 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> PotentialField<C, M> {
         path.push_unchecked(&self.q);
         let (mut best, mut stalled, mut escapes) = (f64::INFINITY, 0, 0);
         while !stop.should_stop() {
-            let to_goal = l2(&self.q, goal);
+            let to_goal = space.joint_distance(&self.q, goal);
             if to_goal <= self.options.connect_radius
                 && self.motion.is_motion_valid(space, validity, &self.q, goal)
             {
@@ -229,20 +228,22 @@ impl<C: FnMut(&[f64]) -> f64, M: MotionValidator> PotentialField<C, M> {
                 if !self.random_walk(space, validity, rng, steps, stop, &mut path) {
                     break;
                 }
-                (best, stalled) = (l2(&self.q, goal), 0);
+                (best, stalled) = (space.joint_distance(&self.q, goal), 0);
                 continue;
             }
-            self.compute_force(goal, to_goal);
+            self.compute_force(space, goal, to_goal);
             self.step_along_force(space, validity, &mut path);
         }
         Err(stop.timeout())
     }
 
     /// Writes the negative potential gradient at `q` into `force`.
-    fn compute_force(&mut self, goal: &[f64], to_goal: f64) {
+    fn compute_force(&mut self, space: &JointSpace, goal: &[f64], to_goal: f64) {
         let o = self.options;
-        for ((f, q), g) in self.force.iter_mut().zip(&self.q).zip(goal) {
-            *f = o.attractive_gain * (g - q) / to_goal.max(f64::MIN_POSITIVE);
+        // Towards the goal the short way round on continuous joints.
+        space.difference_into(&self.q, goal, &mut self.force);
+        for f in &mut self.force {
+            *f *= o.attractive_gain / to_goal.max(f64::MIN_POSITIVE);
         }
         let c = (self.clearance)(&self.q);
         // A NaN clearance counts as far from obstacles.

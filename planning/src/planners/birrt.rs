@@ -167,7 +167,7 @@ impl<M: MotionValidator> BiRrt<M> {
         validity: &mut dyn StateValidityChecker,
     ) -> Option<usize> {
         let tree = &mut self.trees[t];
-        let near = tree.nearest(&self.q_rand, space.weights_squared());
+        let near = tree.nearest(&self.q_rand, space);
         let reached = match self.options.step_size {
             Some(step) => steer(space, tree.state(near), &self.q_rand, step, &mut self.q_new),
             None => {

@@ -265,6 +265,8 @@ impl<M: MotionValidator> Search for Hybrid<M> {
         let space = problem.space();
         self.control_sequence(space, problem.start(), goal, validity)?;
         let mut path = self.join(space, validity, rng, stop)?;
+        // Stretches planned separately meet at control points that may differ by 2 pi.
+        space.unwrap_path(&mut path);
         // Collinear control points would make the arm stop mid-line for nothing.
         path.remove_collinear(1e-9);
         Ok(path)

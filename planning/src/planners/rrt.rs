@@ -170,7 +170,7 @@ impl<M: MotionValidator> Rrt<M> {
             } else {
                 space.sample(rng, &mut self.q_rand);
             }
-            let near = self.tree.nearest(&self.q_rand, space.weights_squared());
+            let near = self.tree.nearest(&self.q_rand, space);
             match self.options.step_size {
                 Some(step) => {
                     steer(

@@ -5,7 +5,7 @@ use rand::Rng;
 use crate::planner::{Search, check_positive, steer, straight};
 use crate::tree::Tree;
 use crate::{
-    DiscreteMotionValidator, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
+    DiscreteMotionValidator, Goal, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
     Simplifier, StateValidityChecker, Termination,
 };
 
@@ -135,6 +135,8 @@ pub struct RrtConnect<M = DiscreteMotionValidator> {
     /// Dynamic-domain radius of each node, parallel to the trees (infinite until blocked).
     radii: [Vec<f64>; 2],
     goal: Vec<f64>,
+    /// The valid goal states of a goal set, flat: the roots of the goal tree.
+    goals: Vec<f64>,
     q_rand: Vec<f64>,
     q_new: Vec<f64>,
     q_step: Vec<f64>,
@@ -178,6 +180,7 @@ impl<M: MotionValidator> RrtConnect<M> {
             range: 1.0,
             radii: Default::default(),
             goal: Vec::new(),
+            goals: Vec::new(),
             q_rand: Vec::new(),
             q_new: Vec::new(),
             q_step: Vec::new(),
@@ -249,7 +252,52 @@ impl<M: MotionValidator> RrtConnect<M> {
         self.grow_trees(space, start, goal, validity, rng, stop)
     }
 
-    /// The bidirectional search proper, without the straight-line test.
+    /// The valid goal states of a region's `states` (flat, best first) into `goals`, the
+    /// prepared (already checked) `goal` first.
+    fn collect_goals(
+        goals: &mut Vec<f64>,
+        space: &JointSpace,
+        goal: &[f64],
+        states: &[f64],
+        validity: &mut dyn StateValidityChecker,
+    ) {
+        goals.clear();
+        goals.extend_from_slice(goal);
+        let mut seen_first = false;
+        for g in states.chunks_exact(space.dof()) {
+            if !seen_first && g == goal {
+                seen_first = true;
+            } else if space.contains(g) && validity.is_valid(g) {
+                goals.extend_from_slice(g);
+            }
+        }
+    }
+
+    /// Plans from a valid `start` to any of `goals` (flat, valid, best first): the
+    /// straight line to each in order, then a goal tree grown from all of them.
+    fn plan_to_roots(
+        &mut self,
+        space: &JointSpace,
+        start: &[f64],
+        goals: &[f64],
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, PlanError> {
+        if self.options.try_direct {
+            for g in goals.chunks_exact(space.dof()) {
+                if self.motion.is_motion_valid(space, validity, start, g) {
+                    self.trees[0].reset(start);
+                    self.trees[1].reset(g);
+                    return Ok(straight(start, g));
+                }
+            }
+        }
+        self.grow_trees(space, start, goals, validity, rng, stop)
+    }
+
+    /// The bidirectional search proper, without the straight-line test. `goal` holds one
+    /// or more goal states (flat), all roots of the goal tree.
     pub(crate) fn grow_trees(
         &mut self,
         space: &JointSpace,
@@ -267,10 +315,13 @@ impl<M: MotionValidator> RrtConnect<M> {
             buf.resize(dof, 0.0);
         }
         self.trees[0].reset(start);
-        self.trees[1].reset(goal);
-        for radii in &mut self.radii {
+        self.trees[1].reset(&goal[..dof]);
+        for root in goal.chunks_exact(dof).skip(1) {
+            self.trees[1].push_root(root);
+        }
+        for (radii, tree) in self.radii.iter_mut().zip(&self.trees) {
             radii.clear();
-            radii.push(f64::INFINITY);
+            radii.resize(tree.len(), f64::INFINITY);
         }
         let mut a = 0;
         while !stop.should_stop() {
@@ -299,7 +350,7 @@ impl<M: MotionValidator> RrtConnect<M> {
     ) -> Option<usize> {
         let tree = &mut self.trees[t];
         let radii = &mut self.radii[t];
-        let near = tree.nearest(&self.q_rand, space.weights_squared());
+        let near = tree.nearest(&self.q_rand, space);
         let dd = self.options.dynamic_domain;
         if dd.is_some() && space.distance(tree.state(near), &self.q_rand) > radii[near] {
             return None;
@@ -340,7 +391,7 @@ impl<M: MotionValidator> RrtConnect<M> {
     ) -> Option<usize> {
         let tree = &mut self.trees[t];
         // After the first step the newest node is the nearest: no further scans.
-        let mut near = tree.nearest(&self.q_new, space.weights_squared());
+        let mut near = tree.nearest(&self.q_new, space);
         loop {
             let reached = steer(
                 space,
@@ -423,6 +474,16 @@ impl<M: MotionValidator> Search for RrtConnect<M> {
         rng: &mut dyn Rng,
         stop: &mut Termination<'_>,
     ) -> Result<Path, PlanError> {
-        self.plan(problem.space(), problem.start(), goal, validity, rng, stop)
+        let (space, start) = (problem.space(), problem.start());
+        match problem.goal() {
+            Goal::Region(region) if region.goal_states().len() > space.dof() => {
+                let mut goals = std::mem::take(&mut self.goals);
+                Self::collect_goals(&mut goals, space, goal, region.goal_states(), validity);
+                let result = self.plan_to_roots(space, start, &goals, validity, rng, stop);
+                self.goals = goals;
+                result
+            }
+            _ => self.plan(space, start, goal, validity, rng, stop),
+        }
     }
 }
