@@ -145,6 +145,27 @@ impl IkSolver for PandaSolver {
         self.analytic.tolerance()
     }
 
+    /// The closed-form branches over the q7 sweep; the numeric restarts only when that
+    /// finds none (a target at the edge of the workspace, or in collision everywhere).
+    fn solve_all(
+        &mut self,
+        target: &Isometry3<f64>,
+        reference: &[f64],
+        options: &crate::SolveAllOptions,
+        valid: &mut dyn FnMut(&[f64]) -> bool,
+        out: &mut Vec<f64>,
+    ) -> Result<usize, IkError> {
+        match self
+            .analytic
+            .solve_all(target, reference, options, valid, out)?
+        {
+            0 => {
+                crate::multi::numeric_all(&mut self.numeric, target, reference, options, valid, out)
+            }
+            n => Ok(n),
+        }
+    }
+
     fn solve(
         &mut self,
         target: &Isometry3<f64>,

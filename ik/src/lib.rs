@@ -7,6 +7,7 @@ mod gradient;
 mod hybrid;
 mod linalg;
 mod lm;
+mod multi;
 mod orientation;
 mod panda;
 mod restarts;
@@ -20,6 +21,7 @@ pub use error::IkError;
 pub use gradient::{GradientDescent, GradientDescentOptions};
 pub use hybrid::{PandaSolver, PandaSolverOptions, default_solver};
 pub use lm::{LevenbergMarquardt, LmOptions};
+pub use multi::{PoseFreedom, PoseGoal, PoseGoalOptions, SolveAllOptions};
 pub use orientation::{
     Pose, displacement_and_axis, distance_and_angle, pose_error, rotation_angle, rotation_error,
     rotation_vector, skew_axis,

@@ -427,6 +427,45 @@ impl PandaIk {
     }
 }
 
+impl PandaIk {
+    /// [`IkSolver::solve_all`] in closed form: every branch at each q7 of the sweep (the
+    /// reference's q7 first, then spreading over the range), nearest the reference first.
+    fn solve_all_closed_form(
+        &mut self,
+        target: &Isometry3<f64>,
+        reference: &[f64],
+        options: &crate::SolveAllOptions,
+        valid: &mut dyn FnMut(&[f64]) -> bool,
+        out: &mut Vec<f64>,
+    ) -> Result<usize, IkError> {
+        let checked = check_target(target)?;
+        let flange = self.base_inverse * checked * self.tool_inverse;
+        let (lower, upper) = (self.limits.lower.clone(), self.limits.upper.clone());
+        let chain = self.chain.clone();
+        let mut found =
+            crate::multi::Collector::new(&chain, (&lower, &upper), reference, options, out)?;
+        let tolerance = self.options.tolerance;
+        let q7_seed = reference.get(6).copied().unwrap_or(0.0);
+        for q7 in self.q7_samples(q7_seed) {
+            self.scratch.clear();
+            solve_flange(&flange, q7, &self.limits, true, &mut self.scratch);
+            let branches = self.scratch;
+            for q in branches.as_slice() {
+                let mut q = *q;
+                // Near a singularity a branch can miss the pose: keep only exact ones.
+                let (d, a) = self.residuals(&checked, &q);
+                if tolerance.accepts(d, a) {
+                    found.offer(&mut q, valid);
+                }
+            }
+            if found.full() {
+                break;
+            }
+        }
+        Ok(found.finish())
+    }
+}
+
 impl IkSolver for PandaIk {
     fn chain(&self) -> &Arc<Chain> {
         &self.chain
@@ -447,6 +486,17 @@ impl IkSolver for PandaIk {
 
     fn tolerance(&self) -> Tolerance {
         self.options.tolerance
+    }
+
+    fn solve_all(
+        &mut self,
+        target: &Isometry3<f64>,
+        reference: &[f64],
+        options: &crate::SolveAllOptions,
+        valid: &mut dyn FnMut(&[f64]) -> bool,
+        out: &mut Vec<f64>,
+    ) -> Result<usize, IkError> {
+        self.solve_all_closed_form(target, reference, options, valid, out)
     }
 
     fn solve(

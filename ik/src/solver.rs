@@ -135,6 +135,46 @@ pub trait IkSolver {
         seed: &[f64],
         q_out: &mut [f64],
     ) -> Result<IkReport, IkError>;
+
+    /// Every distinct solution for `target` within the limits for which `valid` holds
+    /// (collision free, say), written flat (`dof` values each) into `out`, emptied first,
+    /// nearest `reference` first (Euclidean joint distance; an unbounded joint is taken at
+    /// the turn nearest the reference). Returns how many. At most `options.max_solutions`.
+    ///
+    /// The default runs [`solve`](Self::solve) from the reference and then from random
+    /// configurations ([`SolveAllOptions::attempts`](crate::SolveAllOptions) in all); the
+    /// closed-form Panda solvers return every branch over a sweep of q7 instead.
+    ///
+    /// # Errors
+    /// [`IkError::InvalidTarget`], [`IkError::InvalidSeed`] for a bad reference,
+    /// [`IkError::ZeroBudget`] or [`IkError::InvalidOption`] for bad options.
+    ///
+    /// ```
+    /// use reach_ik::{IkSolver, LevenbergMarquardt, SolveAllOptions};
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let mut data = chain.new_data();
+    /// let target = chain.forward_kinematics(&[0.5, 0.2, -0.3, -1.8, 0.4, 2.0, -0.5], &mut data)?;
+    /// let mut lm = LevenbergMarquardt::new(chain.clone());
+    /// let mut all = Vec::new();
+    /// let n = lm.solve_all(&target, &chain.mid_limits(), &SolveAllOptions::default(), &mut |_| true, &mut all)?;
+    /// assert!(n >= 2 && all.len() == 7 * n);
+    /// for q in all.chunks_exact(7) {
+    ///     let (d, a) = reach_ik::distance_and_angle(&chain.forward_kinematics(q, &mut data)?, &target);
+    ///     assert!(d <= 1e-5 && a <= 1e-5 && chain.within_limits(q));
+    /// }
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    fn solve_all(
+        &mut self,
+        target: &Isometry3<f64>,
+        reference: &[f64],
+        options: &crate::SolveAllOptions,
+        valid: &mut dyn FnMut(&[f64]) -> bool,
+        out: &mut Vec<f64>,
+    ) -> Result<usize, IkError> {
+        crate::multi::numeric_all(self, target, reference, options, valid, out)
+    }
 }
 
 impl<S: IkSolver + ?Sized> IkSolver for Box<S> {
@@ -160,6 +200,16 @@ impl<S: IkSolver + ?Sized> IkSolver for Box<S> {
         q_out: &mut [f64],
     ) -> Result<IkReport, IkError> {
         (**self).solve(target, seed, q_out)
+    }
+    fn solve_all(
+        &mut self,
+        target: &Isometry3<f64>,
+        reference: &[f64],
+        options: &crate::SolveAllOptions,
+        valid: &mut dyn FnMut(&[f64]) -> bool,
+        out: &mut Vec<f64>,
+    ) -> Result<usize, IkError> {
+        (**self).solve_all(target, reference, options, valid, out)
     }
 }
 

@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+mod batch;
 mod error;
 mod path;
 mod planner;
@@ -12,6 +13,7 @@ mod trajectory;
 mod tree;
 mod validity;
 
+pub use batch::{BatchBudget, solve_batch};
 pub use error::PlanError;
 pub use path::Path;
 pub use planner::Planner;

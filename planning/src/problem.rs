@@ -6,6 +6,9 @@ use crate::{JointSpace, PlanError, StateValidityChecker};
 
 /// A set of goal states, for goals such as "any arm pose with the gripper over the block".
 ///
+/// Regions are `Send + Sync`, so problems can be planned on several threads
+/// ([`solve_batch`](crate::solve_batch)).
+///
 /// Planners need concrete goal states to grow trees towards, so a region must be able to
 /// sample them; each planner samples until it finds one that is inside the bounds and
 /// valid (up to [`GOAL_SAMPLE_ATTEMPTS`] tries) and plans to it.
@@ -21,7 +24,7 @@ use crate::{JointSpace, PlanError, StateValidityChecker};
 /// assert!(region.is_satisfied(&q));
 /// # Ok::<(), reach_planning::PlanError>(())
 /// ```
-pub trait GoalRegion: std::fmt::Debug {
+pub trait GoalRegion: std::fmt::Debug + Send + Sync {
     /// Whether `q` reaches the goal.
     fn is_satisfied(&self, q: &[f64]) -> bool;
 

@@ -273,27 +273,57 @@ impl<M: MotionValidator> RrtConnect<M> {
         }
     }
 
-    /// Plans from a valid `start` to any of `goals` (flat, valid, best first): the
-    /// straight line to each in order, then a goal tree grown from all of them.
-    fn plan_to_roots(
+    /// The first of `goals` (flat) that the straight line from `start` reaches, with the
+    /// trees set to that line.
+    fn direct_to_any(
         &mut self,
         space: &JointSpace,
         start: &[f64],
         goals: &[f64],
         validity: &mut dyn StateValidityChecker,
+    ) -> Option<Path> {
+        let g = goals
+            .chunks_exact(space.dof())
+            .find(|g| self.motion.is_motion_valid(space, validity, start, g))?;
+        self.trees[0].reset(start);
+        self.trees[1].reset(g);
+        Some(straight(start, g))
+    }
+
+    /// Plans from a valid `start` to any state of a goal set (`goal` its first valid one):
+    /// the straight line to `goal`, then (checking the others only now, so an easy query
+    /// pays for one goal) to each other valid state in order, then a goal tree grown from
+    /// all of them.
+    fn plan_to_set(
+        &mut self,
+        problem: &Problem,
+        goal: &[f64],
+        validity: &mut dyn StateValidityChecker,
         rng: &mut dyn Rng,
         stop: &mut Termination<'_>,
     ) -> Result<Path, PlanError> {
-        if self.options.try_direct {
-            for g in goals.chunks_exact(space.dof()) {
-                if self.motion.is_motion_valid(space, validity, start, g) {
-                    self.trees[0].reset(start);
-                    self.trees[1].reset(g);
-                    return Ok(straight(start, g));
-                }
-            }
+        let (space, start) = (problem.space(), problem.start());
+        let direct = self.options.try_direct;
+        if direct && let Some(path) = self.direct_to_any(space, start, goal, validity) {
+            return Ok(path);
         }
-        self.grow_trees(space, start, goals, validity, rng, stop)
+        let states = match problem.goal() {
+            Goal::Region(region) => region.goal_states(),
+            Goal::State(_) => &[],
+        };
+        let mut goals = std::mem::take(&mut self.goals);
+        Self::collect_goals(&mut goals, space, goal, states, validity);
+        let dof = space.dof();
+        let result = match direct {
+            true => self.direct_to_any(space, start, &goals[dof..], validity),
+            false => None,
+        };
+        let result = match result {
+            Some(path) => Ok(path),
+            None => self.grow_trees(space, start, &goals, validity, rng, stop),
+        };
+        self.goals = goals;
+        result
     }
 
     /// The bidirectional search proper, without the straight-line test. `goal` holds one
@@ -477,11 +507,7 @@ impl<M: MotionValidator> Search for RrtConnect<M> {
         let (space, start) = (problem.space(), problem.start());
         match problem.goal() {
             Goal::Region(region) if region.goal_states().len() > space.dof() => {
-                let mut goals = std::mem::take(&mut self.goals);
-                Self::collect_goals(&mut goals, space, goal, region.goal_states(), validity);
-                let result = self.plan_to_roots(space, start, &goals, validity, rng, stop);
-                self.goals = goals;
-                result
+                self.plan_to_set(problem, goal, validity, rng, stop)
             }
             _ => self.plan(space, start, goal, validity, rng, stop),
         }
