@@ -107,6 +107,10 @@ fn main() {
             max_solutions: 8,
             collision_aware: false,
         },
+        Variant {
+            max_solutions: 4,
+            collision_aware: false,
+        },
     ];
     println!(
         "{:<34} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9}   (median us over {repeats} seeds)",
