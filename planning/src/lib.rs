@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+mod batch;
 mod error;
 mod path;
 mod planner;
@@ -13,6 +14,7 @@ mod trajectory;
 mod tree;
 mod validity;
 
+pub use batch::{BatchBudget, solve_batch};
 pub use error::PlanError;
 pub use path::Path;
 pub use planner::Planner;
@@ -22,7 +24,7 @@ pub use planners::hybrid::{Hybrid, HybridOptions};
 pub use planners::linear::LinearPlanner;
 pub use planners::rrt::{Rrt, RrtOptions};
 pub use planners::rrt_connect::{DynamicDomain, RrtConnect, RrtConnectOptions};
-pub use problem::{GOAL_SAMPLE_ATTEMPTS, Goal, GoalRegion, GoalTolerance, Problem};
+pub use problem::{GOAL_SAMPLE_ATTEMPTS, Goal, GoalRegion, GoalSet, GoalTolerance, Problem};
 pub use simplify::Simplifier;
 pub use space::JointSpace;
 pub use termination::Termination;
