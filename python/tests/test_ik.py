@@ -1,0 +1,70 @@
+"""IK round trips, failures with their report, and ik_batch against ik."""
+
+import numpy as np
+
+import reach
+
+
+def random_qs(robot, n, seed):
+    rng = np.random.default_rng(seed)
+    margin = 0.05 * (robot.upper_limits - robot.lower_limits)
+    return rng.uniform(robot.lower_limits + margin, robot.upper_limits - margin, (n, robot.dof))
+
+
+def test_round_trips(robot):
+    for q in random_qs(robot, 40, 2):
+        target = robot.fk(q)
+        solution, report = robot.ik(target, timeout=None)
+        assert report.success and bool(report), report
+        assert robot.within_limits(solution)
+        reached = robot.fk(solution)
+        assert np.linalg.norm(reached[:3, 3] - target[:3, 3]) <= 1e-5
+        angle = np.arccos(np.clip((np.trace(reached[:3, :3].T @ target[:3, :3]) - 1) / 2, -1, 1))
+        assert angle <= 1e-5 and report.position_error <= 1e-5
+
+
+def test_tolerance_and_seed_are_used(robot):
+    q = random_qs(robot, 1, 3)[0]
+    solution, report = robot.ik(robot.fk(q), seed=q, tolerance=1e-9)
+    assert report.success and report.position_error <= 1e-9
+    # From the answer itself as the seed, the solver returns a configuration at that pose.
+    np.testing.assert_allclose(robot.fk(solution), robot.fk(q), atol=1e-8)
+
+
+def test_unreachable_target_gives_none_and_the_report(robot):
+    target = np.eye(4)
+    target[:3, 3] = [3.0, 0.0, 0.5]
+    solution, report = robot.ik(target, timeout=0.002)
+    assert solution is None and not report.success
+    assert report.position_error > 1.0 and report.iterations > 0
+    assert "success=False" in repr(report)
+
+
+def test_batch_equals_single_calls(robot):
+    qs = random_qs(robot, 30, 4)
+    targets = robot.fk_batch(qs)
+    far = np.eye(4)
+    far[:3, 3] = [3.0, 0.0, 0.5]
+    targets = np.concatenate([targets, far[None]])
+    solutions, ok = robot.ik_batch(targets, timeout=None)
+    assert solutions.shape == (31, 7) and ok.dtype == np.bool_
+    assert ok[:30].all() and not ok[30] and np.isnan(solutions[30]).all()
+    for target, q in zip(targets[:30], solutions[:30]):
+        single, report = robot.ik(target, timeout=None)
+        np.testing.assert_allclose(single, q, atol=1e-12)
+    # One seed per target.
+    per_target, ok2 = robot.ik_batch(targets[:30], seeds=qs, timeout=None)
+    assert ok2.all()
+    for target, q, seed in zip(targets[:30], per_target, qs):
+        single, _ = robot.ik(target, seed=seed, timeout=None)
+        np.testing.assert_allclose(single, q, atol=1e-12)
+
+
+def test_generic_solver_on_a_urdf_robot():
+    from conftest import REPO
+
+    ur5 = reach.Robot.from_urdf(REPO / "kinematics" / "robots" / "ur5.urdf", "base_link", "ee_link")
+    q = np.array([0.1, -1.2, 1.0, -0.5, 0.3, 0.2])
+    solution, report = ur5.ik(ur5.fk(q), timeout=None)
+    assert report.success
+    np.testing.assert_allclose(ur5.fk(solution), ur5.fk(q), atol=1e-5)
