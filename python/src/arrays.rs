@@ -3,10 +3,10 @@
 
 use crate::errors::{Input, input};
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3};
-use numpy::ndarray::{Array, IxDyn};
+use numpy::ndarray::{ArrayView, IxDyn};
 use numpy::{
-    IntoPyArray, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
-    PyUntypedArrayMethods,
+    PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+    ToPyArray,
 };
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -35,6 +35,13 @@ pub(crate) fn shape_text(shape: &[usize]) -> String {
 
 /// The values of a float64 array, contiguous or not.
 fn copy_f64(array: &Bound<'_, PyArrayDyn<f64>>, name: &str) -> PyResult<Floats> {
+    // Contiguous: one copy under the GIL, without rust-numpy's borrow bookkeeping.
+    if let Ok(data) = array.to_vec() {
+        return Ok(Floats {
+            shape: array.shape().to_vec(),
+            data,
+        });
+    }
     let readonly = array
         .try_readonly()
         .map_err(|e| input(Input::Value, format!("{name}: {e}")))?;
@@ -173,7 +180,9 @@ pub(crate) fn array<'py, T: numpy::Element>(
     shape: &[usize],
     data: Vec<T>,
 ) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
-    let array = Array::from_shape_vec(IxDyn(shape), data)
+    // A copy into a plain numpy array: cheaper for small arrays than handing numpy the
+    // Rust allocation (which needs a capsule object as the array's base).
+    let view = ArrayView::from_shape(IxDyn(shape), &data)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    Ok(array.into_pyarray(py))
+    Ok(view.to_pyarray(py))
 }
