@@ -103,12 +103,10 @@ def roboticstoolbox():
     out["rtb_fk_batch_10k_ms"] = best_once(lambda: panda.fkine(qs), repeats=2) * 1e3
     # Its tool frame differs from reach's (our tool point is 0.103 m past the hand): solve
     # for its own FK of the same joint values.
-    import spatialmath as sm
-
-    poses = [sm.SE3(panda.fkine(qq).A) for qq in qs[:300]]
+    poses = [panda.fkine(qq).A for qq in qs[:300]]
     successes, t = 0, time.perf_counter()
     for pose in poses:
-        successes += bool(panda.ik_LM(pose)[1])
+        successes += bool(panda.ik_LM(pose).success)
     out["rtb_ik_us"] = (time.perf_counter() - t) / len(poses) * 1e6
     out["rtb_ik_success_rate"] = successes / len(poses)
     return out

@@ -178,3 +178,33 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DTypeError", input_class(py, Input::DType)?)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pyo3::exceptions::{PyTypeError, PyValueError};
+
+    #[test]
+    fn classes_and_messages() {
+        Python::attach(|py| {
+            let shape = input_class(py, Input::Shape).unwrap();
+            assert!(shape.is_subclass_of::<PyValueError>().unwrap());
+            assert!(shape.is_subclass_of::<ReachError>().unwrap());
+            let dtype = input_class(py, Input::DType).unwrap();
+            assert!(dtype.is_subclass_of::<PyTypeError>().unwrap());
+            assert!(!dtype.is_subclass_of::<PyValueError>().unwrap());
+
+            let rust = reach_kinematics::KinematicsError::WrongLength {
+                expected: 7,
+                got: 3,
+            };
+            let message = rust.to_string();
+            let err = Err::<(), _>(rust).or_raise().unwrap_err();
+            assert!(err.is_instance_of::<KinematicsError>(py));
+            assert!(err.is_instance_of::<ReachError>(py));
+            assert_eq!(err.value(py).str().unwrap().to_string(), message);
+            let err = input(Input::Shape, "q must have shape (7,), got (3,)");
+            assert!(err.is_instance_of::<PyValueError>(py));
+        });
+    }
+}
