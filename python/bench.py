@@ -5,7 +5,7 @@ when it is installed in the same interpreter.
     VENV/bin/python python/bench.py          # a table
     VENV/bin/python python/bench.py --json   # one JSON object
 
-Keys: fk_us (one Panda FK call), fk_batch_10k_ms, ik_us (one solve of a random reachable
+Keys: fk_us (one Panda FK call), numpy_zeros_4x4_us (one small numpy array, for scale), fk_batch_10k_ms, ik_us (one solve of a random reachable
 target), ik_success_rate, ik_batch_10k_ms (all cores), plan_stacking_median_ms (RRT-Connect
 on the 15 stacking queries, 3 seeds each, sphere model padded 5 mm). With
 roboticstoolbox-python: rtb_fk_us, rtb_fk_batch_10k_ms, rtb_ik_us, rtb_ik_success_rate
@@ -57,6 +57,8 @@ def ours():
     robot = reach.Robot.panda()
     q = np.array([0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4])
     out = {"fk_us": best_per_call(lambda: robot.fk(q), 20000) * 1e6}
+    # The cost of making one small numpy array here, for scale (fk makes one and reads one).
+    out["numpy_zeros_4x4_us"] = best_per_call(lambda: np.zeros((4, 4)), 20000) * 1e6
     qs, targets = random_targets(robot, 10000, 0)
     out["fk_batch_10k_ms"] = best_once(lambda: robot.fk_batch(qs)) * 1e3
 
@@ -141,7 +143,7 @@ def main():
         peer_text = f"{peer_value:16.3f}" if peer_value is not None else f"{'-':>16}"
         goal_text = f"{goal:8.1f}" if goal is not None else f"{'':8}"
         print(f"{label:30} {figures[key]:10.3f} {goal_text} {peer_text}")
-    print(f"({figures['cores']} cores)")
+    print(f"({figures['cores']} cores; numpy.zeros((4, 4)) takes {figures['numpy_zeros_4x4_us']:.3f} us here)")
     if note:
         print(note)
 
