@@ -27,7 +27,10 @@ impl IkConfig {
     fn new(tolerance: f64, angle_tolerance: Option<f64>, timeout: Option<f64>) -> PyResult<Self> {
         let position = positive(tolerance, "tolerance")?;
         let angle = positive(angle_tolerance.unwrap_or(tolerance), "angle_tolerance")?;
-        let timeout = timeout.map(|t| positive(t, "timeout")).transpose()?;
+        // Capped so the conversion to a Duration cannot overflow (1e9 s is 30 years).
+        let timeout = timeout
+            .map(|t| positive(t, "timeout").map(|t| t.min(1e9)))
+            .transpose()?;
         Ok(IkConfig {
             tolerance: Tolerance { position, angle },
             timeout,

@@ -82,6 +82,8 @@ def test_ik_errors(robot):
     bottom[3, 0] = 1.0
     with pytest.raises(reach.InputError, match="last row"):
         robot.ik(bottom)
+    # A huge timeout is no limit in practice, not an overflow.
+    assert robot.ik(robot.fk(NEUTRAL), timeout=1e300)[1].success
     for bad in ({"tolerance": -1.0}, {"timeout": 0.0}, {"angle_tolerance": np.nan}):
         with pytest.raises(reach.InputError):
             robot.ik(np.eye(4), **bad)
