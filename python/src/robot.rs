@@ -405,7 +405,7 @@ impl Robot {
         let mut q = vec![0.0; self.chain.dof()];
         let result = self.with_solver(config, |s| Ok(s.solve(&target, &seed, &mut q)))?;
         match IkReport::from_result(&result) {
-            Some(report) if report.success => Ok((Some(PyArray1::from_vec(py, q)), report)),
+            Some(report) if report.success => Ok((Some(PyArray1::from_slice(py, &q)), report)),
             Some(report) => Ok((None, report)),
             None => Err(result.err().map_or_else(
                 || pyo3::exceptions::PyRuntimeError::new_err("unreachable"),
