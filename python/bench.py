@@ -7,7 +7,8 @@ when it is installed in the same interpreter.
 
 Keys: fk_us (one Panda FK call), numpy_zeros_4x4_us (one small numpy array, for scale), fk_batch_10k_ms, ik_us (one solve of a random reachable
 target), ik_success_rate, ik_batch_10k_ms (all cores), plan_stacking_median_ms (RRT-Connect
-on the 15 stacking queries, 3 seeds each, sphere model padded 5 mm). With
+on the 15 stacking queries, 3 seeds each, sphere model padded 5 mm; twelve are straight
+lines, so plan_stacking_hard_median_ms gives the median of the three hard ones too). With
 roboticstoolbox-python: rtb_fk_us, rtb_fk_batch_10k_ms, rtb_ik_us, rtb_ik_success_rate
 (its `ik_LM`, default options).
 """
@@ -71,7 +72,7 @@ def ours():
     out["ik_batch_10k_ms"] = best_once(lambda: robot.ik_batch(targets), repeats=3) * 1e3
     _, ok = robot.ik_batch(targets)
     out["ik_batch_success_rate"] = float(ok.mean())
-    out["plan_stacking_median_ms"] = plan_median(robot)
+    out["plan_stacking_median_ms"], out["plan_stacking_hard_median_ms"] = plan_median(robot)
     out["cores"] = os.cpu_count()
     return out
 
@@ -79,7 +80,7 @@ def ours():
 def plan_median(robot):
     queries = json.loads(DATA.read_text())["queries"]
     scene = reach.Scene.stacking()
-    times = []
+    times, hard = [], []
     for query in queries:
         checker = reach.CollisionChecker(
             robot, scene, padding=0.005, ignore=query["ignore_objects"]
@@ -88,7 +89,9 @@ def plan_median(robot):
             t = time.perf_counter()
             checker.plan(query["start"], query["goal"], seed=seed, timeout=10.0)
             times.append(time.perf_counter() - t)
-    return statistics.median(times) * 1e3
+            if query["hard"]:
+                hard.append(times[-1])
+    return statistics.median(times) * 1e3, statistics.median(hard) * 1e3
 
 
 def roboticstoolbox():
@@ -136,13 +139,14 @@ def main():
         ("IK success rate", "ik_success_rate", None),
         ("IK, batch of 10,000 (ms)", "ik_batch_10k_ms", 20.0),
         ("plan, stacking median (ms)", "plan_stacking_median_ms", None),
+        ("plan, 3 hard queries median (ms)", "plan_stacking_hard_median_ms", None),
     ]
-    print(f"{'':30} {'reach':>10} {'goal':>8} {'roboticstoolbox':>16}")
+    print(f"{'':34} {'reach':>10} {'goal':>8} {'roboticstoolbox':>16}")
     for label, key, goal in rows:
         peer_value = figures.get("rtb_" + key)
         peer_text = f"{peer_value:16.3f}" if peer_value is not None else f"{'-':>16}"
         goal_text = f"{goal:8.1f}" if goal is not None else f"{'':8}"
-        print(f"{label:30} {figures[key]:10.3f} {goal_text} {peer_text}")
+        print(f"{label:34} {figures[key]:10.3f} {goal_text} {peer_text}")
     print(f"({figures['cores']} cores; numpy.zeros((4, 4)) takes {figures['numpy_zeros_4x4_us']:.3f} us here)")
     if note:
         print(note)
