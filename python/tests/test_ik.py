@@ -68,3 +68,22 @@ def test_generic_solver_on_a_urdf_robot():
     solution, report = ur5.ik(ur5.fk(q), timeout=None)
     assert report.success
     np.testing.assert_allclose(ur5.fk(solution), ur5.fk(q), atol=1e-5)
+
+
+def test_threads_share_a_robot(robot):
+    """A batch in one thread (GIL released) while another thread solves and checks: both
+    get the answers they get alone."""
+    import threading
+
+    qs = random_qs(robot, 2000, 8)
+    targets = robot.fk_batch(qs)
+    alone, _ = robot.ik_batch(targets, timeout=None)
+    result = {}
+    worker = threading.Thread(target=lambda: result.update(batch=robot.ik_batch(targets, timeout=None)))
+    worker.start()
+    for target in targets[:200]:
+        single, report = robot.ik(target, timeout=None)
+        assert report.success
+        np.testing.assert_allclose(robot.fk(single), target, atol=1e-5)
+    worker.join()
+    np.testing.assert_array_equal(result["batch"][0], alone)
