@@ -323,8 +323,10 @@ impl CollisionChecker {
                 Backend::Spheres(Box::new(c))
             }
             "parry" => {
-                // Written out in full: ParryOptions has no other field yet.
-                let options = ParryOptions { padding };
+                let options = ParryOptions {
+                    padding,
+                    ..Default::default()
+                };
                 let c = RobotChecker::new(chain, geometry, scene, options).or_raise()?;
                 Backend::Parry(Box::new(c))
             }
