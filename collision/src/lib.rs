@@ -27,7 +27,10 @@ pub use segments::{
     AxisBox, SegmentChecker, SegmentOptions, load_map, load_map_file, segment_hits_box,
 };
 pub use shape::{Primitive, Shape};
-pub use spheres::{SphereChecker, SphereOptions};
+pub use spheres::{
+    FitShape, FittedSpheres, LinkSphereReport, LinkSpheres, RobotSpheres, SphereChecker,
+    SphereFitOptions, SphereFitTarget, SphereOptions, SpherePairs, fit_spheres, measure_spheres,
+};
 pub use stacking::{StackingFrame, StackingWorld, stacking_scene};
 
 /// The linear-algebra crate whose types appear in this crate's signatures (poses, points).

@@ -3,6 +3,7 @@
 
 mod batch;
 mod cover;
+mod fit;
 mod lanes;
 mod model;
 mod world;
@@ -12,6 +13,10 @@ use crate::error::CollisionError;
 use crate::geometry::RobotGeometry;
 use crate::scene::Scene;
 use batch::Batch;
+pub use fit::{
+    FitShape, FittedSpheres, LinkSphereReport, LinkSpheres, RobotSpheres, SphereFitOptions,
+    SphereFitTarget, SpherePairs, fit_spheres, measure_spheres,
+};
 use model::{Model, Poses, Stop};
 use nalgebra::{IsometryMatrix3, Point3};
 use reach_kinematics::{Chain, ChainData};
@@ -36,15 +41,20 @@ pub struct SphereOptions {
     pub overshoot: f64,
     /// Most spheres for one primitive; past it, spheres grow instead (still covering).
     pub max_spheres_per_shape: usize,
+    /// Spheres to use for the bodies they name (a model fitted with [`RobotSpheres::fit`]
+    /// or read from SRDF), in place of the primitives' covers; `padding` is added to them
+    /// too. Bodies it does not name are covered as usual.
+    pub spheres: Option<RobotSpheres>,
 }
 
 impl Default for SphereOptions {
-    /// No padding, 1 cm overshoot, at most 64 spheres a primitive.
+    /// No padding, 1 cm overshoot, at most 64 spheres a primitive, no given spheres.
     fn default() -> Self {
         SphereOptions {
             padding: 0.0,
             overshoot: 0.01,
             max_spheres_per_shape: 64,
+            spheres: None,
         }
     }
 }

@@ -145,7 +145,8 @@ impl Model {
         non_negative(|| "sphere padding".into(), options.padding)?;
         positive(|| "sphere overshoot".into(), options.overshoot)?;
         let resolved = geometry.resolve(chain)?;
-        let (bodies, groups, spheres) = covers(&resolved.bodies, options);
+        let given = given_spheres(chain, geometry, options)?;
+        let (bodies, groups, spheres) = covers(&resolved.bodies, &given, options);
         let checked: Vec<bool> = resolved.bodies.iter().map(|b| b.check_world).collect();
         let clusters = clusters(&bodies, &checked);
         let mut self_pairs = resolved.self_pairs;
@@ -519,15 +520,23 @@ fn clusters(bodies: &[SphereBody], check_world: &[bool]) -> Vec<Cluster> {
 /// and the padded spheres.
 fn covers(
     resolved: &[ResolvedBody],
+    given: &[Option<Vec<Ball>>],
     options: &SphereOptions,
 ) -> (Vec<SphereBody>, Vec<Group>, Vec<Ball>) {
     let (mut bodies, mut groups, mut spheres) = (Vec::new(), Vec::new(), Vec::new());
     let cap = options.max_spheres_per_shape.max(1);
-    for body in resolved {
+    for (body, given) in resolved.iter().zip(given) {
         let (first_group, first_sphere) = (groups.len(), spheres.len());
-        for p in &body.primitives {
+        let sets: Vec<Vec<Ball>> = match given {
+            Some(balls) => vec![balls.clone()],
+            None => body
+                .primitives
+                .iter()
+                .map(|p| cover::cover(&p.shape, &p.pose, options.overshoot, cap))
+                .collect(),
+        };
+        for balls in sets {
             let start = spheres.len();
-            let balls = cover::cover(&p.shape, &p.pose, options.overshoot, cap);
             spheres.extend(balls.into_iter().map(|(c, r)| (c, r + options.padding)));
             groups.push(Group {
                 spheres: start..spheres.len(),
@@ -543,6 +552,55 @@ fn covers(
         });
     }
     (bodies, groups, spheres)
+}
+
+/// Per body, the spheres `options.spheres` gives it, moved from its link frame into its
+/// chain frame; checked (finite centres, positive radii, at least one sphere).
+fn given_spheres(
+    chain: &Chain,
+    geometry: &RobotGeometry,
+    options: &SphereOptions,
+) -> Result<Vec<Option<Vec<Ball>>>, CollisionError> {
+    let Some(model) = &options.spheres else {
+        return Ok(vec![None; geometry.bodies().len()]);
+    };
+    geometry
+        .bodies()
+        .iter()
+        .map(|body| {
+            let Some(link) = model.link(&body.name) else {
+                return Ok(None);
+            };
+            let frame_from_link = chain
+                .link(&body.link)
+                .ok_or_else(|| CollisionError::UnknownLink {
+                    name: body.link.clone(),
+                })?
+                .frame_from_link();
+            if link.spheres.is_empty() {
+                return Err(CollisionError::EmptyGeometry {
+                    what: format!("the given spheres of body {}", body.name),
+                });
+            }
+            link.spheres
+                .iter()
+                .map(|(c, r)| {
+                    positive(
+                        || format!("a given sphere radius of body {}", body.name),
+                        *r,
+                    )?;
+                    let p = frame_from_link * c;
+                    if !p.coords.iter().all(|x| x.is_finite()) {
+                        return Err(CollisionError::NonFinitePose {
+                            what: format!("a given sphere centre of body {}", body.name),
+                        });
+                    }
+                    Ok(([p.x, p.y, p.z], *r))
+                })
+                .collect::<Result<Vec<Ball>, _>>()
+                .map(Some)
+        })
+        .collect()
 }
 
 /// Sorts the pairs by the clusters of their bodies and cuts them into one block per pair
