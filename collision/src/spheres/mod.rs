@@ -45,16 +45,24 @@ pub struct SphereOptions {
     /// or read from SRDF), in place of the primitives' covers; `padding` is added to them
     /// too. Bodies it does not name are covered as usual.
     pub spheres: Option<RobotSpheres>,
+    /// How bodies with triangle meshes (and not named in `spheres`) get their spheres:
+    /// fitted to all the body's shapes when the checker is built.
+    pub fit: SphereFitOptions,
 }
 
 impl Default for SphereOptions {
-    /// No padding, 1 cm overshoot, at most 64 spheres a primitive, no given spheres.
+    /// No padding, 1 cm overshoot, at most 64 spheres a primitive, no given spheres, at
+    /// most 8 fitted spheres per mesh body.
     fn default() -> Self {
         SphereOptions {
             padding: 0.0,
             overshoot: 0.01,
             max_spheres_per_shape: 64,
             spheres: None,
+            fit: SphereFitOptions {
+                target: SphereFitTarget::Spheres(8),
+                ..Default::default()
+            },
         }
     }
 }

@@ -145,7 +145,7 @@ impl Model {
         non_negative(|| "sphere padding".into(), options.padding)?;
         positive(|| "sphere overshoot".into(), options.overshoot)?;
         let resolved = geometry.resolve(chain)?;
-        let given = given_spheres(chain, geometry, options)?;
+        let given = given_spheres(chain, geometry, &resolved.bodies, options)?;
         let (bodies, groups, spheres) = covers(&resolved.bodies, &given, options);
         let checked: Vec<bool> = resolved.bodies.iter().map(|b| b.check_world).collect();
         let clusters = clusters(&bodies, &checked);
@@ -555,21 +555,22 @@ fn covers(
 }
 
 /// Per body, the spheres `options.spheres` gives it, moved from its link frame into its
-/// chain frame; checked (finite centres, positive radii, at least one sphere).
+/// chain frame (checked: finite centres, positive radii, at least one sphere); else, for a
+/// body with a triangle mesh, spheres fitted to all its shapes with `options.fit`; else
+/// `None` (the primitives' covers).
 fn given_spheres(
     chain: &Chain,
     geometry: &RobotGeometry,
+    resolved: &[ResolvedBody],
     options: &SphereOptions,
 ) -> Result<Vec<Option<Vec<Ball>>>, CollisionError> {
-    let Some(model) = &options.spheres else {
-        return Ok(vec![None; geometry.bodies().len()]);
-    };
     geometry
         .bodies()
         .iter()
-        .map(|body| {
-            let Some(link) = model.link(&body.name) else {
-                return Ok(None);
+        .zip(resolved)
+        .map(|(body, placed)| {
+            let Some(link) = options.spheres.as_ref().and_then(|m| m.link(&body.name)) else {
+                return fitted(placed, options);
             };
             let frame_from_link = chain
                 .link(&body.link)
@@ -601,6 +602,30 @@ fn given_spheres(
                 .map(Some)
         })
         .collect()
+}
+
+/// Spheres fitted to a body with a triangle mesh (in its chain frame, unpadded: the
+/// padding comes with the covers); `None` for a body of primitives only.
+fn fitted(
+    body: &ResolvedBody,
+    options: &SphereOptions,
+) -> Result<Option<Vec<Ball>>, CollisionError> {
+    let mesh = |p: &crate::shape::Primitive| matches!(p.shape, crate::shape::Shape::TriMesh { .. });
+    if !body.primitives.iter().any(mesh) {
+        return Ok(None);
+    }
+    let shapes: Vec<super::FitShape<'_>> = body
+        .primitives
+        .iter()
+        .map(super::FitShape::Primitive)
+        .collect();
+    let fit = super::fit_spheres(&shapes, &options.fit)?;
+    Ok(Some(
+        fit.spheres
+            .iter()
+            .map(|(c, r)| ([c.x, c.y, c.z], *r))
+            .collect(),
+    ))
 }
 
 /// Sorts the pairs by the clusters of their bodies and cuts them into one block per pair

@@ -323,7 +323,12 @@ fn main() -> Result<(), String> {
     let seeds = flag("--seeds").unwrap_or(3);
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let fixture = root.join("collision/tests/fixtures/vamp_panda");
-    let shared = root.join("../shared");
+    // The shared data beside the checkout (/work/main -> /work/shared), or beside the
+    // worktrees' folder (/work/wt/NAME -> /work/shared).
+    let shared = [root.join("../shared"), root.join("../../shared")]
+        .into_iter()
+        .find(|p| p.is_dir())
+        .ok_or("no shared folder next to the checkout")?;
 
     let start = Instant::now();
     let urdf = urdf_rs::read_file(fixture.join("panda.urdf")).map_err(|e| e.to_string())?;

@@ -17,7 +17,7 @@ mod sample;
 mod solid;
 
 use crate::error::{CollisionError, non_negative, positive};
-use crate::shape::Primitive;
+use crate::shape::{Primitive, Shape};
 use nalgebra::{Isometry3, Point3};
 pub use robot::{LinkSpheres, RobotSpheres, SpherePairs};
 use solid::{P, Solid};
@@ -191,7 +191,13 @@ impl LinkFit {
             match shape {
                 FitShape::Primitive(p) => {
                     p.validate("fitted primitive")?;
-                    primitives.push((&p.shape, p.pose));
+                    match &p.shape {
+                        Shape::TriMesh {
+                            vertices,
+                            triangles,
+                        } => meshes.push((vertices.as_slice(), triangles.as_slice(), p.pose)),
+                        shape => primitives.push((shape, p.pose)),
+                    }
                 }
                 FitShape::Mesh {
                     vertices,
