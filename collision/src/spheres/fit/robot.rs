@@ -203,6 +203,55 @@ impl RobotSpheres {
     }
 }
 
+impl RobotSpheres {
+    /// The model as SRDF `<link_sphere_approximation>` entries (to put in an
+    /// [`Srdf`](crate::Srdf) and write out with the robot).
+    ///
+    /// ```
+    /// use nalgebra::Point3;
+    /// use reach_collision::{RobotSpheres, Srdf};
+    /// let m = RobotSpheres::from_pairs(vec![("hand".into(), vec![(Point3::new(0.0, 0.01, 0.05), 0.04)])]);
+    /// let srdf = Srdf { sphere_approximations: m.to_srdf(), ..Default::default() };
+    /// let back = Srdf::from_str(&srdf.to_xml_string())?;
+    /// assert_eq!(RobotSpheres::from_srdf(&back.sphere_approximations), m);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn to_srdf(&self) -> Vec<crate::LinkSphereApproximation> {
+        self.links
+            .iter()
+            .map(|l| crate::LinkSphereApproximation {
+                link: l.link.clone(),
+                spheres: l
+                    .spheres
+                    .iter()
+                    .map(|(c, r)| crate::SrdfSphere {
+                        center: [c.x, c.y, c.z],
+                        radius: *r,
+                    })
+                    .collect(),
+            })
+            .collect()
+    }
+
+    /// The model from SRDF `<link_sphere_approximation>` entries (see
+    /// [`RobotSpheres::to_srdf`]).
+    pub fn from_srdf(approximations: &[crate::LinkSphereApproximation]) -> RobotSpheres {
+        RobotSpheres {
+            links: approximations
+                .iter()
+                .map(|a| LinkSpheres {
+                    link: a.link.clone(),
+                    spheres: a
+                        .spheres
+                        .iter()
+                        .map(|s| (Point3::from(s.center), s.radius))
+                        .collect(),
+                })
+                .collect(),
+        }
+    }
+}
+
 fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
