@@ -2,8 +2,8 @@
 
 use nalgebra::Point3;
 use reach_collision::{
-    CollisionError, DisableReason, DisabledCollision, MeshMode, PackageMap, ParryChecker,
-    ParryOptions, RobotModel, Scene, Shape, SphereChecker,
+    DisableReason, DisabledCollision, MeshMode, PackageMap, ParryChecker, ParryOptions, RobotModel,
+    Scene, Shape, SphereChecker,
 };
 use std::collections::BTreeSet;
 use std::path::PathBuf;
