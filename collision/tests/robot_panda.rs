@@ -2,8 +2,8 @@
 
 use nalgebra::Point3;
 use reach_collision::{
-    CollisionError, DisableReason, DisabledCollision, MeshMode, PackageMap, ParryChecker,
-    ParryOptions, RobotModel, Scene, Shape, SphereChecker,
+    DisableReason, DisabledCollision, MeshMode, PackageMap, ParryChecker, ParryOptions, RobotModel,
+    Scene, Shape, SphereChecker,
 };
 use std::collections::BTreeSet;
 use std::path::PathBuf;
@@ -227,15 +227,14 @@ fn convex_hulls_contain_every_mesh_collision() {
 }
 
 #[test]
-fn the_sphere_backend_refuses_meshes_with_a_typed_error() {
-    let err = model()
+fn the_sphere_backend_fits_spheres_to_the_meshes() {
+    // Every mesh body gets fitted spheres (at most 8 each by default).
+    let model = model();
+    let checker = model
         .checker::<SphereChecker>(Scene::new(), Default::default())
-        .unwrap_err();
-    assert!(matches!(
-        err,
-        CollisionError::UnsupportedShape {
-            backend: "sphere",
-            ..
-        }
-    ));
+        .unwrap();
+    for body in model.geometry().bodies() {
+        let spheres = checker.backend().body_spheres(&body.name).unwrap();
+        assert!(!spheres.is_empty() && spheres.len() <= 8, "{}", body.name);
+    }
 }

@@ -145,8 +145,8 @@ impl Model {
         non_negative(|| "sphere padding".into(), options.padding)?;
         positive(|| "sphere overshoot".into(), options.overshoot)?;
         let resolved = geometry.resolve(chain)?;
-        refuse_meshes(&resolved.bodies)?;
-        let (bodies, groups, spheres) = covers(&resolved.bodies, options);
+        let given = given_spheres(chain, geometry, &resolved.bodies, options)?;
+        let (bodies, groups, spheres) = covers(&resolved.bodies, &given, options);
         let checked: Vec<bool> = resolved.bodies.iter().map(|b| b.check_world).collect();
         let clusters = clusters(&bodies, &checked);
         let mut self_pairs = resolved.self_pairs;
@@ -516,36 +516,27 @@ fn clusters(bodies: &[SphereBody], check_world: &[bool]) -> Vec<Cluster> {
         .collect()
 }
 
-/// Meshes have no sphere cover yet: a typed error rather than a box around them.
-fn refuse_meshes(resolved: &[ResolvedBody]) -> Result<(), CollisionError> {
-    let mesh = |b: &&ResolvedBody| {
-        b.primitives
-            .iter()
-            .any(|p| matches!(p.shape, crate::shape::Shape::TriMesh { .. }))
-    };
-    match resolved.iter().find(mesh) {
-        Some(body) => Err(CollisionError::UnsupportedShape {
-            backend: "sphere",
-            body: body.name.clone(),
-            shape: "triangle mesh",
-        }),
-        None => Ok(()),
-    }
-}
-
 /// The sphere covers of every body's primitives: bodies, their groups (one per primitive)
 /// and the padded spheres.
 fn covers(
     resolved: &[ResolvedBody],
+    given: &[Option<Vec<Ball>>],
     options: &SphereOptions,
 ) -> (Vec<SphereBody>, Vec<Group>, Vec<Ball>) {
     let (mut bodies, mut groups, mut spheres) = (Vec::new(), Vec::new(), Vec::new());
     let cap = options.max_spheres_per_shape.max(1);
-    for body in resolved {
+    for (body, given) in resolved.iter().zip(given) {
         let (first_group, first_sphere) = (groups.len(), spheres.len());
-        for p in &body.primitives {
+        let sets: Vec<Vec<Ball>> = match given {
+            Some(balls) => vec![balls.clone()],
+            None => body
+                .primitives
+                .iter()
+                .map(|p| cover::cover(&p.shape, &p.pose, options.overshoot, cap))
+                .collect(),
+        };
+        for balls in sets {
             let start = spheres.len();
-            let balls = cover::cover(&p.shape, &p.pose, options.overshoot, cap);
             spheres.extend(balls.into_iter().map(|(c, r)| (c, r + options.padding)));
             groups.push(Group {
                 spheres: start..spheres.len(),
@@ -561,6 +552,80 @@ fn covers(
         });
     }
     (bodies, groups, spheres)
+}
+
+/// Per body, the spheres `options.spheres` gives it, moved from its link frame into its
+/// chain frame (checked: finite centres, positive radii, at least one sphere); else, for a
+/// body with a triangle mesh, spheres fitted to all its shapes with `options.fit`; else
+/// `None` (the primitives' covers).
+fn given_spheres(
+    chain: &Chain,
+    geometry: &RobotGeometry,
+    resolved: &[ResolvedBody],
+    options: &SphereOptions,
+) -> Result<Vec<Option<Vec<Ball>>>, CollisionError> {
+    geometry
+        .bodies()
+        .iter()
+        .zip(resolved)
+        .map(|(body, placed)| {
+            let Some(link) = options.spheres.as_ref().and_then(|m| m.link(&body.name)) else {
+                return fitted(placed, options);
+            };
+            let frame_from_link = chain
+                .link(&body.link)
+                .ok_or_else(|| CollisionError::UnknownLink {
+                    name: body.link.clone(),
+                })?
+                .frame_from_link();
+            if link.spheres.is_empty() {
+                return Err(CollisionError::EmptyGeometry {
+                    what: format!("the given spheres of body {}", body.name),
+                });
+            }
+            link.spheres
+                .iter()
+                .map(|(c, r)| {
+                    positive(
+                        || format!("a given sphere radius of body {}", body.name),
+                        *r,
+                    )?;
+                    let p = frame_from_link * c;
+                    if !p.coords.iter().all(|x| x.is_finite()) {
+                        return Err(CollisionError::NonFinitePose {
+                            what: format!("a given sphere centre of body {}", body.name),
+                        });
+                    }
+                    Ok(([p.x, p.y, p.z], *r))
+                })
+                .collect::<Result<Vec<Ball>, _>>()
+                .map(Some)
+        })
+        .collect()
+}
+
+/// Spheres fitted to a body with a triangle mesh (in its chain frame, unpadded: the
+/// padding comes with the covers); `None` for a body of primitives only.
+fn fitted(
+    body: &ResolvedBody,
+    options: &SphereOptions,
+) -> Result<Option<Vec<Ball>>, CollisionError> {
+    let mesh = |p: &crate::shape::Primitive| matches!(p.shape, crate::shape::Shape::TriMesh { .. });
+    if !body.primitives.iter().any(mesh) {
+        return Ok(None);
+    }
+    let shapes: Vec<super::FitShape<'_>> = body
+        .primitives
+        .iter()
+        .map(super::FitShape::Primitive)
+        .collect();
+    let fit = super::fit_spheres(&shapes, &options.fit)?;
+    Ok(Some(
+        fit.spheres
+            .iter()
+            .map(|(c, r)| ([c.x, c.y, c.z], *r))
+            .collect(),
+    ))
 }
 
 /// Sorts the pairs by the clusters of their bodies and cuts them into one block per pair
