@@ -1,6 +1,7 @@
 //! The serde form of shapes placed in a frame, shared by scene files and robot geometry
 //! files (JSON or TOML).
 
+use crate::cloud::PointCloud;
 use crate::error::CollisionError;
 use crate::shape::{Primitive, Shape};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -8,12 +9,15 @@ use serde::{Deserialize, Serialize};
 
 /// One placed shape as written in a scene or geometry file.
 ///
-/// `type` is `box`, `sphere`, `cylinder`, `capsule` or `convex_hull`; `center` places it
-/// (default the origin) and `euler_xyz` turns it (roll, pitch, yaw about the fixed x, y and z
-/// axes, in that order: `R = Rz(yaw) Ry(pitch) Rx(roll)`). Cylinders and capsules may give
-/// their `axis` instead of `euler_xyz`. Sizes: `half_extents` (box), `radius` (sphere,
-/// cylinder, capsule), `length` (the whole length of a cylinder, the core segment of a
-/// capsule), `points` (hull, in the shape's frame). A size field the type does not use is an
+/// `type` is `box`, `sphere`, `cylinder`, `capsule`, `convex_hull` or `point_cloud`; `center`
+/// places it (default the origin) and `euler_xyz` turns it (roll, pitch, yaw about the fixed
+/// x, y and z axes, in that order: `R = Rz(yaw) Ry(pitch) Rx(roll)`), or `quat_xyzw` (a
+/// quaternion, normalised on reading). Cylinders and capsules may give their `axis` (the
+/// world direction of their z axis) instead. Several of these may be given if they agree
+/// (within 1e-6 rad; `axis` only fixes the direction of z): the shared queries carry all
+/// three. Sizes: `half_extents` (box), `radius` (sphere, cylinder, capsule, and each ball
+/// of a point cloud), `length` (the whole length of a cylinder, the core segment of a
+/// capsule), `points` (hull and point cloud, in the shape's frame). A size field the type does not use is an
 /// error, so a slip does not go unnoticed; keys this format does not know (notes, a planner's
 /// own approximations) are ignored.
 ///
@@ -34,7 +38,8 @@ pub struct ObjectDescription {
     /// The object's name (unique within a scene or body).
     #[serde(default)]
     pub name: String,
-    /// The shape type: `box`, `sphere`, `cylinder`, `capsule` or `convex_hull`.
+    /// The shape type: `box`, `sphere`, `cylinder`, `capsule`, `convex_hull` or
+    /// `point_cloud`.
     #[serde(rename = "type")]
     pub kind: String,
     /// Free-form role (`obstacle`, `block`, ...), kept so tools can select objects by it.
@@ -46,6 +51,9 @@ pub struct ObjectDescription {
     /// Orientation as fixed-axis roll, pitch, yaw (rad).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub euler_xyz: Option<[f64; 3]>,
+    /// Orientation as a quaternion `[x, y, z, w]` (normalised when read).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quat_xyzw: Option<[f64; 4]>,
     /// Direction of a cylinder's or capsule's axis (instead of `euler_xyz`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axis: Option<[f64; 3]>,
@@ -58,7 +66,7 @@ pub struct ObjectDescription {
     /// Whole length of a cylinder, or of a capsule's core segment.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length: Option<f64>,
-    /// Points of a convex hull, in the shape's frame.
+    /// Points of a convex hull or a point cloud, in the shape's frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub points: Option<Vec<[f64; 3]>>,
 }
@@ -75,13 +83,12 @@ impl ObjectDescription {
     /// # Ok::<(), reach_collision::CollisionError>(())
     /// ```
     pub fn to_primitive(&self) -> Result<Primitive, CollisionError> {
+        if let Some(cloud) = self.to_cloud()? {
+            return Ok(cloud.bounding_primitive());
+        }
         let label = self.label();
         let shape = self.shape(&label)?;
-        let pose = Isometry3::from_parts(
-            Translation3::from(Vector3::from(self.center)),
-            self.rotation(&label)?,
-        );
-        let primitive = Primitive::new(shape, pose);
+        let primitive = Primitive::new(shape, self.pose(&label)?);
         primitive.validate(&label)?;
         Ok(primitive)
     }
@@ -104,6 +111,7 @@ impl ObjectDescription {
             role: None,
             center: primitive.pose.translation.vector.into(),
             euler_xyz: Some([roll, pitch, yaw]),
+            quat_xyzw: None,
             axis: None,
             half_extents: None,
             radius: None,
@@ -135,6 +143,57 @@ impl ObjectDescription {
             }
         }
         desc
+    }
+
+    /// The point cloud this description stands for (its points placed by `center` and the
+    /// orientation), or `None` when its type is not `point_cloud`.
+    /// [`to_primitive`](ObjectDescription::to_primitive) gives the cloud's bounding box.
+    ///
+    /// ```
+    /// let desc: reach_collision::ObjectDescription = serde_json::from_str(
+    ///     r#"{"type": "point_cloud", "center": [1, 0, 0], "radius": 0.01, "points": [[0, 0, 0], [0, 0, 0.1]]}"#).unwrap();
+    /// let cloud = desc.to_cloud()?.unwrap();
+    /// assert_eq!((cloud.points()[1].x, cloud.points()[1].z), (1.0, 0.1));
+    /// let no_radius: reach_collision::ObjectDescription =
+    ///     serde_json::from_str(r#"{"type": "point_cloud", "points": [[0, 0, 0]]}"#).unwrap();
+    /// assert!(no_radius.to_cloud().is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn to_cloud(&self) -> Result<Option<PointCloud>, CollisionError> {
+        if self.kind != "point_cloud" {
+            return Ok(None);
+        }
+        let label = self.label();
+        let (Some(points), Some(radius)) = (&self.points, self.radius) else {
+            return Err(invalid(format!(
+                "{label} (point_cloud) needs `points` and `radius`"
+            )));
+        };
+        for (field, present) in [
+            ("half_extents", self.half_extents.is_some()),
+            ("length", self.length.is_some()),
+        ] {
+            if present {
+                return Err(invalid(format!(
+                    "{label} (point_cloud) does not use `{field}`"
+                )));
+            }
+        }
+        let pose = self.pose(&label)?;
+        let placed = points.iter().map(|&p| pose * Point3::from(p)).collect();
+        PointCloud::new(placed, radius).map(Some)
+    }
+
+    fn pose(&self, label: &str) -> Result<Isometry3<f64>, CollisionError> {
+        if !self.center.iter().all(|v| v.is_finite()) {
+            return Err(CollisionError::NonFinitePose {
+                what: format!("the center of {label}"),
+            });
+        }
+        Ok(Isometry3::from_parts(
+            Translation3::from(Vector3::from(self.center)),
+            self.rotation(label)?,
+        ))
     }
 
     fn label(&self) -> String {
@@ -193,7 +252,12 @@ impl ObjectDescription {
                     .collect();
                 Shape::ConvexHull { points }
             }
-            other => return Err(invalid(format!("{label} has unknown type `{other}`"))),
+            other => {
+                return Err(CollisionError::UnknownShapeType {
+                    object: label.to_owned(),
+                    kind: other.to_owned(),
+                });
+            }
         };
         shape.validate(label)?;
         Ok(shape)
@@ -226,36 +290,69 @@ impl ObjectDescription {
         })
     }
 
+    /// The orientation from `euler_xyz`, `quat_xyzw` and `axis`, whichever are given; they
+    /// must agree.
     fn rotation(&self, label: &str) -> Result<UnitQuaternion<f64>, CollisionError> {
         let non_finite = |what: &str| CollisionError::NonFinitePose {
             what: format!("the {what} of {label}"),
         };
-        match (self.euler_xyz, self.axis) {
-            (Some(_), Some(_)) => Err(invalid(format!(
-                "{label} gives both `euler_xyz` and `axis`"
-            ))),
-            (Some([r, p, y]), None) => {
-                if ![r, p, y].iter().all(|v| v.is_finite()) {
-                    return Err(non_finite("orientation"));
-                }
-                Ok(UnitQuaternion::from_euler_angles(r, p, y))
+        let euler = match self.euler_xyz {
+            Some([r, p, y]) if [r, p, y].iter().all(|v| v.is_finite()) => {
+                Some(UnitQuaternion::from_euler_angles(r, p, y))
             }
-            (None, Some(axis)) => {
-                let axis = Vector3::from(axis);
-                let norm = axis.norm();
+            Some(_) => return Err(non_finite("orientation")),
+            None => None,
+        };
+        let quat = match self.quat_xyzw {
+            Some([x, y, z, w]) => {
+                let q = nalgebra::Quaternion::new(w, x, y, z);
+                let norm = q.norm();
                 if !norm.is_finite() || norm == 0.0 {
-                    return Err(non_finite("axis"));
+                    return Err(non_finite("quaternion"));
                 }
-                Ok(
-                    UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
-                        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-                    }),
-                )
+                Some(UnitQuaternion::from_quaternion(q))
             }
-            (None, None) => Ok(UnitQuaternion::identity()),
+            None => None,
+        };
+        if let (Some(e), Some(q)) = (euler, quat) {
+            let gap = e.angle_to(&q);
+            if gap > AGREE {
+                return Err(invalid(format!(
+                    "{label}: `euler_xyz` and `quat_xyzw` differ by {gap:e} rad"
+                )));
+            }
         }
+        let turned = quat.or(euler);
+        let Some(axis) = self.axis else {
+            return Ok(turned.unwrap_or_else(UnitQuaternion::identity));
+        };
+        let axis = Vector3::from(axis);
+        let norm = axis.norm();
+        if !norm.is_finite() || norm == 0.0 {
+            return Err(non_finite("axis"));
+        }
+        let axis = axis / norm;
+        if let Some(r) = turned {
+            let z = r * Vector3::z();
+            let gap = z.angle(&axis);
+            if gap > AGREE {
+                return Err(invalid(format!(
+                    "{label}: `axis` is {gap:e} rad from the z axis of its orientation"
+                )));
+            }
+            return Ok(r);
+        }
+        Ok(
+            UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+            }),
+        )
     }
 }
+
+/// How far (rad) two orientations of one object may differ and still agree: the shared
+/// files print them to about 1e-16, and float32 sources to about 1e-7.
+const AGREE: f64 = 1e-6;
 
 pub(crate) fn invalid(message: String) -> CollisionError {
     CollisionError::Description {

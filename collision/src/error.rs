@@ -84,6 +84,16 @@ pub enum CollisionError {
     /// A joint vector the chain rejects (wrong length, NaN), or another kinematics failure.
     #[error(transparent)]
     Kinematics(#[from] reach_kinematics::KinematicsError),
+    /// A scene or geometry object whose `type` names no shape this crate knows.
+    #[error(
+        "{object} has unknown shape type `{kind}` (known: box, sphere, cylinder, capsule, convex_hull, point_cloud)"
+    )]
+    UnknownShapeType {
+        /// The object, by name (or by its place when it has none).
+        object: String,
+        /// The type that was given.
+        kind: String,
+    },
 }
 
 /// Checks that `value` is a positive, finite size.

@@ -2,6 +2,7 @@
 
 mod checker;
 mod circles;
+mod cloud;
 mod convert;
 mod description;
 mod error;
@@ -18,6 +19,7 @@ mod stacking;
 
 pub use checker::{Backend, Checker, RobotChecker, coarse_to_fine};
 pub use circles::{BlockCircle, Circle, GripperCircles};
+pub use cloud::PointCloud;
 pub use description::ObjectDescription;
 pub use error::CollisionError;
 pub use geometry::{Body, BodyDescription, BodyKind, GeometryDescription, RobotGeometry};

@@ -217,14 +217,32 @@ fn robot_parts(resolved: &[ResolvedBody]) -> Result<(Vec<Part>, Vec<PartBody>), 
     Ok((parts, bodies))
 }
 
-/// The scene's objects as posed parry shapes.
+/// The scene's objects as posed parry shapes; a point cloud becomes one compound of balls
+/// (parry keeps a tree over its parts).
 fn world_shapes(scene: &Scene) -> Result<Vec<(Pose, SharedShape)>, CollisionError> {
-    let shape = |object: &crate::scene::SceneObject| {
+    let shape = |(i, object): (usize, &crate::scene::SceneObject)| {
+        if let Some(cloud) = scene.cloud(i) {
+            return Ok((Pose::IDENTITY, cloud_shape(cloud)));
+        }
         let (shape, fix) = convert::shared_shape(&object.primitive.shape)
             .ok_or_else(|| unsupported(&object.name))?;
         Ok((convert::pose(&(object.primitive.pose * fix)), shape))
     };
-    scene.objects().iter().map(shape).collect()
+    scene.objects().iter().enumerate().map(shape).collect()
+}
+
+/// A cloud's balls as one parry compound.
+fn cloud_shape(cloud: &crate::cloud::PointCloud) -> SharedShape {
+    let ball = SharedShape::ball(cloud.radius());
+    let parts = cloud
+        .points()
+        .iter()
+        .map(|p| {
+            let at = nalgebra::Isometry3::translation(p.x, p.y, p.z);
+            (convert::pose(&at), ball.clone())
+        })
+        .collect();
+    SharedShape::compound(parts)
 }
 
 impl Checker for ParryChecker {

@@ -1,11 +1,13 @@
 //! Obstacles: named shapes in one frame, read from and written to JSON or TOML.
 
+use crate::cloud::PointCloud;
 use crate::description::{self, Format, ObjectDescription};
 use crate::error::CollisionError;
 use crate::shape::Primitive;
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::Arc;
 
 /// One named obstacle.
 ///
@@ -47,6 +49,11 @@ pub struct SceneDescription {
 /// The obstacles a robot must avoid: named, validated shapes in one frame (the robot's
 /// base frame when handed to a checker).
 ///
+/// A point cloud ([`Scene::add_cloud`]) is an object too: [`Scene::objects`] lists it with
+/// its bounding box as the primitive (what checkers that know no clouds test, which is
+/// conservative), and [`Scene::cloud`] gives its points, which the sphere and parry
+/// checkers test ball by ball.
+///
 /// ```
 /// use reach_collision::{Primitive, Scene, Shape};
 /// let mut scene = Scene::new();
@@ -59,6 +66,8 @@ pub struct SceneDescription {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scene {
     objects: Vec<SceneObject>,
+    /// One slot per object: the cloud behind a cloud's bounding-box stand-in.
+    clouds: Vec<Option<Arc<PointCloud>>>,
 }
 
 impl Scene {
@@ -110,7 +119,51 @@ impl Scene {
         }
         object.primitive.validate(&format!("`{}`", object.name))?;
         self.objects.push(object);
+        self.clouds.push(None);
         Ok(self)
+    }
+
+    /// Adds a point cloud under `name`; [`Scene::objects`] lists it with its bounding box.
+    ///
+    /// ```
+    /// use reach_collision::{PointCloud, Scene};
+    /// use nalgebra::Point3;
+    /// let mut scene = Scene::new();
+    /// scene.add_cloud("scan", PointCloud::new(vec![Point3::new(0.5, 0.0, 0.1)], 0.01)?)?;
+    /// let i = scene.index_of("scan").unwrap();
+    /// assert_eq!(scene.cloud(i).unwrap().points().len(), 1);
+    /// assert!(scene.add_cloud("scan", PointCloud::new(vec![Point3::origin()], 0.01)?).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn add_cloud(
+        &mut self,
+        name: &str,
+        cloud: PointCloud,
+    ) -> Result<&mut Scene, CollisionError> {
+        self.add_object(SceneObject {
+            name: name.to_owned(),
+            primitive: cloud.bounding_primitive(),
+            role: None,
+        })?;
+        if let Some(slot) = self.clouds.last_mut() {
+            *slot = Some(Arc::new(cloud));
+        }
+        Ok(self)
+    }
+
+    /// The point cloud of the object at `index` (in [`Scene::objects`] order), if it is one.
+    ///
+    /// ```
+    /// let scene = reach_collision::stacking_scene();
+    /// assert!(scene.cloud(0).is_none() && scene.cloud(1000).is_none());
+    /// ```
+    pub fn cloud(&self, index: usize) -> Option<&PointCloud> {
+        self.clouds.get(index)?.as_deref()
+    }
+
+    /// The shared cloud of the object at `index`, for checkers that keep it.
+    pub(crate) fn shared_cloud(&self, index: usize) -> Option<&Arc<PointCloud>> {
+        self.clouds.get(index)?.as_ref()
     }
 
     /// The obstacles, in the order they were added.
@@ -157,6 +210,7 @@ impl Scene {
             .ok_or_else(|| CollisionError::UnknownObject {
                 name: name.to_owned(),
             })?;
+        self.clouds.remove(index);
         Ok(self.objects.remove(index))
     }
 
@@ -171,8 +225,16 @@ impl Scene {
     /// ```
     pub fn transformed(&self, new_from_old: &Isometry3<f64>) -> Scene {
         let mut scene = self.clone();
-        for object in &mut scene.objects {
+        for (object, cloud) in scene.objects.iter_mut().zip(&mut scene.clouds) {
             object.primitive.pose = new_from_old * object.primitive.pose;
+            if let Some(c) = cloud {
+                let moved = c.points().iter().map(|p| new_from_old * p).collect();
+                // The points stay finite and the radius positive, so this cannot fail.
+                if let Ok(moved) = PointCloud::new(moved, c.radius()) {
+                    object.primitive = moved.bounding_primitive();
+                    *c = Arc::new(moved);
+                }
+            }
         }
         scene
     }
@@ -188,6 +250,12 @@ impl Scene {
     pub fn from_description(description: &SceneDescription) -> Result<Scene, CollisionError> {
         let mut scene = Scene::new();
         for desc in &description.objects {
+            if let Some(cloud) = desc.to_cloud()? {
+                let index = scene.objects.len();
+                scene.add_cloud(&desc.name, cloud)?;
+                scene.objects[index].role = desc.role.clone();
+                continue;
+            }
             let primitive = desc.to_primitive()?;
             scene.add_object(SceneObject {
                 name: desc.name.clone(),
@@ -208,9 +276,19 @@ impl Scene {
         let objects = self
             .objects
             .iter()
-            .map(|o| ObjectDescription {
-                role: o.role.clone(),
-                ..ObjectDescription::from_primitive(&o.name, &o.primitive)
+            .zip(&self.clouds)
+            .map(|(o, cloud)| {
+                let mut desc = ObjectDescription {
+                    role: o.role.clone(),
+                    ..ObjectDescription::from_primitive(&o.name, &o.primitive)
+                };
+                if let Some(c) = cloud {
+                    desc.kind = "point_cloud".into();
+                    (desc.center, desc.euler_xyz, desc.half_extents) = ([0.0; 3], None, None);
+                    desc.radius = Some(c.radius());
+                    desc.points = Some(c.points().iter().map(|p| p.coords.into()).collect());
+                }
+                desc
             })
             .collect();
         SceneDescription {

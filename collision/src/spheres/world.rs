@@ -1,10 +1,13 @@
-//! The sphere model's obstacles (boxes, spheres, capsules, cylinders) and a 4-wide bounding
-//! box tree over them, so a query touches few obstacles however many there are.
+//! The sphere model's obstacles (boxes, spheres, capsules, cylinders, point clouds) and a
+//! 4-wide bounding box tree over them, so a query touches few obstacles however many there
+//! are.
 
 use super::lanes::{Lane, P3, dot3, splat3, sub3};
+use crate::cloud::PointCloud;
 use crate::scene::Scene;
 use crate::shape::Shape;
 use nalgebra::{Isometry3, Vector3};
+use std::sync::Arc;
 use wide::f64x4;
 
 /// One obstacle, stored for the sphere tests.
@@ -39,6 +42,8 @@ pub(crate) enum Obstacle {
         r: f64,
         h: f64,
     },
+    /// Balls about the points of a cloud, found through its grid.
+    Cloud(Arc<PointCloud>),
 }
 
 fn arr(v: &Vector3<f64>) -> [f64; 3] {
@@ -141,6 +146,7 @@ impl Obstacle {
                 let dz = (z.abs() - T::splat(*h)).max(T::splat(0.0));
                 dr * dr + dz * dz - r * r
             }
+            Obstacle::Cloud(cloud) => cloud_excess(cloud, p, r),
         }
     }
 
@@ -153,6 +159,7 @@ impl Obstacle {
                 let core = (self.excess(p, 0.0) + r * r).max(0.0).sqrt();
                 (core - r).max(0.0)
             }
+            Obstacle::Cloud(cloud) => cloud.distance(&p.into()),
             _ => self.excess(p, 0.0).max(0.0).sqrt(),
         }
     }
@@ -160,6 +167,10 @@ impl Obstacle {
     /// Axis-aligned bounding box (min, max).
     pub(crate) fn aabb(&self) -> ([f64; 3], [f64; 3]) {
         let (c, half) = match self {
+            Obstacle::Cloud(cloud) => {
+                let (lo, hi) = cloud.aabb();
+                return (lo.into(), hi.into());
+            }
             Obstacle::Sphere { c, r } => (*c, [*r; 3]),
             Obstacle::AlignedBox { c, h } => (*c, *h),
             Obstacle::Box { c, axes, h } => (
@@ -187,6 +198,25 @@ impl Obstacle {
     }
 }
 
+/// `min over points q of |p - q|^2 - (r + r_cloud)^2`, lane by lane: the points come from
+/// the grid cells around every lane's ball, and the scan stops once every lane touches.
+#[inline]
+fn cloud_excess<T: Lane>(cloud: &PointCloud, p: P3<T>, r: T) -> T {
+    let reach = r + T::splat(cloud.radius());
+    let bound = reach.lane_max();
+    let lo = std::array::from_fn(|k| p[k].lane_min() - bound);
+    let hi = std::array::from_fn(|k| p[k].lane_max() + bound);
+    let all = T::splat(-1.0).hit_mask();
+    // Far beyond any scene, and finite in f32.
+    let mut best = T::splat(1e30);
+    cloud.visit_box(lo, hi, |q| {
+        let d = sub3(p, splat3(*q));
+        best = best.min(dot3(d, d) - reach * reach);
+        best.hit_mask() == all
+    });
+    best
+}
+
 fn boxed(pose: &Isometry3<f64>, h: [f64; 3]) -> Obstacle {
     let c = arr(&pose.translation.vector);
     if pose.rotation.angle() == 0.0 {
@@ -208,7 +238,11 @@ impl World {
         let obstacles: Vec<Obstacle> = scene
             .objects()
             .iter()
-            .map(|o| Obstacle::from_shape(&o.primitive.shape, &o.primitive.pose))
+            .enumerate()
+            .map(|(i, o)| match scene.shared_cloud(i) {
+                Some(cloud) => Obstacle::Cloud(Arc::clone(cloud)),
+                None => Obstacle::from_shape(&o.primitive.shape, &o.primitive.pose),
+            })
             .collect();
         let boxes: Vec<_> = obstacles.iter().map(Obstacle::aabb).collect();
         World {
