@@ -207,3 +207,53 @@ pub fn geometry(options: &PandaGeometryOptions) -> Result<RobotGeometry, Collisi
     geometry.allow("panda_link1", "panda_link3")?;
     Ok(geometry)
 }
+
+/// How far MotionBenchMaker fixes each finger joint from the hand's centre line (m): its
+/// URDF sets both finger joints to 6.5 cm (past Franka's 4 cm travel).
+///
+/// ```
+/// assert!(reach_collision::panda::MBM_FINGER_OFFSET > reach_kinematics::robots::PANDA_FINGER_TRAVEL);
+/// ```
+pub const MBM_FINGER_OFFSET: f64 = 0.065;
+
+/// The Panda as MotionBenchMaker (and VAMP's benchmark) models it: arm and hand, no camera,
+/// each finger joint fixed 6.5 cm from the centre line, in the frames of
+/// [`reach_kinematics::robots::panda`] (MBM's scenes are in `panda_link0`). The arm links
+/// carry [`geometry`]'s capsules (Franka's self-collision capsules); the hand is the box
+/// around Franka's hand collision mesh (x +-0.0316, y +-0.104, z -0.026 to 0.066 m) and each
+/// finger the box around Franka's finger mesh (0.021 x 0.0264 x 0.0538 m from the finger
+/// joint outwards), so the hand and fingers cover those meshes.
+///
+/// A model built from the description files with generated spheres (`--urdf` in the
+/// planning benchmark) is the other way to get this robot; this one needs no files.
+///
+/// ```
+/// use reach_collision::panda;
+/// let g = panda::mbm_geometry()?;
+/// assert!(g.body("camera").is_none() && g.body("panda_leftfinger").is_some());
+/// assert_eq!(g.bodies().len(), 11);
+/// # Ok::<(), reach_collision::CollisionError>(())
+/// ```
+pub fn mbm_geometry() -> Result<RobotGeometry, CollisionError> {
+    let mut geometry = RobotGeometry::new();
+    let hand = Primitive::at(Shape::cuboid([0.0316, 0.104, 0.046])?, [0.0, 0.0, 0.02]);
+    let finger = |side: f64| -> Result<Primitive, CollisionError> {
+        let half = [0.0105, 0.0132, 0.0269];
+        let y = side * (MBM_FINGER_OFFSET + half[1]);
+        Ok(Primitive::at(
+            Shape::cuboid(half)?,
+            [0.0, y, FINGER_BASE + half[2]],
+        ))
+    };
+    let hand_bodies = [
+        Body::new("panda_hand", "panda_hand", vec![hand]),
+        Body::new("panda_leftfinger", "panda_hand", vec![finger(1.0)?]),
+        Body::new("panda_rightfinger", "panda_hand", vec![finger(-1.0)?]),
+    ];
+    for body in arm_bodies()?.into_iter().chain(hand_bodies) {
+        geometry.add_body(body)?;
+    }
+    geometry.set_world_check("panda_link0", false)?;
+    geometry.allow("panda_link1", "panda_link3")?;
+    Ok(geometry)
+}

@@ -235,17 +235,13 @@ fn mbm_scenes_read_with_every_orientation_field() {
                 assert!((o.primitive.pose.rotation * Vector3::z() - axis).norm() < 1e-9);
             }
         }
-        let (mut spheres, mut parry) = checkers(
-            panda::geometry(&panda::PandaGeometryOptions {
-                finger_width: 0.065,
-                ee_from_camera: None,
-            })
-            .unwrap(),
-            scene,
-        );
-        // The start is VAMP's neutral pose, free in every MBM scene.
-        let start: Vec<f64> = serde_json::from_value(v["queries"][0]["start"].clone()).unwrap();
-        assert!(spheres.is_free(&start) && parry.is_free(&start), "{name}");
+        let (mut spheres, mut parry) = checkers(panda::mbm_geometry().unwrap(), scene);
+        // Start and goal are valid in MBM (VAMP checks them): so they are for its Panda here.
+        for end in ["start", "goal"] {
+            let q: Vec<f64> = serde_json::from_value(v["queries"][0][end].clone()).unwrap();
+            assert!(parry.is_free(&q), "{name} {end}");
+            assert!(spheres.is_free(&q), "{name} {end}");
+        }
     }
     assert_eq!(kinds.into_iter().collect::<Vec<_>>(), ["box", "cylinder"]);
 }

@@ -5,6 +5,7 @@ use reach_collision::{
     CollisionError, ParryChecker, Primitive, RobotChecker, Scene, Shape, SphereChecker,
     SphereOptions, load_map, panda,
 };
+pub mod mbm;
 use reach_kinematics::robots;
 use serde_json::Value;
 use std::path::Path;
@@ -40,6 +41,10 @@ pub struct QueryFile {
     pub states_per_rad: f64,
     /// The queries.
     pub queries: Vec<Query>,
+    /// Every `joint_limits` entry of the file by key (`franka_lower`, `vamp_upper`, ...).
+    pub limits: std::collections::BTreeMap<String, Vec<f64>>,
+    /// The scene family (`source.family`, else the file's folder name).
+    pub family: String,
 }
 
 fn numbers(v: &Value, what: &str) -> Result<Vec<f64>, String> {
@@ -82,8 +87,21 @@ impl QueryFile {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let v: Value =
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        let scene = Scene::from_json_str(&v["scene"].to_string()).map_err(|e| e.to_string())?;
+        let scene = Scene::from_json_str(&v["scene"].to_string())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         let limits = &v["joint_limits"];
+        let mut all_limits = std::collections::BTreeMap::new();
+        for (key, value) in limits.as_object().into_iter().flatten() {
+            all_limits.insert(key.clone(), numbers(value, key)?);
+        }
+        let family = v["source"]["family"]
+            .as_str()
+            .map(str::to_owned)
+            .or_else(|| {
+                let parent = path.parent()?.file_name()?.to_str()?;
+                Some(parent.to_owned())
+            })
+            .unwrap_or_default();
         let or_panda = |key: &str, panda: [f64; 7]| match limits.get(key) {
             Some(l) => numbers(l, key),
             None => Ok(panda.to_vec()),
@@ -93,7 +111,8 @@ impl QueryFile {
             .ok_or("no queries")?
             .iter()
             .map(query)
-            .collect::<Result<_, _>>()?;
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(QueryFile {
             scene,
             lower: or_panda("franka_lower", robots::PANDA_LOWER)?,
@@ -102,8 +121,53 @@ impl QueryFile {
                 .as_f64()
                 .unwrap_or(32.0),
             queries,
+            limits: all_limits,
+            family,
         })
     }
+
+    /// The limits `KEY_lower` and `KEY_upper` of the file's `joint_limits`.
+    ///
+    /// # Errors
+    /// A key the file does not have.
+    pub fn limits_named(&self, key: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
+        let get = |side: &str| {
+            self.limits
+                .get(&format!("{key}_{side}"))
+                .cloned()
+                .ok_or(format!("no joint_limits.{key}_{side}"))
+        };
+        Ok((get("lower")?, get("upper")?))
+    }
+}
+
+/// Every `*.json` file under `dir` (recursively, in path order), each read as its own
+/// query file.
+///
+/// # Errors
+/// An unreadable folder, no JSON file at all, or a malformed file (the message names it).
+pub fn read_folder(dir: &Path) -> Result<Vec<(std::path::PathBuf, QueryFile)>, String> {
+    let mut paths = Vec::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(d) = pending.pop() {
+        let entries = std::fs::read_dir(&d).map_err(|e| format!("{}: {e}", d.display()))?;
+        for entry in entries {
+            let path = entry.map_err(|e| format!("{}: {e}", d.display()))?.path();
+            if path.is_dir() {
+                pending.push(path);
+            } else if path.extension().is_some_and(|e| e == "json") {
+                paths.push(path);
+            }
+        }
+    }
+    paths.sort();
+    if paths.is_empty() {
+        return Err(format!("{}: no .json query files", dir.display()));
+    }
+    paths
+        .into_iter()
+        .map(|p| QueryFile::read(&p).map(|f| (p, f)))
+        .collect()
 }
 
 /// The boxes of a course map as a scene (`block0`, `block1`, ...).
@@ -192,6 +256,35 @@ pub fn sphere_checker(
 pub fn parry_checker(scene: &Scene) -> Result<RobotChecker<ParryChecker>, CollisionError> {
     let geometry = panda::geometry(&Default::default())?;
     RobotChecker::new(robots::panda(), geometry, scene.clone(), Default::default())
+}
+
+/// The sphere checker of the Panda as MotionBenchMaker models it
+/// ([`panda::mbm_geometry`]: no camera, fingers 6.5 cm apart) in `scene`.
+///
+/// # Errors
+/// A bad padding or scene.
+pub fn mbm_sphere_checker(
+    scene: &Scene,
+    padding: f64,
+) -> Result<RobotChecker<SphereChecker>, CollisionError> {
+    let options = SphereOptions {
+        padding,
+        ..Default::default()
+    };
+    RobotChecker::new(robots::panda(), panda::mbm_geometry()?, scene.clone(), options)
+}
+
+/// The exact (parry) checker of the MBM Panda's primitives, unpadded.
+///
+/// # Errors
+/// A bad scene.
+pub fn mbm_parry_checker(scene: &Scene) -> Result<RobotChecker<ParryChecker>, CollisionError> {
+    RobotChecker::new(
+        robots::panda(),
+        panda::mbm_geometry()?,
+        scene.clone(),
+        Default::default(),
+    )
 }
 
 /// Switches the query's ignored objects off (or back on) in a checker.
@@ -283,6 +376,31 @@ mod tests {
             95.0
         );
         assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn folder_with_a_malformed_file_names_it() {
+        let dir = std::env::temp_dir().join(format!("reach-mbm-{}", std::process::id()));
+        let sub = dir.join("cage");
+        std::fs::create_dir_all(&sub).unwrap();
+        let good = r#"{"scene": {"objects": [{"name": "b", "type": "box", "center": [2, 0, 0],
+            "half_extents": [0.1, 0.1, 0.1], "quat_xyzw": [0, 0, 0, 1]}]},
+            "joint_limits": {"vamp_lower": [-1], "vamp_upper": [1]},
+            "queries": [{"name": "q", "start": [0], "goal": [0.5]}]}"#;
+        std::fs::write(sub.join("cage_001.json"), good).unwrap();
+        let files = read_folder(&dir).unwrap();
+        assert_eq!(files.len(), 1);
+        assert_eq!(files[0].1.family, "cage");
+        assert_eq!(files[0].1.limits_named("vamp").unwrap(), (vec![-1.0], vec![1.0]));
+        assert!(files[0].1.limits_named("franka").is_err());
+        std::fs::write(sub.join("cage_002.json"), "{ not json").unwrap();
+        let err = read_folder(&dir).unwrap_err();
+        assert!(err.contains("cage_002.json"), "{err}");
+        let shape = good.replace("\"box\"", "\"torus\"");
+        std::fs::write(sub.join("cage_002.json"), shape).unwrap();
+        let err = read_folder(&dir).unwrap_err();
+        assert!(err.contains("cage_002.json") && err.contains("torus"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

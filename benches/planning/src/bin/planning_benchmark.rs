@@ -22,11 +22,25 @@
 //! `"stacking_moves"`).
 //! Plan-time statistics are over every call, failures included (a failure costs what it
 //! took to give up); path statistics are over the successes.
+//!
+//! `--queries DIR` (a folder: every `*.json` under it, each its own scene, as
+//! `shared/planning/mbm/queries`) runs the MotionBenchMaker mode instead (see
+//! `reach_bench_planning::mbm`): RRT-Connect on the Panda as MBM models it
+//! (`reach_collision::panda::mbm_geometry`), per family and overall, VAMP's figures beside
+//! ours. There `--padding` defaults to 0 (as VAMP), `--limits KEY` plans within the files'
+//! `joint_limits.KEY_lower`/`KEY_upper` (`--limits vamp` for MBM; default the Panda's own),
+//! `--family NAME,..` and `--problems N` (first N per family) pick a subset, `--shortcuts N`
+//! sets the shortcut attempts of the simplification (default 20).
+//!
+//! Planned, not built yet: `--urdf FILE --srdf FILE --package NAME=DIR --base LINK --tip LINK`
+//! (a robot from its description files with generated spheres instead of the built-in MBM
+//! Panda) once reach-collision reads description files; `--batch` (all problems on every
+//! core, `batch_wall_s`) once reach-planning has its batch call.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reach_bench_planning::{
-    Query, QueryFile, invalid_edges, l2, mean, median, parry_checker, quantile, read_maps,
+    Query, QueryFile, mbm, read_folder, invalid_edges, l2, mean, median, parry_checker, quantile, read_maps,
     set_ignored, sphere_checker,
 };
 use reach_collision::{RobotChecker, SphereChecker};
@@ -62,6 +76,18 @@ struct Args {
     moves: Option<std::path::PathBuf>,
     /// Also write the JSON object here (with the table on stdout).
     json_file: Option<std::path::PathBuf>,
+    /// `--padding` given explicitly.
+    padding_set: bool,
+    /// `joint_limits` key of the MBM mode.
+    limits: Option<String>,
+    /// MBM mode: only these families.
+    families: Option<Vec<String>>,
+    /// MBM mode: the first N problems of each family.
+    problems: Option<usize>,
+    /// MBM mode: shortcut attempts.
+    shortcuts: usize,
+    /// Seeds given explicitly.
+    seeds_set: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -77,13 +103,35 @@ fn parse_args() -> Result<Args, String> {
         maps: Some(root.join("planning/tests/data")),
         moves: Some(root.join("benches/planning/data/stacking_moves.json")),
         json_file: None,
+        padding_set: false,
+        limits: None,
+        families: None,
+        problems: None,
+        shortcuts: 20,
+        seeds_set: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         let mut value = || it.next().ok_or(format!("{a} needs a value"));
         match a.as_str() {
             "--queries" => args.queries = value()?.into(),
-            "--seeds" => args.seeds = value()?.parse().map_err(|e| format!("--seeds: {e}"))?,
+            "--seeds" => {
+                args.seeds = value()?.parse().map_err(|e| format!("--seeds: {e}"))?;
+                args.seeds_set = true;
+            }
+            "--limits" => args.limits = Some(value()?),
+            "--family" => args.families = Some(value()?.split(',').map(str::to_owned).collect()),
+            "--problems" => {
+                args.problems = Some(value()?.parse().map_err(|e| format!("--problems: {e}"))?)
+            }
+            "--shortcuts" => {
+                args.shortcuts = value()?.parse().map_err(|e| format!("--shortcuts: {e}"))?
+            }
+            "--urdf" | "--srdf" | "--package" | "--base" | "--tip" | "--batch" => {
+                return Err(format!(
+                    "{a} is not built yet: it waits for description-file robots (reach-collision) and batch planning (reach-planning)"
+                ));
+            }
             "--json" => args.json = true,
             "--per-query" => args.per_query = true,
             "--maps" => args.maps = Some(value()?.into()),
@@ -93,7 +141,8 @@ fn parse_args() -> Result<Args, String> {
             "--json-file" => args.json_file = Some(value()?.into()),
             "--only" => args.only = Some(value()?.split(',').map(str::to_owned).collect()),
             "--padding" => {
-                args.padding = value()?.parse().map_err(|e| format!("--padding: {e}"))?
+                args.padding = value()?.parse().map_err(|e| format!("--padding: {e}"))?;
+                args.padding_set = true;
             }
             "--budget-ms" => {
                 let ms: u64 = value()?.parse().map_err(|e| format!("--budget-ms: {e}"))?;
@@ -614,8 +663,102 @@ fn summaries(all: &Runs, file: &QueryFile) -> Vec<serde_json::Value> {
         .collect()
 }
 
+/// The MotionBenchMaker mode: a folder of one-scene query files.
+fn run_folder(args: &Args) -> Result<(), String> {
+    let mut files = read_folder(&args.queries)?;
+    if let Some(keep) = &args.families {
+        files.retain(|(_, f)| keep.contains(&f.family));
+    }
+    if let Some(n) = args.problems {
+        let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
+        files.retain(|(_, f)| {
+            let count = seen.entry(f.family.clone()).or_default();
+            *count += 1;
+            *count <= n
+        });
+    }
+    let opts = mbm::MbmOptions {
+        seeds: if args.seeds_set { args.seeds } else { 10 },
+        padding: if args.padding_set { args.padding } else { 0.0 },
+        limits: args.limits.clone(),
+        budget: args.budget,
+        shortcut_attempts: args.shortcuts,
+    };
+    let load_before = load();
+    let samples = mbm::run(&files, &opts)?;
+    let mut families: Vec<String> = files.iter().map(|(_, f)| f.family.clone()).collect();
+    families.dedup();
+    let mut rows: Vec<(String, serde_json::Value)> = families
+        .iter()
+        .map(|fam| {
+            let row = mbm::summary(&samples, |p| files[p].1.family == *fam);
+            (fam.clone(), row)
+        })
+        .collect();
+    let all = mbm::summary(&samples, |_| true);
+    rows.push(("all".into(), all.clone()));
+    let spheres = reach_bench_planning::mbm_sphere_checker(&reach_collision::Scene::new(), opts.padding)
+        .map_err(|e| e.to_string())?
+        .backend()
+        .sphere_count();
+    let limits = match &opts.limits {
+        Some(k) => format!("the files' joint_limits.{k}_lower/{k}_upper"),
+        None => "Franka's joint limits (the chain's own)".into(),
+    };
+    let robot = format!(
+        "built-in MBM Panda (reach_collision::panda::mbm_geometry: Franka's capsules and finger boxes,          fingers 6.5 cm apart, no camera), sphere model of {spheres} spheres (1 cm overshoot),          padding {} m; re-check: parry on the same primitives unpadded at 0.005 rad",
+        opts.padding
+    );
+    let family_json: serde_json::Map<String, serde_json::Value> = rows
+        .iter()
+        .filter(|(f, _)| f != "all")
+        .map(|(f, r)| {
+            let n = files.iter().filter(|(_, x)| x.family == *f).count();
+            (f.clone(), json!({"queries": n, "planners": [r], "vamp": mbm::vamp_row(f)}))
+        })
+        .collect();
+    let states = files.first().map_or(32.0, |(_, f)| f.states_per_rad);
+    let out = json!({
+        "queries": files.len(),
+        "seeds": opts.seeds,
+        "robot": robot,
+        "padding_m": opts.padding,
+        "limits": limits,
+        "states_per_rad": states,
+        "dense_resolution_rad": mbm::DENSE_RESOLUTION,
+        "budget_ms": opts.budget.as_secs_f64() * 1e3,
+        "load_before": load_before,
+        "load_after": load(),
+        "planners": [all],
+        "families": family_json,
+        "vamp": mbm::vamp_row("all"),
+        "vamp_published_ms": {"median": mbm::VAMP_PUBLISHED_MS[0], "mean": mbm::VAMP_PUBLISHED_MS[1], "p95": mbm::VAMP_PUBLISHED_MS[2]},
+    });
+    if let Some(path) = &args.json_file {
+        std::fs::write(path, format!("{out}\n")).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if args.json {
+        println!("{out}");
+        return Ok(());
+    }
+    println!(
+        "{} problems, {} seeds each, rrt-connect, one thread; edges at {states} states/rad, straight lines          and simplified paths densely at {} rad",
+        files.len(),
+        opts.seeds,
+        mbm::DENSE_RESOLUTION
+    );
+    println!("robot: {robot}");
+    println!("limits: {limits}");
+    println!("load (1, 5, 15 min): before {load_before}, after {}", load());
+    mbm::print_table(&rows);
+    Ok(())
+}
+
 fn main() -> Result<(), String> {
     let args = parse_args()?;
+    if args.queries.is_dir() {
+        return run_folder(&args);
+    }
     let file = QueryFile::read(&args.queries)?;
     let load_before = load();
     let all = run_file(&file, &args)?;

@@ -1,0 +1,402 @@
+//! MotionBenchMaker (MBM) folders: one scene per file, RRT-Connect per problem and seed,
+//! summaries per family and overall in VAMP's terms, VAMP's own figures beside them.
+//!
+//! Each call is timed whole (problem set-up, solve, and the dense check of a straight-line
+//! answer: VAMP's 32 states per radian pass 48 MBM lines that a dense check rejects, so a
+//! line counts only if it is free at [`DENSE_RESOLUTION`]; if not, the problem is solved
+//! again with edges checked at that resolution). Simplification (vertex reduction and
+//! shortcuts, then a dense check of the result, falling back to the raw path) is timed
+//! apart. Every final path is re-checked at 0.005 rad by parry on the same primitives,
+//! unpadded.
+
+use crate::{QueryFile, invalid_edges, l2, mean, median, quantile};
+use crate::{mbm_parry_checker, mbm_sphere_checker};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use reach_collision::{RobotChecker, SphereChecker};
+use reach_planning::{
+    DiscreteMotionValidator, JointSpace, Path, Planner, Problem, RrtConnect, RrtConnectOptions,
+    Simplifier, Termination,
+};
+use serde_json::{Value, json};
+use std::time::{Duration, Instant};
+
+/// Resolution (rad) of the dense edge check of straight lines and simplified paths.
+pub const DENSE_RESOLUTION: f64 = 0.005;
+
+/// VAMP 0.6.4 RRT-Connect on this kind of machine (`shared/planning/mbm/README.md`): family,
+/// success, then (median, p95) ms of cold wall, cold own, warm wall, warm own.
+pub const VAMP_HERE: [(&str, f64, [[f64; 2]; 4]); 8] = [
+    (
+        "bookshelf_small",
+        0.999,
+        [[0.113, 0.619], [0.065, 0.528], [0.082, 0.580], [0.049, 0.528]],
+    ),
+    (
+        "bookshelf_tall",
+        1.0,
+        [[0.103, 0.359], [0.056, 0.303], [0.082, 0.343], [0.044, 0.254]],
+    ),
+    (
+        "bookshelf_thin",
+        1.0,
+        [[0.125, 0.307], [0.068, 0.249], [0.090, 0.286], [0.053, 0.227]],
+    ),
+    (
+        "box",
+        1.0,
+        [[0.206, 0.520], [0.124, 0.350], [0.160, 0.385], [0.115, 0.326]],
+    ),
+    (
+        "cage",
+        1.0,
+        [[0.543, 2.176], [0.498, 2.109], [0.506, 2.046], [0.465, 2.006]],
+    ),
+    (
+        "table_pick",
+        1.0,
+        [[0.073, 0.154], [0.035, 0.090], [0.076, 0.252], [0.034, 0.100]],
+    ),
+    (
+        "table_under_pick",
+        1.0,
+        [[0.104, 0.212], [0.063, 0.153], [0.094, 0.229], [0.059, 0.166]],
+    ),
+    (
+        "all",
+        6989.0 / 6990.0,
+        [[0.121, 0.890], [0.072, 0.824], [0.104, 0.847], [0.062, 0.780]],
+    ),
+];
+
+/// VAMP's published figures for this set (Ryzen 9 7950X, one core, its own timer): median,
+/// mean and p95 in ms.
+pub const VAMP_PUBLISHED_MS: [f64; 3] = [0.035, 0.076, 0.343];
+
+/// What one MBM run uses.
+#[derive(Debug, Clone)]
+pub struct MbmOptions {
+    /// Seeds per problem.
+    pub seeds: u64,
+    /// Sphere padding of the planning checker (m).
+    pub padding: f64,
+    /// `joint_limits` key (`vamp` reads `vamp_lower` / `vamp_upper`); `None`: the robot's.
+    pub limits: Option<String>,
+    /// Time budget of one solve.
+    pub budget: Duration,
+    /// Random shortcut attempts after the vertex reduction.
+    pub shortcut_attempts: usize,
+}
+
+/// One solve of one problem.
+#[derive(Debug, Clone)]
+pub struct Sample {
+    /// Index of the problem in the folder.
+    pub problem: usize,
+    /// Whole solve (ms).
+    pub plan_ms: f64,
+    /// Simplification and its dense check (ms).
+    pub simplify_ms: f64,
+    /// Whether a path came back.
+    pub solved: bool,
+    /// Whether the coarse straight line failed the dense check and the problem was solved
+    /// again densely.
+    pub dense_retry: bool,
+    /// Joint-space length before and after simplification (rad).
+    pub length: [f64; 2],
+    /// Edges of the final path.
+    pub edges: usize,
+    /// Edges not free at 0.005 rad under parry.
+    pub invalid_exact: usize,
+}
+
+/// The planner of one problem: coarse (VAMP's resolution) and dense.
+struct Planners {
+    coarse: RrtConnect,
+    dense: RrtConnect,
+    coarse_motion: DiscreteMotionValidator,
+}
+
+impl Planners {
+    fn new(states_per_rad: f64) -> Result<Planners, String> {
+        let options = RrtConnectOptions {
+            simplify: false,
+            ..Default::default()
+        };
+        let e = |e: reach_planning::PlanError| e.to_string();
+        let coarse_motion = DiscreteMotionValidator::new(1.0 / states_per_rad).map_err(e)?;
+        let dense_motion = DiscreteMotionValidator::new(DENSE_RESOLUTION).map_err(e)?;
+        Ok(Planners {
+            coarse: RrtConnect::new(options)
+                .map_err(e)?
+                .with_motion_validator(coarse_motion.clone()),
+            dense: RrtConnect::new(options)
+                .map_err(e)?
+                .with_motion_validator(dense_motion),
+            coarse_motion,
+        })
+    }
+}
+
+/// Whether every edge of `path` is free at [`DENSE_RESOLUTION`] under `checker`.
+fn dense_free(checker: &mut RobotChecker<SphereChecker>, path: &Path) -> bool {
+    path.segments().all(|(a, b)| {
+        let states = (l2(a, b) / DENSE_RESOLUTION).ceil().max(1.0) as usize;
+        checker.edge_is_free(a, b, states)
+    })
+}
+
+/// The limits a run plans within.
+fn limits(file: &QueryFile, key: Option<&str>) -> Result<(Vec<f64>, Vec<f64>), String> {
+    match key {
+        Some(k) => file.limits_named(k),
+        None => Ok((
+            reach_kinematics::robots::PANDA_LOWER.to_vec(),
+            reach_kinematics::robots::PANDA_UPPER.to_vec(),
+        )),
+    }
+}
+
+/// Every seed of every problem of `files` (each file one scene and its queries).
+///
+/// # Errors
+/// A file whose scene, limits or query the checkers or planner reject (named).
+pub fn run(files: &[(std::path::PathBuf, QueryFile)], opts: &MbmOptions) -> Result<Vec<Sample>, String> {
+    let mut samples = Vec::new();
+    for (problem, (path, file)) in files.iter().enumerate() {
+        let named = |e: String| format!("{}: {e}", path.display());
+        let (lower, upper) = limits(file, opts.limits.as_deref()).map_err(named)?;
+        let space = JointSpace::new(lower, upper).map_err(|e| named(e.to_string()))?;
+        let mut checker =
+            mbm_sphere_checker(&file.scene, opts.padding).map_err(|e| named(e.to_string()))?;
+        let mut exact = mbm_parry_checker(&file.scene).map_err(|e| named(e.to_string()))?;
+        let mut planners = Planners::new(file.states_per_rad).map_err(named)?;
+        for query in &file.queries {
+            for seed in 0..opts.seeds {
+                let (mut s, waypoints) =
+                    solve_once(&mut planners, &mut checker, &space, query, seed, opts);
+                s.problem = problem;
+                if let Some(waypoints) = waypoints {
+                    s.invalid_exact = invalid_edges(&waypoints, |q| exact.is_free(q));
+                }
+                samples.push(s);
+            }
+        }
+    }
+    Ok(samples)
+}
+
+/// One timed solve and simplification; the final waypoints come back for the re-check.
+fn solve_once(
+    planners: &mut Planners,
+    checker: &mut RobotChecker<SphereChecker>,
+    space: &JointSpace,
+    query: &crate::Query,
+    seed: u64,
+    opts: &MbmOptions,
+) -> (Sample, Option<Vec<Vec<f64>>>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let t0 = Instant::now();
+    let mut dense_retry = false;
+    let result = Problem::new(space.clone(), query.start.clone(), query.goal.clone())
+        .ok()
+        .and_then(|problem| {
+            let mut stop = Termination::time(opts.budget);
+            let path = match planners.coarse.solve(&problem, checker, &mut rng, &mut stop) {
+                Ok(p) => p,
+                Err(e) => {
+                    if std::env::var_os("MBM_DEBUG").is_some() {
+                        eprintln!("{}: {e}", query.name);
+                    }
+                    return None;
+                }
+            };
+            if path.len() > 2 || dense_free(checker, &path) {
+                return Some(path);
+            }
+            dense_retry = true;
+            let mut stop = Termination::time(opts.budget);
+            let path = planners
+                .dense
+                .solve(&problem, checker, &mut rng, &mut stop)
+                .ok()?;
+            dense_free(checker, &path).then_some(path)
+        });
+    let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut sample = Sample {
+        problem: 0,
+        plan_ms,
+        simplify_ms: 0.0,
+        solved: result.is_some(),
+        dense_retry,
+        length: [f64::NAN; 2],
+        edges: 0,
+        invalid_exact: 0,
+    };
+    let Some(raw) = result else {
+        return (sample, None);
+    };
+    let t1 = Instant::now();
+    let mut path = raw.clone();
+    let mut simplifier = Simplifier::new();
+    let motion = &mut planners.coarse_motion;
+    simplifier.reduce_vertices(&mut path, space, checker, motion);
+    simplifier.shortcut(
+        &mut path,
+        space,
+        checker,
+        motion,
+        &mut rng,
+        opts.shortcut_attempts,
+    );
+    if !dense_free(checker, &path) {
+        path = raw.clone();
+    }
+    sample.simplify_ms = t1.elapsed().as_secs_f64() * 1e3;
+    sample.length = [raw.length(), path.length()];
+    sample.edges = path.len().saturating_sub(1);
+    (sample, Some(path.to_waypoints()))
+}
+
+/// The summary of `samples` (one planner) over the problems `keep` selects, with the
+/// top-level field names of the planning benchmark's JSON.
+pub fn summary(samples: &[Sample], keep: impl Fn(usize) -> bool) -> Value {
+    let mine: Vec<&Sample> = samples.iter().filter(|s| keep(s.problem)).collect();
+    let plan: Vec<f64> = mine.iter().map(|s| s.plan_ms).collect();
+    let solved: Vec<&&Sample> = mine.iter().filter(|s| s.solved).collect();
+    let simplify: Vec<f64> = solved.iter().map(|s| s.simplify_ms).collect();
+    let both: Vec<f64> = solved.iter().map(|s| s.plan_ms + s.simplify_ms).collect();
+    let before: Vec<f64> = solved.iter().map(|s| s.length[0]).collect();
+    let after: Vec<f64> = solved.iter().map(|s| s.length[1]).collect();
+    let mut problems: Vec<usize> = mine.iter().map(|s| s.problem).collect();
+    problems.dedup();
+    let mut solved_problems: Vec<usize> = solved.iter().map(|s| s.problem).collect();
+    solved_problems.dedup();
+    json!({
+        "name": "rrt-connect",
+        "plans": mine.len(),
+        "problems": problems.len(),
+        "problems_solved": solved_problems.len(),
+        "success_rate": solved.len() as f64 / mine.len().max(1) as f64,
+        "mean_plan_ms": mean(&plan),
+        "median_plan_ms": median(&plan),
+        "p95_plan_ms": quantile(&plan, 0.95),
+        "max_plan_ms": plan.iter().copied().fold(f64::NAN, f64::max),
+        "median_simplify_ms": median(&simplify),
+        "median_plan_simplify_ms": median(&both),
+        "median_length_before_rad": median(&before),
+        "median_length_after_rad": median(&after),
+        "dense_retries": mine.iter().filter(|s| s.dense_retry).count(),
+        "edges": solved.iter().map(|s| s.edges).sum::<usize>(),
+        "invalid_edges_exact": solved.iter().map(|s| s.invalid_exact).sum::<usize>(),
+    })
+}
+
+/// VAMP's figures for `family` (or `all`) as JSON.
+pub fn vamp_row(family: &str) -> Value {
+    VAMP_HERE
+        .iter()
+        .find(|(f, _, _)| *f == family)
+        .map_or(Value::Null, |(_, success, ms)| {
+            json!({
+                "success_rate": success,
+                "cold_wall_ms": ms[0], "cold_own_ms": ms[1],
+                "warm_wall_ms": ms[2], "warm_own_ms": ms[3],
+            })
+        })
+}
+
+/// The per-family and overall table, VAMP's warm and cold wall figures beside ours.
+pub fn print_table(rows: &[(String, Value)]) {
+    println!(
+        "\n{:<17} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9} {:>7} {:>7} {:>6}   {:>15} {:>15}",
+        "family",
+        "success",
+        "solved",
+        "mean ms",
+        "med ms",
+        "p95 ms",
+        "max ms",
+        "simp ms",
+        "plan+simp",
+        "len0",
+        "len1",
+        "bad",
+        "VAMP warm wall",
+        "VAMP cold wall",
+    );
+    for (family, r) in rows {
+        let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+        let v = vamp_row(family);
+        let pair = |k: &str| {
+            let a = &v[k];
+            format!(
+                "{:.3}/{:.3}",
+                a[0].as_f64().unwrap_or(f64::NAN),
+                a[1].as_f64().unwrap_or(f64::NAN)
+            )
+        };
+        println!(
+            "{:<17} {:>7.2}% {:>3}/{:<3} {:>8.4} {:>8.4} {:>8.4} {:>8.3} {:>8.4} {:>9.4} {:>7.2} {:>7.2} {:>6}   {:>15} {:>15}",
+            family,
+            100.0 * f("success_rate"),
+            r["problems_solved"],
+            r["problems"],
+            f("mean_plan_ms"),
+            f("median_plan_ms"),
+            f("p95_plan_ms"),
+            f("max_plan_ms"),
+            f("median_simplify_ms"),
+            f("median_plan_simplify_ms"),
+            f("median_length_before_rad"),
+            f("median_length_after_rad"),
+            r["invalid_edges_exact"],
+            pair("warm_wall_ms"),
+            pair("cold_wall_ms"),
+        );
+    }
+    println!(
+        "(ms per plan, wall time of the whole solve; VAMP columns: median/p95 of VAMP 0.6.4 RRT-Connect \
+         on this kind of machine, its 59-sphere Panda, VAMP's joint limits, no padding; VAMP published \
+         (Ryzen 9 7950X, own timer): median {:.3}, mean {:.3}, p95 {:.3} ms; bad: edges invalid under \
+         parry at 0.005 rad)",
+        VAMP_PUBLISHED_MS[0], VAMP_PUBLISHED_MS[1], VAMP_PUBLISHED_MS[2]
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(problem: usize, plan_ms: f64, solved: bool) -> Sample {
+        Sample {
+            problem,
+            plan_ms,
+            simplify_ms: 1.0,
+            solved,
+            dense_retry: false,
+            length: [2.0, 1.0],
+            edges: 2,
+            invalid_exact: 0,
+        }
+    }
+
+    #[test]
+    fn summary_counts_problems_solved_by_some_seed() {
+        let samples = [
+            sample(0, 1.0, false),
+            sample(0, 3.0, true),
+            sample(1, 2.0, false),
+            sample(2, 5.0, true),
+        ];
+        let all = summary(&samples, |_| true);
+        assert_eq!(all["problems"], 3);
+        assert_eq!(all["problems_solved"], 2);
+        assert_eq!(all["success_rate"], 0.5);
+        assert_eq!(all["median_plan_ms"], 2.5);
+        assert_eq!(all["max_plan_ms"], 5.0);
+        assert_eq!(all["median_plan_simplify_ms"], 5.0);
+        let first = summary(&samples, |p| p == 0);
+        assert_eq!((first["problems"].as_u64(), first["plans"].as_u64()), (Some(1), Some(2)));
+    }
+}
