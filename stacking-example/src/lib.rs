@@ -41,9 +41,11 @@
 //! # Ok::<(), reach_stacking::sim::SimError>(())
 //! ```
 
+pub mod figures;
 pub mod hardware;
 pub mod pictures;
 pub mod queries;
+pub mod randomize;
 pub mod record;
 pub mod run;
 pub mod scene;

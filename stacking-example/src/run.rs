@@ -136,8 +136,14 @@ pub struct RunSummary {
     pub env_collisions: usize,
     /// Grasps closed on a turntable block.
     pub dynamic_grasp_attempts: usize,
-    /// Of those, grasps that held the block through the lift.
+    /// Of those, grasps that held the block through the lift by the strategy's own width
+    /// check (its belief).
     pub dynamic_grasp_successes: usize,
+    /// Grasps the judge saw hold their block: between both fingers, lifted clear of its
+    /// support (ground truth, [`crate::sim::GraspContacts::held`]).
+    pub judged_grasp_successes: usize,
+    /// Of those, grasps of turntable blocks.
+    pub judged_dynamic_grasp_successes: usize,
     /// Each dynamic block's cycle (s): from the end of the previous block's place (or of
     /// the static phase) to the end of its own.
     pub dynamic_cycles_s: Vec<f64>,
@@ -343,6 +349,8 @@ fn judge(
         .unwrap_or_default();
     let time = world.time();
     let cycles: Vec<f64> = log.dynamic_cycles.iter().map(|(_, a, b)| b - a).collect();
+    let holds = world.judged_holds(team).unwrap_or_default();
+    let (judged, judged_dynamic) = judged_grasps(&log, holds);
     let summary = RunSummary {
         seed,
         team,
@@ -362,6 +370,8 @@ fn judge(
         env_collisions: contacts.len(),
         dynamic_grasp_attempts: log.dynamic_grasp_attempts,
         dynamic_grasp_successes: log.dynamic_grasp_successes,
+        judged_grasp_successes: judged,
+        judged_dynamic_grasp_successes: judged_dynamic,
         mean_dynamic_cycle_s: (!cycles.is_empty())
             .then(|| cycles.iter().sum::<f64>() / cycles.len() as f64),
         dynamic_cycles_s: cycles,
@@ -378,6 +388,25 @@ fn judge(
         opponent: None,
         record: Vec::new(),
     }
+}
+
+/// How early before a grasp's record a judged hold of its block may begin (s): the record
+/// is written once the fingers have settled.
+const HOLD_LEAD_S: f64 = 0.05;
+
+/// The grasps of `log` the judge saw hold (all, and of turntable blocks): a hold of the
+/// grasp's block beginning after its closing and before the next grasp closed.
+fn judged_grasps(log: &TaskLog, holds: &[crate::sim::JudgedHold]) -> (usize, usize) {
+    let (mut all, mut dynamic) = (0, 0);
+    for (i, g) in log.grasps.iter().enumerate() {
+        let next = log.grasps.get(i + 1).map_or(f64::INFINITY, |n| n.time);
+        let held = holds
+            .iter()
+            .any(|h| h.block == g.block && h.start >= g.time - HOLD_LEAD_S && h.start < next);
+        all += usize::from(held);
+        dynamic += usize::from(held && g.dynamic);
+    }
+    (all, dynamic)
 }
 
 /// Mean and spread of one figure over runs.
@@ -453,8 +482,14 @@ pub struct EvalSummary {
     pub failed_seeds: Vec<u64>,
     /// Matches that could not be set up, with why.
     pub errors: Vec<String>,
-    /// Turntable grasps that held through the lift over turntable grasps closed.
+    /// Turntable grasps that held through the lift over turntable grasps closed, by the
+    /// strategy's own width check (its belief).
     pub dynamic_grasp_success_rate: f64,
+    /// Turntable grasps the judge saw hold (both fingers, lifted clear of the support) over
+    /// turntable grasps closed (ground truth).
+    pub judged_dynamic_grasp_success_rate: f64,
+    /// Grasps the judge saw hold over grasps closed, static and dynamic.
+    pub judged_grasp_success_rate: f64,
     /// Mean dynamic blocks in the tower (ground truth).
     pub mean_dynamic_stacked: f64,
     /// Mean cycle per dynamic block placed (s), over every cycle of every match.
@@ -480,8 +515,10 @@ pub struct RunFigures {
     pub dynamic_stacked: usize,
     /// Turntable grasps closed.
     pub dynamic_grasp_attempts: usize,
-    /// Turntable grasps that held.
+    /// Turntable grasps that held, by the width check.
     pub dynamic_grasp_successes: usize,
+    /// Turntable grasps that held, as judged.
+    pub judged_dynamic_grasp_successes: usize,
     /// Mean dynamic cycle (s), `null` with none.
     pub mean_dynamic_cycle_s: Option<f64>,
     /// The score.
@@ -566,6 +603,11 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
     let successes: usize = ok.iter().map(|r| r.summary.grasp_successes).sum();
     let dyn_attempts: usize = ok.iter().map(|r| r.summary.dynamic_grasp_attempts).sum();
     let dyn_successes: usize = ok.iter().map(|r| r.summary.dynamic_grasp_successes).sum();
+    let judged: usize = ok.iter().map(|r| r.summary.judged_grasp_successes).sum();
+    let judged_dyn: usize = ok
+        .iter()
+        .map(|r| r.summary.judged_dynamic_grasp_successes)
+        .sum();
     let cycles: Vec<f64> = ok
         .iter()
         .flat_map(|r| r.summary.dynamic_cycles_s.iter().copied())
@@ -598,6 +640,8 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
             .map(|r| r.summary.seed)
             .collect(),
         dynamic_grasp_success_rate: dyn_successes as f64 / dyn_attempts.max(1) as f64,
+        judged_dynamic_grasp_success_rate: judged_dyn as f64 / dyn_attempts.max(1) as f64,
+        judged_grasp_success_rate: judged as f64 / attempts.max(1) as f64,
         mean_dynamic_stacked: all(|s| s.dynamic_stacked as f64).iter().sum::<f64>() / n,
         mean_dynamic_cycle_s: Spread::of(&cycles).mean,
         dynamic_stacked: Spread::of(&all(|s| s.dynamic_stacked as f64)),
@@ -613,6 +657,7 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
                     dynamic_stacked: s.dynamic_stacked,
                     dynamic_grasp_attempts: s.dynamic_grasp_attempts,
                     dynamic_grasp_successes: s.dynamic_grasp_successes,
+                    judged_dynamic_grasp_successes: s.judged_dynamic_grasp_successes,
                     mean_dynamic_cycle_s: s.mean_dynamic_cycle_s,
                     score: s.score,
                     env_collisions: s.env_collisions,

@@ -120,6 +120,9 @@ pub struct SceneConfig {
     pub noise: NoiseConfig,
     /// Faults injected on cue (none by default).
     pub faults: FaultConfig,
+    /// What the strategy is told before the match (its priors), apart from the world the
+    /// simulator runs.
+    pub strategy: StrategyConfig,
     /// Height of a floor that catches blocks knocked off the tables (m).
     pub floor_z: f64,
 }
@@ -213,6 +216,12 @@ pub struct BlockConfig {
     pub spawn_z: f64,
     /// Static blocks per team, 0 to 4, on the 2 x 2 grid.
     pub static_per_team: usize,
+    /// How the static blocks are placed on their platform: world.md's jittered grid, or
+    /// uniformly at random (any yaw) no two centres closer than
+    /// `static_min_center_distance`, every block wholly on the platform.
+    pub static_placement: StaticPlacement,
+    /// The least distance between two static blocks' centres of a random placement (m).
+    pub static_min_center_distance: f64,
     /// Pitch of the static grid.
     pub static_pitch: f64,
     /// Uniform jitter of each static block in x and y (+- this).
@@ -228,6 +237,18 @@ pub struct BlockConfig {
     /// Any face up (roll and pitch each one of 0, 90, 180 degrees); if false, every block
     /// spawns upright in its own frame (only the yaw is random).
     pub any_face_up: bool,
+}
+
+/// How the static blocks are placed on their platform.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StaticPlacement {
+    /// world.md's 2 x 2 grid of `static_pitch`, each block jittered by `static_jitter`.
+    #[default]
+    Grid,
+    /// Uniformly at random on the platform, any yaw, centres at least
+    /// `static_min_center_distance` apart and footprints apart.
+    Random,
 }
 
 /// The simulated arm's controller.
@@ -291,6 +312,18 @@ pub struct CameraConfig {
     /// A block is seen when the points this far either side of its centre (in the image's
     /// x and y) all project inside the image.
     pub margin: f64,
+    /// Size of the camera mount's calibration error, translation (m): the true camera sits
+    /// this far from where `ee_from_camera` (the calibration the strategy is given) says,
+    /// in a direction drawn from the world's seed. A detection's error in the world then
+    /// depends on where the camera looks from: fixed for one camera pose, varying smoothly
+    /// with it, so looking longer does not average it out.
+    pub viewpoint_bias_m: f64,
+    /// Size of the mount's calibration error, rotation (degrees), about an axis drawn from
+    /// the seed.
+    pub viewpoint_bias_deg: f64,
+    /// Blocks hidden from the camera along its ray to their centre (behind another block,
+    /// the arm, the fingers or a part of the world) are not reported.
+    pub occlusion: bool,
 }
 
 /// The detector's noise model, drawn from a seeded generator.
@@ -334,6 +367,55 @@ pub struct FaultConfig {
     pub knock_distance: f64,
 }
 
+/// What the strategy is told before the match. The simulator never reads it: a wrong
+/// value here is a team's wrong belief, not a different world.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StrategyConfig {
+    /// The tracker's prior for the turntable's centre (x, y, world frame); absent: the
+    /// scene-independent guess [`TURNTABLE_GUESS_CENTER`].
+    pub turntable_prior_center: Option<[f64; 2]>,
+    /// The tracker's prior for the turntable's rate (rad/s); absent: the scene-independent
+    /// guess [`TURNTABLE_GUESS_RATE`].
+    pub turntable_prior_rate: Option<f64>,
+}
+
+/// The real camera preset's mount calibration error, translation (m).
+pub const REAL_CAMERA_MOUNT_ERROR_M: f64 = 0.005;
+
+/// The real camera preset's mount calibration error, rotation (degrees).
+pub const REAL_CAMERA_MOUNT_ERROR_DEG: f64 = 1.0;
+
+/// The turntable centre a team assumes when told nothing: world.md's world origin.
+pub const TURNTABLE_GUESS_CENTER: [f64; 2] = [0.0, 0.0];
+
+/// The turntable rate a team assumes when told nothing (rad/s): world.md's course value.
+/// The tracker holds it loosely: centre and rate come from what the camera sees.
+pub const TURNTABLE_GUESS_RATE: f64 = 0.0523;
+
+impl StrategyConfig {
+    /// The tracker's prior centre: the scene's prior or the guess.
+    ///
+    /// ```
+    /// use reach_stacking::scene::SceneConfig;
+    /// let mut scene = SceneConfig::from_toml_str("[turntable]\ncenter = [0.1, 0.0]")?;
+    /// // The simulator's turntable moved; the strategy's prior did not.
+    /// assert_eq!(scene.strategy.prior_center(), [0.0, 0.0]);
+    /// scene = SceneConfig::from_toml_str("[strategy]\nturntable_prior_center = [0.05, 0.0]")?;
+    /// assert_eq!(scene.strategy.prior_center(), [0.05, 0.0]);
+    /// # Ok::<(), reach_stacking::scene::SceneError>(())
+    /// ```
+    pub fn prior_center(&self) -> [f64; 2] {
+        self.turntable_prior_center
+            .unwrap_or(TURNTABLE_GUESS_CENTER)
+    }
+
+    /// The tracker's prior rate (rad/s): the scene's prior or the guess.
+    pub fn prior_rate(&self) -> f64 {
+        self.turntable_prior_rate.unwrap_or(TURNTABLE_GUESS_RATE)
+    }
+}
+
 impl Default for FaultConfig {
     fn default() -> Self {
         FaultConfig {
@@ -363,6 +445,7 @@ impl Default for SceneConfig {
             camera: CameraConfig::default(),
             noise: NoiseConfig::default(),
             faults: FaultConfig::default(),
+            strategy: StrategyConfig::default(),
             floor_z: -0.8,
         }
     }
@@ -470,6 +553,8 @@ impl Default for BlockConfig {
             friction: 1.0,
             spawn_z: 0.23,
             static_per_team: 4,
+            static_placement: StaticPlacement::Grid,
+            static_min_center_distance: 0.08,
             static_pitch: 0.127,
             static_jitter: 0.0125,
             dynamic_count: 8,
@@ -522,6 +607,9 @@ impl Default for CameraConfig {
             height: 448.0,
             hfov_deg: 78.0,
             margin: 0.025,
+            viewpoint_bias_m: 0.0,
+            viewpoint_bias_deg: 0.0,
+            occlusion: false,
         }
     }
 }
@@ -578,6 +666,29 @@ impl SceneConfig {
     pub fn to_toml_string(&self) -> String {
         // Serialising plain numbers, vectors and tables cannot fail.
         toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// world.md's real camera as one preset: 1 cm of noise along the ray, 3 mm across it,
+    /// 5 degrees, a 2 cm bias in world z, 10 % dropouts, a mount calibration error of 5 mm
+    /// and 1 degree ([`CameraConfig::viewpoint_bias_m`]) and occlusion.
+    ///
+    /// ```
+    /// let mut scene = reach_stacking::scene::SceneConfig::default();
+    /// scene.use_real_camera();
+    /// assert!(scene.camera.occlusion && scene.camera.viewpoint_bias_deg > 0.0);
+    /// assert_eq!(scene.noise.z_bias, 0.02);
+    /// ```
+    pub fn use_real_camera(&mut self) {
+        let n = &mut self.noise;
+        n.depth_sigma = 0.01;
+        n.lateral_sigma = 0.003;
+        n.angle_sigma_deg = 5.0;
+        n.z_bias = 0.02;
+        n.dropout = 0.1;
+        let c = &mut self.camera;
+        c.viewpoint_bias_m = REAL_CAMERA_MOUNT_ERROR_M;
+        c.viewpoint_bias_deg = REAL_CAMERA_MOUNT_ERROR_DEG;
+        c.occlusion = true;
     }
 
     /// The settings of `team`.
@@ -651,6 +762,16 @@ impl SceneConfig {
         finite("blocks.spawn_z", b.spawn_z)?;
         range("blocks.static_per_team", b.static_per_team as f64, 0.0, 4.0)?;
         non_negative("blocks.static_pitch", b.static_pitch)?;
+        // Four blocks wholly on the platform with centres this far apart must fit (a
+        // square of side d in the square the centres may take).
+        let room =
+            self.platform.size[0].min(self.platform.size[1]) - std::f64::consts::SQRT_2 * b.size;
+        range(
+            "blocks.static_min_center_distance",
+            b.static_min_center_distance,
+            0.0,
+            room.max(0.0),
+        )?;
         non_negative("blocks.static_jitter", b.static_jitter)?;
         range("blocks.dynamic_count", b.dynamic_count as f64, 0.0, 64.0)?;
         non_negative("blocks.dynamic_radius", b.dynamic_radius)?;
@@ -689,6 +810,8 @@ impl SceneConfig {
         positive("camera.height", c.height)?;
         range("camera.hfov_deg", c.hfov_deg, 1.0, 179.0)?;
         non_negative("camera.margin", c.margin)?;
+        range("camera.viewpoint_bias_m", c.viewpoint_bias_m, 0.0, 0.1)?;
+        range("camera.viewpoint_bias_deg", c.viewpoint_bias_deg, 0.0, 20.0)?;
         let n = &self.noise;
         non_negative("noise.depth_sigma", n.depth_sigma)?;
         non_negative("noise.lateral_sigma", n.lateral_sigma)?;
@@ -707,7 +830,15 @@ impl SceneConfig {
         for t in &f.knock_tower_at {
             non_negative("faults.knock_tower_at", *t)?;
         }
-        positive("faults.knock_distance", f.knock_distance)
+        positive("faults.knock_distance", f.knock_distance)?;
+        let st = &self.strategy;
+        if let Some(c) = &st.turntable_prior_center {
+            all_finite("strategy.turntable_prior_center", c)?;
+        }
+        if let Some(w) = st.turntable_prior_rate {
+            finite("strategy.turntable_prior_rate", w)?;
+        }
+        Ok(())
     }
 }
 

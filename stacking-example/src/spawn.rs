@@ -10,11 +10,11 @@
 //! assert!(blocks.iter().all(|b| b.pose.translation.z == 0.23));
 //! ```
 
-use crate::scene::{SceneConfig, Team};
+use crate::scene::{SceneConfig, StaticPlacement, Team};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2, PI, TAU};
 
 /// A block's identity: its index in the world, as the detector reports it.
 pub type BlockId = usize;
@@ -55,9 +55,15 @@ pub fn spawn_blocks(scene: &SceneConfig, seed: u64) -> Vec<BlockSpawn> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut blocks = Vec::new();
     for team in Team::ALL {
-        for position in static_positions(scene, team, &mut rng) {
-            let pose =
-                Isometry3::from_parts(Translation3::from(position), orientation(scene, &mut rng));
+        let placed = match scene.blocks.static_placement {
+            StaticPlacement::Grid => static_positions(scene, team, &mut rng)
+                .into_iter()
+                .map(|p| (p, orientation(scene, &mut rng)))
+                .collect::<Vec<_>>(),
+            StaticPlacement::Random => random_placement(scene, team, &mut rng),
+        };
+        for (position, rotation) in placed {
+            let pose = Isometry3::from_parts(Translation3::from(position), rotation);
             let id = blocks.len();
             blocks.push(BlockSpawn {
                 id,
@@ -93,6 +99,73 @@ fn static_positions(scene: &SceneConfig, team: Team, rng: &mut ChaCha8Rng) -> Ve
             Vector3::new(cx + dx + jx, cy + dy + jy, b.spawn_z)
         })
         .collect()
+}
+
+/// Tries at one random placement before it starts again with no block placed.
+const PLACEMENT_TRIES: usize = 200;
+
+/// The team's static blocks at random on its platform: each position uniform where the
+/// block lies wholly on the platform whatever its yaw, the orientation by world.md's rule,
+/// accepted if its centre is `static_min_center_distance` from every other's and the
+/// footprints are 2 mm apart.
+fn random_placement(
+    scene: &SceneConfig,
+    team: Team,
+    rng: &mut ChaCha8Rng,
+) -> Vec<(Vector3<f64>, UnitQuaternion<f64>)> {
+    let b = &scene.blocks;
+    let [cx, cy] = scene.team(team).static_platform;
+    let reach_x = (0.5 * scene.platform.size[0] - FRAC_1_SQRT_2 * b.size).max(0.0);
+    let reach_y = (0.5 * scene.platform.size[1] - FRAC_1_SQRT_2 * b.size).max(0.0);
+    loop {
+        let mut placed: Vec<(Vector3<f64>, UnitQuaternion<f64>)> = Vec::new();
+        for _ in 0..PLACEMENT_TRIES {
+            if placed.len() == b.static_per_team {
+                return placed;
+            }
+            let p = Vector3::new(
+                cx + symmetric(rng, reach_x),
+                cy + symmetric(rng, reach_y),
+                b.spawn_z,
+            );
+            let r = orientation(scene, rng);
+            let clear = placed.iter().all(|(q, s)| {
+                (p - q).xy().norm() >= b.static_min_center_distance
+                    && !footprints_overlap(&p, &r, q, s, 0.5 * b.size + 0.001)
+            });
+            if clear {
+                placed.push((p, r));
+            }
+        }
+        if placed.len() == b.static_per_team {
+            return placed;
+        }
+    }
+}
+
+/// Whether the squares of half side `half` that two cubes (upright or on a side: a face
+/// down either way) leave on the table, at `p` and `q`, overlap (separating axes).
+fn footprints_overlap(
+    p: &Vector3<f64>,
+    r: &UnitQuaternion<f64>,
+    q: &Vector3<f64>,
+    s: &UnitQuaternion<f64>,
+    half: f64,
+) -> bool {
+    let axes = |rot: &UnitQuaternion<f64>| {
+        let yaw = crate::strategy::perception::face_yaw(rot);
+        [
+            nalgebra::Vector2::new(yaw.cos(), yaw.sin()),
+            nalgebra::Vector2::new(-yaw.sin(), yaw.cos()),
+        ]
+    };
+    let (a, b) = (axes(r), axes(s));
+    let d = (p - q).xy();
+    a.iter().chain(b.iter()).all(|n| {
+        let extent =
+            |ax: &[nalgebra::Vector2<f64>; 2]| half * (ax[0].dot(n).abs() + ax[1].dot(n).abs());
+        d.dot(n).abs() < extent(&a) + extent(&b)
+    })
 }
 
 /// Evenly spaced on the turntable's ring, each angle and position jittered.
@@ -155,6 +228,39 @@ mod tests {
                 let dx = (b.pose.translation.x - cx).abs() - 0.0635;
                 let dy = (b.pose.translation.y - cy).abs() - 0.0635;
                 assert!(dx.abs() <= 0.0125 + 1e-12 && dy.abs() <= 0.0125 + 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn random_placements_keep_their_distance_and_stay_on_the_platform() {
+        let mut scene = SceneConfig::default();
+        scene.blocks.static_placement = StaticPlacement::Random;
+        for d in [0.07, 0.08, 0.09] {
+            scene.blocks.static_min_center_distance = d;
+            for seed in 0..20 {
+                let blocks: Vec<_> = spawn_blocks(&scene, seed)
+                    .into_iter()
+                    .filter(|b| b.kind == BlockKind::Static(Team::Blue))
+                    .collect();
+                assert_eq!(blocks.len(), 4);
+                let [cx, cy] = scene.blue.static_platform;
+                for (i, a) in blocks.iter().enumerate() {
+                    let p = a.pose.translation.vector;
+                    let edge = 0.125 - 0.0508 * FRAC_1_SQRT_2;
+                    assert!((p.x - cx).abs() <= edge && (p.y - cy).abs() <= edge);
+                    for b in &blocks[i + 1..] {
+                        let q = b.pose.translation.vector;
+                        assert!((p - q).xy().norm() >= d, "seed {seed}: {p} {q}");
+                        assert!(!footprints_overlap(
+                            &p,
+                            &a.pose.rotation,
+                            &q,
+                            &b.pose.rotation,
+                            0.0254
+                        ));
+                    }
+                }
             }
         }
     }

@@ -11,7 +11,7 @@ use reach_stacking::scene::{SceneConfig, Team};
 use reach_stacking::sim::World;
 use reach_stacking::spawn::BlockKind;
 use reach_stacking::strategy::tracking::{TrackOptions, TurntableTracker};
-use reach_stacking::strategy::{Phase, UNKNOWN_BLOCK};
+use reach_stacking::strategy::{DynamicOptions, Phase, UNKNOWN_BLOCK};
 
 /// A standard normal sample (Box-Muller).
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
@@ -46,17 +46,46 @@ fn dynamic_on_tower(report: &RunReport) -> usize {
 /// of the camera's error once a sighting is put on the disc's plane), 5 degrees in yaw,
 /// and one in twenty a gross outlier 5 cm off: the fit recovers the disc's centre within
 /// 5 mm and its rate within 2 %, and Eq. 22 then predicts where every block is 10 s
-/// after the last sighting, against the physics.
+/// after the last sighting, against the physics. So it does from the strategy's priors
+/// when they are wrong (the centre 5 cm off, the rate's sign reversed, the rate doubled):
+/// centre and rate come from what is seen.
 #[test]
 fn the_turntable_fit_recovers_centre_and_rate_and_predicts_ten_seconds_ahead() {
     let scene = SceneConfig::default();
     let mut world = World::new(&scene, 21).unwrap();
     world.run_for(1.5);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let mut tracker = TurntableTracker::new(TrackOptions {
-        rest_z: 0.2254,
-        ..TrackOptions::default()
-    });
+    let centre = Vector2::from(scene.turntable.center);
+    let rate = scene.turntable.rate;
+    let strategy = DynamicOptions::default();
+    let rest = 0.2254;
+    let priors = [
+        (
+            "no prior",
+            TrackOptions {
+                rest_z: rest,
+                ..TrackOptions::default()
+            },
+        ),
+        ("true priors", strategy.track_options(centre, rate, rest)),
+        (
+            "centre 5 cm off",
+            strategy.track_options(centre + Vector2::new(0.05, 0.0), rate, rest),
+        ),
+        ("rate reversed", strategy.track_options(centre, -rate, rest)),
+        (
+            "rate doubled",
+            strategy.track_options(centre, 2.0 * rate, rest),
+        ),
+        (
+            "all wrong",
+            strategy.track_options(centre + Vector2::new(-0.03, 0.04), -2.0 * rate, rest),
+        ),
+    ];
+    let mut trackers: Vec<_> = priors
+        .iter()
+        .map(|(_, o)| TurntableTracker::new(o.clone()))
+        .collect();
     let (mut seen, mut outliers) = (0, 0);
     for _ in 0..120 {
         let t = world.time();
@@ -76,7 +105,9 @@ fn the_turntable_fit_recovers_centre_and_rate_and_predicts_ten_seconds_ahead() {
                 &Vector3::z_axis(),
                 normal(&mut rng) * 5f64.to_radians(),
             );
-            tracker.observe(t, b.id, &p, &(turn * b.pose.rotation));
+            for tracker in &mut trackers {
+                tracker.observe(t, b.id, &p, &(turn * b.pose.rotation));
+            }
             seen += 1;
         }
         world.run_for(0.05);
@@ -85,32 +116,39 @@ fn the_turntable_fit_recovers_centre_and_rate_and_predicts_ten_seconds_ahead() {
         seen > 900 && outliers > 20,
         "{seen} sightings, {outliers} outliers"
     );
-    let fit = tracker.fit().unwrap().clone();
-    let centre = Vector2::from(scene.turntable.center);
-    let rate = scene.turntable.rate;
-    println!(
-        "centre ({:.5}, {:.5}) for ({:.5}, {:.5}), rate {:.6} for {rate}",
-        fit.centre.x, fit.centre.y, centre.x, centre.y, fit.rate
-    );
-    assert!((fit.centre - centre).norm() < 0.005, "{fit:?}");
-    assert!(((fit.rate - rate) / rate).abs() < 0.02, "{fit:?}");
+    for ((what, _), tracker) in priors.iter().zip(&mut trackers) {
+        let fit = tracker.fit().unwrap().clone();
+        println!(
+            "{what}: centre ({:.5}, {:.5}) for ({:.5}, {:.5}), rate {:.6} for {rate}",
+            fit.centre.x, fit.centre.y, centre.x, centre.y, fit.rate
+        );
+        assert!((fit.centre - centre).norm() < 0.005, "{what}: {fit:?}");
+        assert!(((fit.rate - rate) / rate).abs() < 0.02, "{what}: {fit:?}");
+    }
     world.run_for(10.0);
     let t = world.time();
-    let mut worst: f64 = 0.0;
-    for b in world
-        .blocks()
-        .iter()
-        .filter(|b| b.kind == BlockKind::Dynamic)
-    {
-        let predicted = tracker.predict(b.id, t).unwrap();
-        let error = (predicted.position.xy() - b.pose.translation.vector.xy()).norm();
-        worst = worst.max(error);
+    for ((what, _), tracker) in priors.iter().zip(&trackers) {
+        let mut worst: f64 = 0.0;
+        for b in world
+            .blocks()
+            .iter()
+            .filter(|b| b.kind == BlockKind::Dynamic)
+        {
+            let predicted = tracker.predict(b.id, t).unwrap();
+            let error = (predicted.position.xy() - b.pose.translation.vector.xy()).norm();
+            worst = worst.max(error);
+        }
+        println!(
+            "{what}: worst prediction error 10 s ahead: {:.2} mm",
+            1e3 * worst
+        );
+        assert!(worst < 0.005, "{what}: worst prediction error {worst} m");
     }
-    println!("worst prediction error 10 s ahead: {:.2} mm", 1e3 * worst);
-    assert!(worst < 0.005, "worst prediction error {worst} m");
 }
 
-/// The README's match: static blocks, then the turntable's, until time is up.
+/// The README's match: static blocks, then the turntable's, until time is up. The README
+/// claims 4 static and 4 dynamic blocks on the tower (the arm's reach) on its seeds; seed 0
+/// is the first of them.
 #[test]
 fn a_default_match_stacks_turntable_blocks_on_the_static_ones() {
     let report = run_match(&SceneConfig::default(), 0, &RunOptions::default()).unwrap();
@@ -118,7 +156,10 @@ fn a_default_match_stacks_turntable_blocks_on_the_static_ones() {
     assert_eq!(report.stopped, None);
     assert_eq!(s.env_collisions, 0, "{:?}", report.contacts);
     assert_eq!(s.static_stacked, 4, "{:?}", report.tower);
-    assert!(dynamic_on_tower(&report) >= 1, "{:?}", report.tower);
+    assert_eq!(dynamic_on_tower(&report), 4, "{:?}", report.tower);
+    // The judge saw every dynamic block on the tower held (its own grasp of it).
+    assert!(s.judged_dynamic_grasp_successes >= 4, "{s:?}");
+    assert!(s.judged_grasp_successes >= 8, "{s:?}");
     assert_eq!(s.dynamic_stacked, dynamic_on_tower(&report));
     assert_tower_stands(&report, "default match");
     // The static layers come first: every dynamic block stands above every static one.

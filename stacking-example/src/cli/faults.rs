@@ -7,7 +7,8 @@ use reach_stacking::scene::SceneConfig;
 #[derive(Clone, Debug, Default, clap::Args)]
 pub(crate) struct FaultArgs {
     /// world.md's real camera: 1 cm depth noise, 3 mm across the ray, 5 degrees, a 2 cm z
-    /// bias and 10 % dropouts (the options below override its parts).
+    /// bias, 10 % dropouts, a 5 mm / 1 degree mount calibration error (the viewpoint bias)
+    /// and occlusion (the options below override its parts).
     #[arg(long, global = true)]
     real_camera: bool,
     /// Detection noise along the viewing ray, standard deviation (m).
@@ -42,14 +43,10 @@ pub(crate) struct FaultArgs {
 impl FaultArgs {
     /// Writes the options given into `scene`.
     pub(crate) fn apply(&self, scene: &mut SceneConfig) {
-        let n = &mut scene.noise;
         if self.real_camera {
-            n.depth_sigma = 0.01;
-            n.lateral_sigma = 0.003;
-            n.angle_sigma_deg = 5.0;
-            n.z_bias = 0.02;
-            n.dropout = 0.1;
+            scene.use_real_camera();
         }
+        let n = &mut scene.noise;
         let set = |field: &mut f64, value: Option<f64>| {
             if let Some(v) = value {
                 *field = v;

@@ -108,8 +108,10 @@ fn print_summary(scene: &SceneConfig, report: &RunReport) {
         (
             "dynamic grasps",
             format!(
-                "{} of {} held ({SEED_DYNAMIC})",
-                s.dynamic_grasp_successes, s.dynamic_grasp_attempts
+                "{} of {} held as judged, {} by the width check ({SEED_DYNAMIC})",
+                s.judged_dynamic_grasp_successes,
+                s.dynamic_grasp_attempts,
+                s.dynamic_grasp_successes
             ),
         ),
         (
@@ -138,7 +140,10 @@ fn print_summary(scene: &SceneConfig, report: &RunReport) {
         ),
         (
             "grasps",
-            format!("{} of {} held", s.grasp_successes, s.grasp_attempts),
+            format!(
+                "{} of {} held as judged, {} by the width check",
+                s.judged_grasp_successes, s.grasp_attempts, s.grasp_successes
+            ),
         ),
         (
             "mean place error",
@@ -214,7 +219,12 @@ pub(crate) fn print_eval(
         "{:<40} {:.2}",
         "mean static blocks stacked", e.mean_static_stacked
     );
-    println!("{:<40} {}", "grasps held", pct(e.grasp_success_rate));
+    println!(
+        "{:<40} {} (judged: {})",
+        "grasps held (width check)",
+        pct(e.grasp_success_rate),
+        pct(e.judged_grasp_success_rate)
+    );
     println!(
         "{:<40} {} in {} matches",
         "env collisions", e.env_collisions, e.runs_with_env_collisions
@@ -222,7 +232,12 @@ pub(crate) fn print_eval(
     println!("{:<40} {:.0}", "mean score", e.mean_score);
     println!(
         "{:<40} {} ({SEED_DYNAMIC})",
-        "dynamic grasps held",
+        "dynamic grasps held (judged)",
+        pct(e.judged_dynamic_grasp_success_rate)
+    );
+    println!(
+        "{:<40} {}",
+        "... by the width check (belief)",
         pct(e.dynamic_grasp_success_rate)
     );
     println!(

@@ -9,6 +9,27 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::TAU;
 
+/// The camera mount's calibration error for `team`'s robot: a translation of
+/// `viewpoint_bias_m` and a rotation of `viewpoint_bias_deg`, in directions drawn from a
+/// stream of the world's seed of its own (the noise stream is left as it was).
+fn mount_error(scene: &SceneConfig, seed: u64, team: Team) -> Isometry3<f64> {
+    let c = &scene.camera;
+    let stream = seed ^ 0xCA11_B4A7_0000_0000 ^ (team.index() as u64 + 1);
+    let mut rng = ChaCha8Rng::seed_from_u64(stream);
+    let mut direction = || {
+        let z: f64 = rng.random_range(-1.0..1.0);
+        let a: f64 = rng.random_range(0.0..TAU);
+        let r = (1.0 - z * z).sqrt();
+        Vector3::new(r * a.cos(), r * a.sin(), z)
+    };
+    let shift = direction() * c.viewpoint_bias_m;
+    let axis = direction() * c.viewpoint_bias_deg.to_radians();
+    Isometry3::from_parts(
+        Translation3::from(shift),
+        UnitQuaternion::from_scaled_axis(axis),
+    )
+}
+
 /// A pinhole camera with square pixels.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Pinhole {
@@ -46,6 +67,7 @@ pub(crate) struct SimCamera {
     reported_ee_from_camera: Isometry3<f64>,
     pinhole: Pinhole,
     noise: NoiseConfig,
+    occlusion: bool,
     rng: ChaCha8Rng,
 }
 
@@ -53,11 +75,12 @@ impl SimCamera {
     /// The camera of `team`'s robot; its noise stream derives from the world's seed.
     pub(crate) fn new(scene: &SceneConfig, seed: u64, team: Team) -> Self {
         let c = &scene.camera;
-        let ee_from_camera = isometry_from_rows(&c.ee_from_camera);
+        let calibrated = isometry_from_rows(&c.ee_from_camera);
         let reported = c
             .reported_ee_from_camera
             .as_ref()
-            .map_or(ee_from_camera, isometry_from_rows);
+            .map_or(calibrated, isometry_from_rows);
+        let ee_from_camera = calibrated * mount_error(scene, seed, team);
         let focal = 0.5 * c.width / (0.5 * c.hfov_deg.to_radians()).tan();
         // A stream apart from the spawn's, one per team.
         let stream = seed ^ 0x5EED_CA3E_0000_0000 ^ (team.index() as u64 + 1);
@@ -71,6 +94,7 @@ impl SimCamera {
                 margin: c.margin,
             },
             noise: scene.noise.clone(),
+            occlusion: c.occlusion,
             rng: ChaCha8Rng::seed_from_u64(stream),
         }
     }
@@ -78,6 +102,11 @@ impl SimCamera {
     /// The calibration the detector reports.
     pub(crate) fn reported_ee_from_camera(&self) -> Isometry3<f64> {
         self.reported_ee_from_camera
+    }
+
+    /// Whether hidden blocks go unreported.
+    pub(crate) fn occludes(&self) -> bool {
+        self.occlusion
     }
 
     /// The true camera pose for an end effector at `world_from_ee`.

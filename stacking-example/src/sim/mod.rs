@@ -32,11 +32,13 @@ mod camera;
 mod convert;
 mod faults;
 mod geometry;
+mod judge;
 mod panda;
 mod shared;
 mod truth;
 mod world;
 
+pub use judge::{GraspContacts, HOLD_MIN_S, JudgedHold};
 pub use panda::ArmFault;
 pub use shared::{SimArm, SimClock, SimDetector, SimGripper, SimRobot, Simulation, WorldGuard};
 pub use truth::{BlockState, EnvContact, RobotState, Support, Tower, TowerBlock};
@@ -177,6 +179,11 @@ mod tag {
     /// A part of `team`'s robot.
     pub(crate) fn robot(team: Team) -> u128 {
         ROBOT | (team.index() as u128) << 8
+    }
+
+    /// Whether the tagged collider can carry a block: an environment part or a block.
+    pub(crate) fn carries(tag: u128) -> bool {
+        matches!(tag & 0xff, ENV | BLOCK)
     }
 
     /// The environment part index, if the tag is one.

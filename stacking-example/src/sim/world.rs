@@ -5,6 +5,7 @@ use crate::hardware::Detection;
 use crate::scene::{SceneConfig, Team};
 use crate::sim::camera::SimCamera;
 use crate::sim::faults::FaultTracker;
+use crate::sim::judge::GraspJudge;
 use crate::sim::panda::SimPanda;
 use crate::sim::truth::ContactTracker;
 use crate::sim::{SimError, convert, groups, tag};
@@ -53,6 +54,8 @@ pub(crate) struct RobotSlot {
     pub(crate) camera: SimCamera,
     pub(crate) contacts: ContactTracker,
     pub(crate) faults: FaultTracker,
+    /// The judge of its grasps.
+    pub(crate) judge: GraspJudge,
 }
 
 /// The simulated world: environment, blocks and robots in one rapier world, with time.
@@ -125,6 +128,7 @@ impl World {
                 camera,
                 contacts: ContactTracker::default(),
                 faults: FaultTracker::default(),
+                judge: GraspJudge::default(),
             });
         }
         Ok(world)
@@ -285,6 +289,7 @@ impl World {
                 .contacts
                 .update(&robot.panda, &self.physics, &self.parts, time);
         }
+        self.judge_grasps();
         // Only a robot missing from the world fails here, and every team stepped is there.
         let _ = self.step_faults();
         self.observe();
@@ -393,7 +398,41 @@ impl World {
             .collect();
         let robot = self.robot_mut(team)?;
         let world_from_ee = robot.panda.tcp_pose();
-        Ok(robot.camera.detect(&world_from_ee, &poses))
+        let mut seen = robot.camera.detect(&world_from_ee, &poses);
+        let eye = robot
+            .camera
+            .world_from_camera(&world_from_ee)
+            .translation
+            .vector;
+        if robot.camera.occludes() {
+            seen.retain(|d| !self.hidden(&eye, d.id));
+        }
+        Ok(seen)
+    }
+
+    /// Whether block `id`'s centre is hidden from a camera at `eye` (world): the first
+    /// collider its ray meets is not the block's own. Colliders the eye is inside (the hand
+    /// the camera is mounted in) do not hide anything.
+    pub fn hidden(&self, eye: &Vector3<f64>, id: BlockId) -> bool {
+        let Some(block) = self.blocks.get(id) else {
+            return false;
+        };
+        let Some(body) = self.physics.bodies.get(block.body) else {
+            return false;
+        };
+        let to = convert::vector3(body.translation()) - eye;
+        let distance = to.norm();
+        if distance < 1e-9 {
+            return false;
+        }
+        let origin = convert::vector(eye);
+        let ray = Ray::new(origin, convert::vector(&(to / distance)));
+        let outside =
+            |_: ColliderHandle, c: &Collider| !c.shape().contains_point(c.position(), origin);
+        let filter = QueryFilter::default().predicate(&outside);
+        self.physics
+            .cast_ray(&ray, distance, true, filter)
+            .is_some_and(|(hit, _)| hit != block.collider)
     }
 }
 

@@ -70,6 +70,27 @@ pub struct DynamicOptions {
     pub rate_sigma: f64,
 }
 
+impl DynamicOptions {
+    /// The tracker's settings for a turntable believed centred at `centre` turning at
+    /// `rate` (the priors, held loosely: what the camera sees outweighs them), blocks
+    /// resting at height `rest_z`.
+    ///
+    /// ```
+    /// use reach_stacking::strategy::DynamicOptions;
+    /// let o = DynamicOptions::default().track_options([0.05, 0.0].into(), -0.05, 0.2254);
+    /// assert_eq!(o.rate_prior.unwrap().0, -0.05);
+    /// assert_eq!(o.centre_prior.unwrap().1, DynamicOptions::default().centre_sigma);
+    /// ```
+    pub fn track_options(&self, centre: Vector2<f64>, rate: f64, rest_z: f64) -> TrackOptions {
+        TrackOptions {
+            centre_prior: Some((centre, self.centre_sigma)),
+            rate_prior: Some((rate, (self.rate_sigma * rate.abs()).max(1e-2))),
+            rest_z,
+            ..TrackOptions::default()
+        }
+    }
+}
+
 impl Default for DynamicOptions {
     fn default() -> Self {
         DynamicOptions {
@@ -90,6 +111,10 @@ impl Default for DynamicOptions {
         }
     }
 }
+
+/// How far the turntable's centre prior may be off before the first fit (m): sightings
+/// this far beyond the disc's edge around the prior still count as on the disc.
+const PRIOR_SLACK: f64 = 0.08;
 
 /// How one go at a block ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -237,16 +262,11 @@ impl Player {
         self.move_to(robot, Phase::Watch, None, q_watch, open)
     }
 
-    /// The tracker's settings: the layout's turntable as weak priors.
+    /// The tracker's settings: the layout's turntable priors, held loosely.
     fn track_options(&self) -> TrackOptions {
-        let d = &self.options.dynamic;
         let tt = &self.layout.turntable;
-        TrackOptions {
-            centre_prior: Some((tt.centre, d.centre_sigma)),
-            rate_prior: Some((tt.rate, (d.rate_sigma * tt.rate.abs()).max(1e-3))),
-            rest_z: self.layout.turntable_rest_z(),
-            ..TrackOptions::default()
-        }
+        let rest = self.layout.turntable_rest_z();
+        self.options.dynamic.track_options(tt.centre, tt.rate, rest)
     }
 
     /// The nearest point of the blocks' ring to the robot's base, and the ring's radius.
@@ -324,10 +344,17 @@ impl Player {
         let seen = self.vision.sightings(&world_from_ee, &detections);
         let rest = self.layout.turntable_rest_z();
         let tt = self.layout.turntable;
+        // The disc where the fit puts it; before any fit, around the prior with room for
+        // the prior being off.
+        let (centre, reach) = tracker
+            .last_fit()
+            .map_or((tt.centre, tt.radius + PRIOR_SLACK), |f| {
+                (f.centre, tt.radius)
+            });
         let mut ids = Vec::new();
         for s in &seen {
             let p = self.vision.corrected(s).translation.vector;
-            let on_disc = (p.xy() - tt.centre).norm() < tt.radius
+            let on_disc = (p.xy() - centre).norm() < reach
                 && p.z < rest + 0.5 * self.layout.block_size
                 && p.z > tt.top;
             if !on_disc {

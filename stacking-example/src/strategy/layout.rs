@@ -31,23 +31,24 @@ pub struct Layout {
     /// The fixed obstacles (tables, platforms, turntable, the zone below the handling
     /// height in front of the robot), world frame.
     pub obstacles: Scene,
-    /// The turntable as the team measured it before the match (the tracker estimates it
-    /// again from the camera).
+    /// The turntable's size and height as the team knows them, with the tracker's priors
+    /// for its centre and rate (`[strategy]` of the scene, else a scene-independent
+    /// guess): the tracker learns centre and rate from the camera.
     pub turntable: TurntableLayout,
     /// The wrist camera's intrinsics.
     pub camera: CameraModel,
 }
 
-/// The turntable's nominal geometry and rate (world frame).
+/// The turntable's geometry and the priors of its centre and rate (world frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TurntableLayout {
-    /// Centre of the disc (x, y).
+    /// Centre of the disc (x, y): the prior, not the truth.
     pub centre: Vector2<f64>,
     /// Radius of the disc.
     pub radius: f64,
     /// Height of its top face.
     pub top: f64,
-    /// Its nominal rate about +z (rad/s), as measured in the lab.
+    /// Its rate about +z (rad/s): the prior, not the truth.
     pub rate: f64,
 }
 
@@ -119,10 +120,10 @@ impl Layout {
             block_size: scene.blocks.size,
             obstacles: obstacles(scene, team)?,
             turntable: TurntableLayout {
-                centre: Vector2::from(scene.turntable.center),
+                centre: Vector2::from(scene.strategy.prior_center()),
                 radius: scene.turntable.radius,
                 top: scene.turntable.top_z,
-                rate: scene.turntable.rate,
+                rate: scene.strategy.prior_rate(),
             },
             camera: camera_model(scene),
         })

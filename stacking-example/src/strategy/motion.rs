@@ -58,6 +58,9 @@ pub struct MotionOptions {
     pub plan_iterations: u64,
     /// Seed of the planner's random numbers (the same seed, the same plans).
     pub seed: u64,
+    /// Opening of the fingers of the second collision model, for grasps between close
+    /// neighbours ([`Motion::set_narrow_fingers`]; m).
+    pub narrow_finger_width: f64,
 }
 
 impl Default for MotionOptions {
@@ -69,6 +72,7 @@ impl Default for MotionOptions {
             block_margin: 0.003,
             plan_iterations: 20_000,
             seed: 0,
+            narrow_finger_width: 0.064,
         }
     }
 }
@@ -101,6 +105,10 @@ pub struct Motion {
     lm: LevenbergMarquardt,
     velocity: VelocityIk,
     checker: RobotChecker<SphereChecker>,
+    /// The same robot with its fingers opened only to `narrow_finger_width`.
+    narrow: RobotChecker<SphereChecker>,
+    /// Whether checks and plans use `narrow`.
+    narrow_on: bool,
     fixed: Scene,
     planner: Hybrid,
     rng: ChaCha8Rng,
@@ -173,6 +181,18 @@ impl Motion {
             padding: options.padding,
             ..Default::default()
         };
+        let narrow_geometry = panda::geometry(&PandaGeometryOptions {
+            finger_width: options
+                .narrow_finger_width
+                .clamp(0.0, 2.0 * PANDA_FINGER_TRAVEL),
+            ee_from_camera: Some(*ee_from_camera),
+        })?;
+        let narrow = RobotChecker::<SphereChecker>::new(
+            (*chain).clone(),
+            narrow_geometry,
+            fixed.clone(),
+            spheres.clone(),
+        )?;
         let checker =
             RobotChecker::<SphereChecker>::new((*chain).clone(), geometry, fixed.clone(), spheres)?;
         Ok(Motion {
@@ -182,6 +202,8 @@ impl Motion {
             lm: LevenbergMarquardt::new(chain.clone()),
             velocity: VelocityIk::new(chain.clone()),
             checker,
+            narrow,
+            narrow_on: false,
             fixed,
             planner: Hybrid::default(),
             rng: ChaCha8Rng::seed_from_u64(options.seed),
@@ -192,6 +214,27 @@ impl Motion {
             held_box: None,
             last_plan: None,
         })
+    }
+
+    /// Checks and plans with the fingers opened only to the options'
+    /// `narrow_finger_width` (`true`) or fully (`false`, the default): a grasp between
+    /// close neighbours opens the fingers no wider than the block and its margins.
+    pub fn set_narrow_fingers(&mut self, on: bool) {
+        self.narrow_on = on;
+    }
+
+    /// Whether checks and plans use the narrow fingers.
+    pub fn narrow_fingers(&self) -> bool {
+        self.narrow_on
+    }
+
+    /// The collision model in use.
+    fn active(&mut self) -> &mut RobotChecker<SphereChecker> {
+        if self.narrow_on {
+            &mut self.narrow
+        } else {
+            &mut self.checker
+        }
     }
 
     /// The options.
@@ -266,7 +309,7 @@ impl Motion {
             }
             let found: Vec<[f64; ARM_DOF]> = self.solutions.as_slice().to_vec();
             for q in found {
-                if !self.chain.within_limits(&q) || !self.checker.is_free(&q) {
+                if !self.chain.within_limits(&q) || !self.active().is_free(&q) {
                     continue;
                 }
                 let d = largest_step(&q, reference) + 0.1 * l2(&q, reference);
@@ -384,6 +427,7 @@ impl Motion {
         for (b, h) in boxes {
             scene.add(&b.name, Primitive::new(Shape::cuboid([h; 3])?, b.pose))?;
         }
+        self.narrow.set_scene(scene.clone())?;
         self.checker.set_scene(scene)?;
         Ok(())
     }
@@ -394,6 +438,7 @@ impl Motion {
     /// # Errors
     /// [`TaskError::Collision`] if there is no such obstacle.
     pub fn set_enabled(&mut self, name: &str, enabled: bool) -> Result<(), TaskError> {
+        self.narrow.set_object_enabled(name, enabled)?;
         Ok(self.checker.set_object_enabled(name, enabled)?)
     }
 
@@ -416,6 +461,8 @@ impl Motion {
         let hand_from_tool = Isometry3::translation(0.0, 0.0, robots::PANDA_TCP_OFFSET);
         let hand_from_box = hand_from_tool * tool_from_box;
         let block = Primitive::new(Shape::cuboid(half_extents)?, hand_from_box);
+        self.narrow
+            .attach(HELD, "panda_hand", vec![block.clone()], &[])?;
         self.checker.attach(HELD, "panda_hand", vec![block], &[])?;
         self.held_box = Some(ObstacleRecord {
             name: HELD.to_string(),
@@ -433,13 +480,16 @@ impl Motion {
         if self.checker.geometry().body(HELD).is_some() {
             self.checker.detach(HELD)?;
         }
+        if self.narrow.geometry().body(HELD).is_some() {
+            self.narrow.detach(HELD)?;
+        }
         self.held_box = None;
         Ok(())
     }
 
     /// Whether `q` is collision free in the current model.
     pub fn is_free(&mut self, q: &[f64; ARM_DOF]) -> bool {
-        self.checker.is_free(q)
+        self.active().is_free(q)
     }
 
     /// Whether the joint-space line `from -> to` is free, checked at states at most 0.01 rad
@@ -451,7 +501,7 @@ impl Motion {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         let states = (longest / CHECK_STEP).ceil().max(1.0) as usize;
-        self.checker.edge_is_free(from, to, states)
+        self.active().edge_is_free(from, to, states)
     }
 
     /// A collision-free joint-space move from `from` to `to` (straight where the line is
@@ -467,9 +517,14 @@ impl Motion {
         let clock = Instant::now();
         let problem = Problem::new(self.space.clone(), from.to_vec(), to.to_vec())?;
         let mut stop = Termination::iterations(self.options.plan_iterations);
+        let checker = if self.narrow_on {
+            &mut self.narrow
+        } else {
+            &mut self.checker
+        };
         let path = self
             .planner
-            .solve(&problem, &mut self.checker, &mut self.rng, &mut stop)?;
+            .solve(&problem, checker, &mut self.rng, &mut stop)?;
         let (v, a) = self.limits();
         let trajectory = Trajectory::new(&path, &v, &a)?;
         let waypoints = path

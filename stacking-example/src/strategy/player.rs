@@ -433,6 +433,9 @@ impl Player {
         );
         self.hold(held, self.options.vertical_trim)?;
         self.line_to(robot, Phase::Lift, block, &lifted, self.options.line)?;
+        // Clear of the neighbours: the fully open model again (the fingers closed on the
+        // block are well inside it).
+        self.motion.set_narrow_fingers(false);
         if !self.still_held(robot)? {
             self.motion.detach_block()?;
             self.log.grasp_outcome(held.block, GraspOutcome::NotHeld);

@@ -45,6 +45,9 @@ pub struct GraspCandidate {
     pub clear_3d: bool,
     /// The seed's cost from where the arm is ([`sequencing_cost`]).
     pub cost: f64,
+    /// Whether the checks are those of the fingers opened only a little wider than the
+    /// block (the grasp between close neighbours); `false`: opened fully.
+    pub narrow: bool,
 }
 
 impl GraspCandidate {
@@ -62,6 +65,7 @@ impl GraspCandidate {
 /// let c = |block, hits, cost: f64| GraspCandidate {
 ///     block, yaw: 0.0, q_pregrasp: [0.0; 7], q_grasp: [0.0; 7],
 ///     circle_hits: hits, clear_3d: true, cost: if hits == 0 { cost } else { -cost },
+///     narrow: false,
 /// };
 /// let mut all = vec![c(0, 2, 0.1), c(1, 0, 0.9), c(2, 0, 0.4), c(3, 1, 0.2)];
 /// rank(&mut all);
@@ -69,7 +73,9 @@ impl GraspCandidate {
 /// ```
 pub fn rank(candidates: &mut [GraspCandidate]) {
     candidates.sort_by(|a, b| {
-        let key = |c: &GraspCandidate| (!c.collision_free(), c.circle_hits, !c.clear_3d);
+        // Free grasps first, fully open fingers before narrow ones (more room for the
+        // perception's error), then the seed's order.
+        let key = |c: &GraspCandidate| (!c.collision_free(), c.narrow, c.circle_hits, !c.clear_3d);
         key(a)
             .cmp(&key(b))
             .then(a.cost.abs().total_cmp(&b.cost.abs()))
@@ -130,6 +136,7 @@ mod tests {
             circle_hits: hits,
             clear_3d: true,
             cost: if hits == 0 { distance } else { -distance },
+            narrow: false,
         };
         // Literally the seed's cost would pick block 0 (cost -0.1).
         let mut all = vec![candidate(0, 3, 0.1), candidate(1, 0, 1.5)];

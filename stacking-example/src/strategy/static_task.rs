@@ -251,6 +251,8 @@ impl Player {
             };
             let name = block_name(candidate.block);
             self.motion.set_enabled(&name, false)?;
+            // A narrow grasp keeps the narrow model until the block is lifted clear.
+            self.motion.set_narrow_fingers(candidate.narrow);
             let grasp = self.grasp_pose(estimate, candidate.yaw);
             let line = self.options.line;
             match self
@@ -266,7 +268,10 @@ impl Player {
                     };
                     return Ok(Some((choice, candidates.len(), free)));
                 }
-                Err(_) => self.motion.set_enabled(&name, true)?,
+                Err(_) => {
+                    self.motion.set_narrow_fingers(false);
+                    self.motion.set_enabled(&name, true)?
+                }
             }
         }
         Ok(None)
@@ -295,46 +300,82 @@ impl Player {
                 (b.id, [p.x, p.y], face_yaw(&b.pose.rotation))
             })
             .collect();
+        self.motion.set_narrow_fingers(false);
+        let narrow_width = self.motion.options().narrow_finger_width;
+        let narrow_gripper = GripperCircles::panda(narrow_width)?;
         let mut out = Vec::new();
         for block in blocks.iter().filter(|b| !skip.contains(&b.id)) {
             let name = block_name(block.id);
             self.motion.set_enabled(&name, false)?;
             let neighbours = neighbour_circles(&footprints, self.layout.block_size, block.id);
             for yaw in grasp_yaws(&block.pose.rotation) {
-                let grasp = self.grasp_pose(block, yaw);
-                let pre = top_down(
-                    &above(&grasp.translation.vector, self.options.approach_height),
-                    yaw,
-                );
-                let (Some(q_grasp), Some(q_pregrasp)) = (
-                    self.motion.solve_top_down(&grasp),
-                    self.motion.solve_top_down(&pre),
-                ) else {
-                    continue;
-                };
-
-                if largest_step(&q_grasp, &q_pregrasp) > BRANCH_JUMP {
+                let open = self.candidate(q_now, block, yaw, &gripper, &neighbours, false);
+                if let Some(c) = open.filter(GraspCandidate::collision_free) {
+                    out.push(c);
                     continue;
                 }
-                let p = grasp.translation.vector;
-                let hits = circle_hits(&gripper, p.x, p.y, yaw, &neighbours);
-                let clear_3d = self.motion.is_free(&q_pregrasp)
-                    && self.motion.is_free(&q_grasp)
-                    && self.motion.line_is_free(&q_pregrasp, &q_grasp);
-                out.push(GraspCandidate {
-                    block: block.id,
-                    yaw,
-                    q_pregrasp,
-                    q_grasp,
-                    circle_hits: hits,
-                    clear_3d,
-                    cost: sequencing_cost(q_now, &q_grasp, hits == 0 && clear_3d),
-                });
+                // The fingers fully open hit a neighbour: opened only a little wider than
+                // the block (its margins for the perception's error), they may fit.
+                self.motion.set_narrow_fingers(true);
+                let narrow = self.candidate(q_now, block, yaw, &narrow_gripper, &neighbours, true);
+                self.motion.set_narrow_fingers(false);
+                match narrow.filter(GraspCandidate::collision_free) {
+                    Some(c) => out.push(c),
+                    None => out.extend(open),
+                }
             }
             self.motion.set_enabled(&name, true)?;
         }
         rank(&mut out);
         Ok(out)
+    }
+
+    /// One grasp of `block` at `yaw` with the model's fingers as they are set: IK of the
+    /// grasp and the pre-grasp above it, the circle check against `neighbours`, the 3-D
+    /// check of both poses and the line between, the seed's cost from `q_now`.
+    fn candidate(
+        &mut self,
+        q_now: &[f64; ARM_DOF],
+        block: &BlockEstimate,
+        yaw: f64,
+        gripper: &GripperCircles,
+        neighbours: &[reach_collision::BlockCircle],
+        narrow: bool,
+    ) -> Option<GraspCandidate> {
+        let grasp = self.grasp_pose(block, yaw);
+        let pre = top_down(
+            &above(&grasp.translation.vector, self.options.approach_height),
+            yaw,
+        );
+        let q_grasp = self.motion.solve_top_down(&grasp)?;
+        let q_pregrasp = self.motion.solve_top_down(&pre)?;
+        if largest_step(&q_grasp, &q_pregrasp) > BRANCH_JUMP {
+            return None;
+        }
+        let p = grasp.translation.vector;
+        let hits = circle_hits(gripper, p.x, p.y, yaw, neighbours);
+        let clear_3d = self.motion.is_free(&q_pregrasp)
+            && self.motion.is_free(&q_grasp)
+            && self.motion.line_is_free(&q_pregrasp, &q_grasp);
+        Some(GraspCandidate {
+            block: block.id,
+            yaw,
+            q_pregrasp,
+            q_grasp,
+            circle_hits: hits,
+            clear_3d,
+            cost: sequencing_cost(q_now, &q_grasp, hits == 0 && clear_3d),
+            narrow,
+        })
+    }
+
+    /// The fingers' opening for the grasp the model is set for.
+    fn grasp_opening(&self) -> f64 {
+        if self.motion.narrow_fingers() {
+            self.motion.options().narrow_finger_width
+        } else {
+            self.options.open_width
+        }
     }
 
     /// Approach, descend, close and check the width.
@@ -347,7 +388,8 @@ impl Player {
     ) -> Result<Option<Held>, TaskError> {
         let id = choice.candidate.block;
         let block = Some(id);
-        let open = Some(self.options.open_width);
+        let opening = self.grasp_opening();
+        let open = Some(opening);
         self.move_to(
             robot,
             Phase::Approach,
@@ -373,15 +415,13 @@ impl Player {
         if self.grasp_holds(width) {
             return Ok(Some(Held::new(id, &tool, &estimate.pose)));
         }
-        robot
-            .gripper
-            .open(self.options.open_width)
-            .map_err(device("gripper"))?;
+        robot.gripper.open(opening).map_err(device("gripper"))?;
         let up = Isometry3::from_parts(
             above(&tool.translation.vector, self.options.approach_height).into(),
             tool.rotation,
         );
         self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
+        self.motion.set_narrow_fingers(false);
         Ok(None)
     }
 

@@ -44,6 +44,13 @@ use crate::strategy::vision::mean_face_yaw;
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector2, Vector3};
 use std::f64::consts::FRAC_PI_2;
 
+/// Sightings of a block before the slope of its angle starts a fit's rate.
+const MIN_SLOPE_SIGHTINGS: usize = 10;
+
+/// Time a block must have been seen over before the slope of its angle starts a fit's
+/// rate (s).
+const MIN_SLOPE_SPAN: f64 = 0.8;
+
 /// Settings of the tracker.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackOptions {
@@ -54,6 +61,10 @@ pub struct TrackOptions {
     pub rate_prior: Option<(f64, f64)>,
     /// Height of the blocks' centres (the resting height on the disc).
     pub rest_z: f64,
+    /// The sightings' error the priors are weighed against (m): a prior of spread `sigma`
+    /// counts as much as `(measurement_sigma / sigma)^2` sightings' worth, so a few seconds
+    /// of sightings outweigh a wrong prior.
+    pub measurement_sigma: f64,
     /// Residual (m) beyond which a sighting's weight falls off (Huber's threshold).
     pub robust_scale: f64,
     /// Residual (m) beyond which a sighting is left out of the fit.
@@ -77,6 +88,7 @@ impl Default for TrackOptions {
             centre_prior: None,
             rate_prior: None,
             rest_z: 0.2254,
+            measurement_sigma: 0.003,
             robust_scale: 0.006,
             outlier: 0.03,
             jump: 0.02,
@@ -343,8 +355,10 @@ impl TurntableTracker {
         sum / n.max(1) as f64
     }
 
-    /// The starting centre and rate: the priors, else a circle through all sightings and
-    /// the median slope of the blocks' angles about it.
+    /// The starting centre and rate: the last fit's; else the centre prior (or a circle
+    /// through all sightings) and the median slope of the blocks' angles about it, seen
+    /// long enough (the rate prior only when no block has been: a prior may have the
+    /// sign wrong).
     fn initial(&self, t_ref: f64) -> (Vector2<f64>, f64) {
         let all: Vec<Vector2<f64>> = self
             .tracks
@@ -358,17 +372,25 @@ impl TurntableTracker {
         };
         let rate = match (&self.fit, self.options.rate_prior) {
             (Some(fit), _) => fit.rate,
-            (None, Some((w, _))) => w,
-            (None, None) => self.median_slope(&centre, t_ref),
+            (None, prior) => self
+                .median_slope(&centre, t_ref)
+                .or(prior.map(|(w, _)| w))
+                .unwrap_or(0.0),
         };
         (centre, rate)
     }
 
-    /// The median over blocks of the slope of their unwrapped angle about `centre`.
-    fn median_slope(&self, centre: &Vector2<f64>, t_ref: f64) -> f64 {
+    /// The median over blocks seen long enough of the slope of their unwrapped angle about
+    /// `centre`; `None` without such a block.
+    fn median_slope(&self, centre: &Vector2<f64>, t_ref: f64) -> Option<f64> {
         let mut slopes: Vec<f64> = self
             .tracks
             .iter()
+            .filter(|t| {
+                let span = t.sights.last().map_or(0.0, |s| s.time)
+                    - t.sights.first().map_or(0.0, |s| s.time);
+                t.sights.len() >= MIN_SLOPE_SIGHTINGS && span >= MIN_SLOPE_SPAN
+            })
             .filter_map(|t| {
                 let angles = unwrapped_angles(&t.sights, centre);
                 let times: Vec<f64> = t.sights.iter().map(|s| s.time - t_ref).collect();
@@ -376,10 +398,10 @@ impl TurntableTracker {
             })
             .collect();
         if slopes.is_empty() {
-            return 0.0;
+            return None;
         }
         slopes.sort_by(f64::total_cmp);
-        slopes[slopes.len() / 2]
+        Some(slopes[slopes.len() / 2])
     }
 
     /// Each track's radius and phase from its sightings about `centre` at `rate`.
@@ -460,15 +482,16 @@ impl TurntableTracker {
         centre: &Vector2<f64>,
         rate: f64,
     ) {
+        let m = self.options.measurement_sigma;
         if let Some((c0, sigma)) = self.options.centre_prior {
-            let w = 1.0 / sigma.max(1e-9).powi(2);
+            let w = (m / sigma.max(1e-9)).powi(2);
             for k in 0..2 {
                 h[(k, k)] += w;
                 g[k] += w * (centre[k] - c0[k]);
             }
         }
         if let Some((w0, sigma)) = self.options.rate_prior {
-            let w = 1.0 / sigma.max(1e-12).powi(2);
+            let w = (m / sigma.max(1e-12)).powi(2);
             h[(2, 2)] += w;
             g[2] += w * (rate - w0);
         }
