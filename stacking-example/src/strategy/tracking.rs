@@ -187,6 +187,17 @@ pub struct TurntableTracker {
     options: TrackOptions,
     tracks: Vec<Track>,
     fit: Option<TurntableFit>,
+    /// The best-posed fit so far of the disc's centre and rate, from its sightings alone
+    /// (no prior), and its information: a prior for later fits, once the blocks that
+    /// posed it are gone (picked up), so a fit of one block on a short arc stays on it.
+    anchor: Option<Anchor>,
+}
+
+/// What an earlier fit learnt of the centre (x, y) and rate, and how well.
+#[derive(Clone, Debug, PartialEq)]
+struct Anchor {
+    estimate: nalgebra::Vector3<f64>,
+    information: nalgebra::Matrix3<f64>,
 }
 
 impl TurntableTracker {
@@ -196,6 +207,7 @@ impl TurntableTracker {
             options,
             tracks: Vec::new(),
             fit: None,
+            anchor: None,
         }
     }
 
@@ -343,6 +355,7 @@ impl TurntableTracker {
             }
         }
         self.fit_yaws(rate, reference_time);
+        self.update_anchor(&centre, rate, reference_time, scale);
         Ok(self.summary(centre, rate, reference_time))
     }
 
@@ -430,6 +443,54 @@ impl TurntableTracker {
         t_ref: f64,
         outlier: f64,
     ) -> Result<DVector<f64>, TrackError> {
+        let (mut h, mut g) = self.normal_equations(centre, rate, t_ref, outlier);
+        let n = h.nrows();
+        self.add_priors(&mut h, &mut g, centre, rate);
+        // A touch of damping keeps a barely posed fit (one block, a short arc) stable.
+        for k in 0..n {
+            h[(k, k)] += 1e-9 + 1e-6 * h[(k, k)];
+        }
+        let step = h.cholesky().ok_or(TrackError::Singular)?.solve(&(-g));
+        if step.iter().all(|v| v.is_finite()) {
+            Ok(step)
+        } else {
+            Err(TrackError::Singular)
+        }
+    }
+
+    /// Keeps the fit's centre and rate as the anchor if its sightings alone pin the rate
+    /// down better than the anchor's did.
+    fn update_anchor(&mut self, centre: &Vector2<f64>, rate: f64, t_ref: f64, outlier: f64) {
+        let (h, _) = self.normal_equations(centre, rate, t_ref, outlier);
+        let Some(inverse) = h.cholesky().map(|c| c.inverse()) else {
+            return;
+        };
+        let covariance = inverse.fixed_view::<3, 3>(0, 0).into_owned();
+        let Some(information) = covariance.try_inverse() else {
+            return;
+        };
+        let better = self
+            .anchor
+            .as_ref()
+            .is_none_or(|a| information[(2, 2)] > a.information[(2, 2)]);
+        if better && information.iter().all(|v| v.is_finite()) {
+            self.anchor = Some(Anchor {
+                estimate: nalgebra::Vector3::new(centre.x, centre.y, rate),
+                information,
+            });
+        }
+    }
+
+    /// The Gauss-Newton normal equations of the sightings alone (Huber weights, those
+    /// further than `outlier` left out), in units of the measurement error's variance (as
+    /// are the priors' weights).
+    fn normal_equations(
+        &self,
+        centre: &Vector2<f64>,
+        rate: f64,
+        t_ref: f64,
+        outlier: f64,
+    ) -> (DMatrix<f64>, DVector<f64>) {
         let n = 3 + 2 * self.tracks.len();
         let mut h = DMatrix::<f64>::zeros(n, n);
         let mut g = DVector::<f64>::zeros(n);
@@ -462,17 +523,7 @@ impl TurntableTracker {
                 }
             }
         }
-        self.add_priors(&mut h, &mut g, centre, rate);
-        // A touch of damping keeps a barely posed fit (one block, a short arc) stable.
-        for k in 0..n {
-            h[(k, k)] += 1e-9 + 1e-6 * h[(k, k)];
-        }
-        let step = h.cholesky().ok_or(TrackError::Singular)?.solve(&(-g));
-        if step.iter().all(|v| v.is_finite()) {
-            Ok(step)
-        } else {
-            Err(TrackError::Singular)
-        }
+        (h, g)
     }
 
     fn add_priors(
@@ -494,6 +545,18 @@ impl TurntableTracker {
             let w = (m / sigma.max(1e-12)).powi(2);
             h[(2, 2)] += w;
             g[2] += w * (rate - w0);
+        }
+        if let Some(a) = &self.anchor {
+            // The anchor's information is in units of the measurement variance, as the
+            // sightings' normal equations are.
+            let d = nalgebra::Vector3::new(centre.x, centre.y, rate) - a.estimate;
+            let pull = a.information * d;
+            for i in 0..3 {
+                g[i] += pull[i];
+                for j in 0..3 {
+                    h[(i, j)] += a.information[(i, j)];
+                }
+            }
         }
     }
 
