@@ -6,8 +6,8 @@
 #
 #   stacking-example/figures.sh [RUNS] [FILE.md ...]     (RUNS: matches per row, default 100)
 #
-# Run from the repository's root. About 3 s of one core per match: 100 runs x 8 rows take
-# some 20 minutes on two cores.
+# Run from the repository's root. About 4 s of one core per full match: 100 runs x 7 rows
+# take some 25 minutes on two cores.
 set -eu
 runs=${1:-100}
 [ $# -gt 0 ] && shift
@@ -24,12 +24,11 @@ row() {
 }
 row "default scene" default
 row "real camera (noise, z bias, dropouts, viewpoint bias, occlusion)" real_camera --real-camera
-row "prior centre 5 cm off" prior_centre --scene stacking-example/scenes/prior_centre_off.toml
+row "priors all wrong (centre 5 cm off, rate reversed and doubled)" prior_all_wrong --scene stacking-example/scenes/prior_all_wrong.toml
 row "prior rate reversed" prior_reversed --scene stacking-example/scenes/prior_rate_reversed.toml
-row "prior rate doubled" prior_doubled --scene stacking-example/scenes/prior_rate_doubled.toml
-row "crowded, random, 8 cm apart" crowded_8 --scene stacking-example/scenes/crowded_8cm.toml
-row "crowded, random, 7 cm apart" crowded_7 --scene stacking-example/scenes/crowded_7cm.toml
-row "randomised scenes (eval --randomize)" randomized --randomize
+row "crowded, random, 8 cm apart (static task)" crowded_8 --scene stacking-example/scenes/crowded_8cm.toml --dynamic-strategy none
+row "crowded, random, 7 cm apart (static task)" crowded_7 --scene stacking-example/scenes/crowded_7cm.toml --dynamic-strategy none
+row "randomised scenes" randomized --randomize
 stamp="$(date -u '+%Y-%m-%d %H:%M UTC') on $(uname -n) ($(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'))"
 for f in $files; do
     # One --row per line of $rows.

@@ -43,6 +43,9 @@ const FOLLOW_ITERATIONS: usize = 3;
 /// Largest tracking error a followed path may keep (m, rad).
 const FOLLOW_TOLERANCE: f64 = 1e-4;
 
+/// Padding of the narrow model's spheres (m).
+const NARROW_PADDING: f64 = 0.002;
+
 /// Speeds, margins and budgets of the motions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotionOptions {
@@ -72,7 +75,7 @@ impl Default for MotionOptions {
             block_margin: 0.003,
             plan_iterations: 20_000,
             seed: 0,
-            narrow_finger_width: 0.064,
+            narrow_finger_width: 0.060,
         }
     }
 }
@@ -187,11 +190,17 @@ impl Motion {
                 .clamp(0.0, 2.0 * PANDA_FINGER_TRAVEL),
             ee_from_camera: Some(*ee_from_camera),
         })?;
+        // The narrow model is for the last centimetres around a block between close
+        // neighbours: its spheres padded less (the descent is a checked straight line).
+        let narrow_spheres = SphereOptions {
+            padding: options.padding.min(NARROW_PADDING),
+            ..spheres.clone()
+        };
         let narrow = RobotChecker::<SphereChecker>::new(
             (*chain).clone(),
             narrow_geometry,
             fixed.clone(),
-            spheres.clone(),
+            narrow_spheres,
         )?;
         let checker =
             RobotChecker::<SphereChecker>::new((*chain).clone(), geometry, fixed.clone(), spheres)?;

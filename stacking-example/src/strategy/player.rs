@@ -432,7 +432,16 @@ impl Player {
             grasp.rotation,
         );
         self.hold(held, self.options.vertical_trim)?;
-        self.line_to(robot, Phase::Lift, block, &lifted, self.options.line)?;
+        if let Err(e) = self.line_to(robot, Phase::Lift, block, &lifted, self.options.line) {
+            if e.device_error().is_some() {
+                return Err(e);
+            }
+            // The line's IK gave up (near the edge of reach, after a grasp a little off
+            // where it was meant): the short lift as a checked joint move instead.
+            let q = self.motion.solve_near(&lifted, &here).ok_or(e)?;
+            self.event(&robot.clock, "lift as a joint move".into());
+            self.move_to(robot, Phase::Lift, block, &q, None)?;
+        }
         // Clear of the neighbours: the fully open model again (the fingers closed on the
         // block are well inside it).
         self.motion.set_narrow_fingers(false);
