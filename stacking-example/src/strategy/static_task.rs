@@ -218,9 +218,14 @@ impl Player {
         let choice = Self::compute(&mut phase, || self.choose(&q_now, blocks, skip))?;
         let note = match &choice {
             Some((c, n, free)) => format!(
-                "{n} grasps, {free} collision free; yaw {:.0} deg, cost {:.3}",
+                "{n} grasps, {free} collision free; yaw {:.0} deg, cost {:.3}{}",
                 c.candidate.yaw.to_degrees(),
-                c.candidate.cost
+                c.candidate.cost,
+                if c.candidate.narrow {
+                    "; fingers narrow"
+                } else {
+                    ""
+                }
             ),
             None => "no grasp left".to_string(),
         };
@@ -319,10 +324,14 @@ impl Player {
                 self.motion.set_narrow_fingers(true);
                 let narrow = self.candidate(q_now, block, yaw, &narrow_gripper, &neighbours, true);
                 self.motion.set_narrow_fingers(false);
-                match narrow.filter(GraspCandidate::collision_free) {
-                    Some(c) => out.push(c),
-                    None => out.extend(open),
-                }
+                // The better of the two by the ranking's own order: free by both checks,
+                // then clear in 3-D (the descent is planned and checked again).
+                let free = |c: &Option<GraspCandidate>, f: fn(&GraspCandidate) -> bool| {
+                    c.as_ref().is_some_and(f)
+                };
+                let pick_narrow = free(&narrow, GraspCandidate::collision_free)
+                    || (!free(&open, |c| c.clear_3d) && free(&narrow, |c| c.clear_3d));
+                out.extend(if pick_narrow { narrow } else { open });
             }
             self.motion.set_enabled(&name, true)?;
         }
