@@ -44,7 +44,7 @@ const FOLLOW_ITERATIONS: usize = 3;
 const FOLLOW_TOLERANCE: f64 = 1e-4;
 
 /// Padding of the narrow model's spheres (m).
-const NARROW_PADDING: f64 = 0.002;
+const NARROW_PADDING: f64 = 0.001;
 
 /// Speeds, margins and budgets of the motions.
 #[derive(Clone, Debug, PartialEq)]
@@ -75,7 +75,7 @@ impl Default for MotionOptions {
             block_margin: 0.003,
             plan_iterations: 20_000,
             seed: 0,
-            narrow_finger_width: 0.060,
+            narrow_finger_width: 0.058,
         }
     }
 }
