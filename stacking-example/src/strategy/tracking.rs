@@ -44,6 +44,13 @@ use crate::strategy::vision::mean_face_yaw;
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector2, Vector3};
 use std::f64::consts::FRAC_PI_2;
 
+/// Sightings of a block before the slope of its angle starts a fit's rate.
+const MIN_SLOPE_SIGHTINGS: usize = 10;
+
+/// Time a block must have been seen over before the slope of its angle starts a fit's
+/// rate (s).
+const MIN_SLOPE_SPAN: f64 = 0.8;
+
 /// Settings of the tracker.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackOptions {
@@ -54,6 +61,10 @@ pub struct TrackOptions {
     pub rate_prior: Option<(f64, f64)>,
     /// Height of the blocks' centres (the resting height on the disc).
     pub rest_z: f64,
+    /// The sightings' error the priors are weighed against (m): a prior of spread `sigma`
+    /// counts as much as `(measurement_sigma / sigma)^2` sightings' worth, so a few seconds
+    /// of sightings outweigh a wrong prior.
+    pub measurement_sigma: f64,
     /// Residual (m) beyond which a sighting's weight falls off (Huber's threshold).
     pub robust_scale: f64,
     /// Residual (m) beyond which a sighting is left out of the fit.
@@ -77,6 +88,7 @@ impl Default for TrackOptions {
             centre_prior: None,
             rate_prior: None,
             rest_z: 0.2254,
+            measurement_sigma: 0.003,
             robust_scale: 0.006,
             outlier: 0.03,
             jump: 0.02,
@@ -175,6 +187,17 @@ pub struct TurntableTracker {
     options: TrackOptions,
     tracks: Vec<Track>,
     fit: Option<TurntableFit>,
+    /// The best-posed fit so far of the disc's centre and rate, from its sightings alone
+    /// (no prior), and its information: a prior for later fits, once the blocks that
+    /// posed it are gone (picked up), so a fit of one block on a short arc stays on it.
+    anchor: Option<Anchor>,
+}
+
+/// What an earlier fit learnt of the centre (x, y) and rate, and how well.
+#[derive(Clone, Debug, PartialEq)]
+struct Anchor {
+    estimate: nalgebra::Vector3<f64>,
+    information: nalgebra::Matrix3<f64>,
 }
 
 impl TurntableTracker {
@@ -184,6 +207,7 @@ impl TurntableTracker {
             options,
             tracks: Vec::new(),
             fit: None,
+            anchor: None,
         }
     }
 
@@ -331,6 +355,7 @@ impl TurntableTracker {
             }
         }
         self.fit_yaws(rate, reference_time);
+        self.update_anchor(&centre, rate, reference_time, scale);
         Ok(self.summary(centre, rate, reference_time))
     }
 
@@ -343,8 +368,10 @@ impl TurntableTracker {
         sum / n.max(1) as f64
     }
 
-    /// The starting centre and rate: the priors, else a circle through all sightings and
-    /// the median slope of the blocks' angles about it.
+    /// The starting centre and rate: the last fit's; else the centre prior (or a circle
+    /// through all sightings) and the median slope of the blocks' angles about it, seen
+    /// long enough (the rate prior only when no block has been: a prior may have the
+    /// sign wrong).
     fn initial(&self, t_ref: f64) -> (Vector2<f64>, f64) {
         let all: Vec<Vector2<f64>> = self
             .tracks
@@ -358,17 +385,25 @@ impl TurntableTracker {
         };
         let rate = match (&self.fit, self.options.rate_prior) {
             (Some(fit), _) => fit.rate,
-            (None, Some((w, _))) => w,
-            (None, None) => self.median_slope(&centre, t_ref),
+            (None, prior) => self
+                .median_slope(&centre, t_ref)
+                .or(prior.map(|(w, _)| w))
+                .unwrap_or(0.0),
         };
         (centre, rate)
     }
 
-    /// The median over blocks of the slope of their unwrapped angle about `centre`.
-    fn median_slope(&self, centre: &Vector2<f64>, t_ref: f64) -> f64 {
+    /// The median over blocks seen long enough of the slope of their unwrapped angle about
+    /// `centre`; `None` without such a block.
+    fn median_slope(&self, centre: &Vector2<f64>, t_ref: f64) -> Option<f64> {
         let mut slopes: Vec<f64> = self
             .tracks
             .iter()
+            .filter(|t| {
+                let span = t.sights.last().map_or(0.0, |s| s.time)
+                    - t.sights.first().map_or(0.0, |s| s.time);
+                t.sights.len() >= MIN_SLOPE_SIGHTINGS && span >= MIN_SLOPE_SPAN
+            })
             .filter_map(|t| {
                 let angles = unwrapped_angles(&t.sights, centre);
                 let times: Vec<f64> = t.sights.iter().map(|s| s.time - t_ref).collect();
@@ -376,10 +411,10 @@ impl TurntableTracker {
             })
             .collect();
         if slopes.is_empty() {
-            return 0.0;
+            return None;
         }
         slopes.sort_by(f64::total_cmp);
-        slopes[slopes.len() / 2]
+        Some(slopes[slopes.len() / 2])
     }
 
     /// Each track's radius and phase from its sightings about `centre` at `rate`.
@@ -408,6 +443,54 @@ impl TurntableTracker {
         t_ref: f64,
         outlier: f64,
     ) -> Result<DVector<f64>, TrackError> {
+        let (mut h, mut g) = self.normal_equations(centre, rate, t_ref, outlier);
+        let n = h.nrows();
+        self.add_priors(&mut h, &mut g, centre, rate);
+        // A touch of damping keeps a barely posed fit (one block, a short arc) stable.
+        for k in 0..n {
+            h[(k, k)] += 1e-9 + 1e-6 * h[(k, k)];
+        }
+        let step = h.cholesky().ok_or(TrackError::Singular)?.solve(&(-g));
+        if step.iter().all(|v| v.is_finite()) {
+            Ok(step)
+        } else {
+            Err(TrackError::Singular)
+        }
+    }
+
+    /// Keeps the fit's centre and rate as the anchor if its sightings alone pin the rate
+    /// down better than the anchor's did.
+    fn update_anchor(&mut self, centre: &Vector2<f64>, rate: f64, t_ref: f64, outlier: f64) {
+        let (h, _) = self.normal_equations(centre, rate, t_ref, outlier);
+        let Some(inverse) = h.cholesky().map(|c| c.inverse()) else {
+            return;
+        };
+        let covariance = inverse.fixed_view::<3, 3>(0, 0).into_owned();
+        let Some(information) = covariance.try_inverse() else {
+            return;
+        };
+        let better = self
+            .anchor
+            .as_ref()
+            .is_none_or(|a| information[(2, 2)] > a.information[(2, 2)]);
+        if better && information.iter().all(|v| v.is_finite()) {
+            self.anchor = Some(Anchor {
+                estimate: nalgebra::Vector3::new(centre.x, centre.y, rate),
+                information,
+            });
+        }
+    }
+
+    /// The Gauss-Newton normal equations of the sightings alone (Huber weights, those
+    /// further than `outlier` left out), in units of the measurement error's variance (as
+    /// are the priors' weights).
+    fn normal_equations(
+        &self,
+        centre: &Vector2<f64>,
+        rate: f64,
+        t_ref: f64,
+        outlier: f64,
+    ) -> (DMatrix<f64>, DVector<f64>) {
         let n = 3 + 2 * self.tracks.len();
         let mut h = DMatrix::<f64>::zeros(n, n);
         let mut g = DVector::<f64>::zeros(n);
@@ -440,17 +523,7 @@ impl TurntableTracker {
                 }
             }
         }
-        self.add_priors(&mut h, &mut g, centre, rate);
-        // A touch of damping keeps a barely posed fit (one block, a short arc) stable.
-        for k in 0..n {
-            h[(k, k)] += 1e-9 + 1e-6 * h[(k, k)];
-        }
-        let step = h.cholesky().ok_or(TrackError::Singular)?.solve(&(-g));
-        if step.iter().all(|v| v.is_finite()) {
-            Ok(step)
-        } else {
-            Err(TrackError::Singular)
-        }
+        (h, g)
     }
 
     fn add_priors(
@@ -460,17 +533,30 @@ impl TurntableTracker {
         centre: &Vector2<f64>,
         rate: f64,
     ) {
+        let m = self.options.measurement_sigma;
         if let Some((c0, sigma)) = self.options.centre_prior {
-            let w = 1.0 / sigma.max(1e-9).powi(2);
+            let w = (m / sigma.max(1e-9)).powi(2);
             for k in 0..2 {
                 h[(k, k)] += w;
                 g[k] += w * (centre[k] - c0[k]);
             }
         }
         if let Some((w0, sigma)) = self.options.rate_prior {
-            let w = 1.0 / sigma.max(1e-12).powi(2);
+            let w = (m / sigma.max(1e-12)).powi(2);
             h[(2, 2)] += w;
             g[2] += w * (rate - w0);
+        }
+        if let Some(a) = &self.anchor {
+            // The anchor's information is in units of the measurement variance, as the
+            // sightings' normal equations are.
+            let d = nalgebra::Vector3::new(centre.x, centre.y, rate) - a.estimate;
+            let pull = a.information * d;
+            for i in 0..3 {
+                g[i] += pull[i];
+                for j in 0..3 {
+                    h[(i, j)] += a.information[(i, j)];
+                }
+            }
         }
     }
 
