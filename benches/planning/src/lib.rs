@@ -271,7 +271,12 @@ pub fn mbm_sphere_checker(
         padding,
         ..Default::default()
     };
-    RobotChecker::new(robots::panda(), panda::mbm_geometry()?, scene.clone(), options)
+    RobotChecker::new(
+        robots::panda(),
+        panda::mbm_geometry()?,
+        scene.clone(),
+        options,
+    )
 }
 
 /// The exact (parry) checker of the MBM Panda's primitives, unpadded.
@@ -391,7 +396,10 @@ mod tests {
         let files = read_folder(&dir).unwrap();
         assert_eq!(files.len(), 1);
         assert_eq!(files[0].1.family, "cage");
-        assert_eq!(files[0].1.limits_named("vamp").unwrap(), (vec![-1.0], vec![1.0]));
+        assert_eq!(
+            files[0].1.limits_named("vamp").unwrap(),
+            (vec![-1.0], vec![1.0])
+        );
         assert!(files[0].1.limits_named("franka").is_err());
         std::fs::write(sub.join("cage_002.json"), "{ not json").unwrap();
         let err = read_folder(&dir).unwrap_err();
@@ -399,7 +407,10 @@ mod tests {
         let shape = good.replace("\"box\"", "\"torus\"");
         std::fs::write(sub.join("cage_002.json"), shape).unwrap();
         let err = read_folder(&dir).unwrap_err();
-        assert!(err.contains("cage_002.json") && err.contains("torus"), "{err}");
+        assert!(
+            err.contains("cage_002.json") && err.contains("torus"),
+            "{err}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

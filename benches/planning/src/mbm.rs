@@ -30,42 +30,82 @@ pub const VAMP_HERE: [(&str, f64, [[f64; 2]; 4]); 8] = [
     (
         "bookshelf_small",
         0.999,
-        [[0.113, 0.619], [0.065, 0.528], [0.082, 0.580], [0.049, 0.528]],
+        [
+            [0.113, 0.619],
+            [0.065, 0.528],
+            [0.082, 0.580],
+            [0.049, 0.528],
+        ],
     ),
     (
         "bookshelf_tall",
         1.0,
-        [[0.103, 0.359], [0.056, 0.303], [0.082, 0.343], [0.044, 0.254]],
+        [
+            [0.103, 0.359],
+            [0.056, 0.303],
+            [0.082, 0.343],
+            [0.044, 0.254],
+        ],
     ),
     (
         "bookshelf_thin",
         1.0,
-        [[0.125, 0.307], [0.068, 0.249], [0.090, 0.286], [0.053, 0.227]],
+        [
+            [0.125, 0.307],
+            [0.068, 0.249],
+            [0.090, 0.286],
+            [0.053, 0.227],
+        ],
     ),
     (
         "box",
         1.0,
-        [[0.206, 0.520], [0.124, 0.350], [0.160, 0.385], [0.115, 0.326]],
+        [
+            [0.206, 0.520],
+            [0.124, 0.350],
+            [0.160, 0.385],
+            [0.115, 0.326],
+        ],
     ),
     (
         "cage",
         1.0,
-        [[0.543, 2.176], [0.498, 2.109], [0.506, 2.046], [0.465, 2.006]],
+        [
+            [0.543, 2.176],
+            [0.498, 2.109],
+            [0.506, 2.046],
+            [0.465, 2.006],
+        ],
     ),
     (
         "table_pick",
         1.0,
-        [[0.073, 0.154], [0.035, 0.090], [0.076, 0.252], [0.034, 0.100]],
+        [
+            [0.073, 0.154],
+            [0.035, 0.090],
+            [0.076, 0.252],
+            [0.034, 0.100],
+        ],
     ),
     (
         "table_under_pick",
         1.0,
-        [[0.104, 0.212], [0.063, 0.153], [0.094, 0.229], [0.059, 0.166]],
+        [
+            [0.104, 0.212],
+            [0.063, 0.153],
+            [0.094, 0.229],
+            [0.059, 0.166],
+        ],
     ),
     (
         "all",
         6989.0 / 6990.0,
-        [[0.121, 0.890], [0.072, 0.824], [0.104, 0.847], [0.062, 0.780]],
+        [
+            [0.121, 0.890],
+            [0.072, 0.824],
+            [0.104, 0.847],
+            [0.062, 0.780],
+        ],
     ),
 ];
 
@@ -161,7 +201,10 @@ fn limits(file: &QueryFile, key: Option<&str>) -> Result<(Vec<f64>, Vec<f64>), S
 ///
 /// # Errors
 /// A file whose scene, limits or query the checkers or planner reject (named).
-pub fn run(files: &[(std::path::PathBuf, QueryFile)], opts: &MbmOptions) -> Result<Vec<Sample>, String> {
+pub fn run(
+    files: &[(std::path::PathBuf, QueryFile)],
+    opts: &MbmOptions,
+) -> Result<Vec<Sample>, String> {
     let mut samples = Vec::new();
     for (problem, (path, file)) in files.iter().enumerate() {
         let named = |e: String| format!("{}: {e}", path.display());
@@ -202,7 +245,10 @@ fn solve_once(
         .ok()
         .and_then(|problem| {
             let mut stop = Termination::time(opts.budget);
-            let path = match planners.coarse.solve(&problem, checker, &mut rng, &mut stop) {
+            let path = match planners
+                .coarse
+                .solve(&problem, checker, &mut rng, &mut stop)
+            {
                 Ok(p) => p,
                 Err(e) => {
                     if std::env::var_os("MBM_DEBUG").is_some() {
@@ -397,6 +443,9 @@ mod tests {
         assert_eq!(all["max_plan_ms"], 5.0);
         assert_eq!(all["median_plan_simplify_ms"], 5.0);
         let first = summary(&samples, |p| p == 0);
-        assert_eq!((first["problems"].as_u64(), first["plans"].as_u64()), (Some(1), Some(2)));
+        assert_eq!(
+            (first["problems"].as_u64(), first["plans"].as_u64()),
+            (Some(1), Some(2))
+        );
     }
 }

@@ -28,7 +28,9 @@ use reach_collision::{
     Shape, SphereChecker, SphereFitOptions, SphereFitTarget, SphereOptions, measure_spheres,
 };
 use reach_kinematics::Chain;
-use reach_planning::{DiscreteMotionValidator, JointSpace, Planner, Problem, RrtConnect, Termination};
+use reach_planning::{
+    DiscreteMotionValidator, JointSpace, Planner, Problem, RrtConnect, Termination,
+};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -51,12 +53,21 @@ fn read_obj(path: &Path) -> Result<Mesh, String> {
         let mut words = line.split_whitespace();
         match words.next() {
             Some("v") => {
-                let c: Vec<f64> = words.take(3).map(|w| w.parse().map_err(|_| bad(line))).collect::<Result<_, _>>()?;
+                let c: Vec<f64> = words
+                    .take(3)
+                    .map(|w| w.parse().map_err(|_| bad(line)))
+                    .collect::<Result<_, _>>()?;
                 vertices.push(Point3::new(c[0], c[1], c[2]));
             }
             Some("f") => {
                 let idx: Vec<u32> = words
-                    .map(|w| w.split('/').next().and_then(|i| i.parse::<u32>().ok()).map(|i| i - 1).ok_or_else(|| bad(line)))
+                    .map(|w| {
+                        w.split('/')
+                            .next()
+                            .and_then(|i| i.parse::<u32>().ok())
+                            .map(|i| i - 1)
+                            .ok_or_else(|| bad(line))
+                    })
                     .collect::<Result<_, _>>()?;
                 for k in 1..idx.len().saturating_sub(1) {
                     triangles.push([idx[0], idx[k], idx[k + 1]]);
@@ -74,14 +85,25 @@ fn panda_bodies(dir: &Path, urdf: &urdf_rs::Robot) -> Result<Vec<PandaBody>, Str
     let mut out = Vec::new();
     for link in &urdf.links {
         for c in &link.collision {
-            let urdf_rs::Geometry::Mesh { filename, .. } = &c.geometry else { continue };
+            let urdf_rs::Geometry::Mesh { filename, .. } = &c.geometry else {
+                continue;
+            };
             let file = dir.join(filename.trim_start_matches("package://"));
             let origin = pose_of(&c.origin);
-            let (host, at) = match urdf.joints.iter().find(|j| j.child.link == link.name && link.name.contains("finger")) {
+            let (host, at) = match urdf
+                .joints
+                .iter()
+                .find(|j| j.child.link == link.name && link.name.contains("finger"))
+            {
                 Some(j) => (j.parent.link.clone(), pose_of(&j.origin) * origin),
                 None => (link.name.clone(), origin),
             };
-            out.push(PandaBody { name: link.name.clone(), link: host, mesh: read_obj(&file)?, pose: at });
+            out.push(PandaBody {
+                name: link.name.clone(),
+                link: host,
+                mesh: read_obj(&file)?,
+                pose: at,
+            });
         }
     }
     Ok(out)
@@ -97,13 +119,18 @@ fn pose_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
 fn vamp_spheres(urdf: &urdf_rs::Robot) -> RobotSpheres {
     let mut pairs = Vec::new();
     for link in &urdf.links {
-        let host = urdf.joints.iter().find(|j| j.child.link == link.name && link.name.contains("finger"));
+        let host = urdf
+            .joints
+            .iter()
+            .find(|j| j.child.link == link.name && link.name.contains("finger"));
         let to_host = host.map_or(Isometry3::identity(), |j| pose_of(&j.origin));
         let spheres: Vec<(Point3<f64>, f64)> = link
             .collision
             .iter()
             .filter_map(|c| match c.geometry {
-                urdf_rs::Geometry::Sphere { radius } => Some((to_host * pose_of(&c.origin) * Point3::origin(), radius)),
+                urdf_rs::Geometry::Sphere { radius } => {
+                    Some((to_host * pose_of(&c.origin) * Point3::origin(), radius))
+                }
                 _ => None,
             })
             .collect();
@@ -127,17 +154,27 @@ fn srdf_pairs(text: &str) -> Vec<(String, String)> {
 }
 
 /// Bodies as placeholders (their meshes' hulls) for a checker that takes given spheres.
-fn geometry(bodies: &[PandaBody], allowed: Option<&[(String, String)]>) -> Result<RobotGeometry, String> {
+fn geometry(
+    bodies: &[PandaBody],
+    allowed: Option<&[(String, String)]>,
+) -> Result<RobotGeometry, String> {
     let mut g = RobotGeometry::new();
     for b in bodies {
         let hull: Vec<Point3<f64>> = b.mesh.0.iter().map(|p| b.pose * p).collect();
         let shape = Shape::convex_hull(hull).map_err(|e| e.to_string())?;
-        g.add_body(Body::new(&b.name, &b.link, vec![Primitive::new(shape, Isometry3::identity())]))
-            .map_err(|e| e.to_string())?;
+        g.add_body(Body::new(
+            &b.name,
+            &b.link,
+            vec![Primitive::new(shape, Isometry3::identity())],
+        ))
+        .map_err(|e| e.to_string())?;
     }
     for (i, a) in bodies.iter().enumerate() {
         for b in &bodies[i + 1..] {
-            let listed = allowed.is_none_or(|l| l.iter().any(|(x, y)| (x == &a.name && y == &b.name) || (x == &b.name && y == &a.name)));
+            let listed = allowed.is_none_or(|l| {
+                l.iter()
+                    .any(|(x, y)| (x == &a.name && y == &b.name) || (x == &b.name && y == &a.name))
+            });
             if listed {
                 g.allow(&a.name, &b.name).map_err(|e| e.to_string())?;
             }
@@ -147,7 +184,10 @@ fn geometry(bodies: &[PandaBody], allowed: Option<&[(String, String)]>) -> Resul
 }
 
 fn parry_pose(m: &IsometryMatrix3<f64>) -> Pose {
-    Pose::from(Isometry3::from_parts(m.translation, UnitQuaternion::from_rotation_matrix(&m.rotation)))
+    Pose::from(Isometry3::from_parts(
+        m.translation,
+        UnitQuaternion::from_rotation_matrix(&m.rotation),
+    ))
 }
 
 fn parry_scene(scene: &Scene) -> Vec<(SharedShape, Pose)> {
@@ -157,12 +197,23 @@ fn parry_scene(scene: &Scene) -> Vec<(SharedShape, Pose)> {
         .filter_map(|o| {
             let pose = o.primitive.pose;
             Some(match &o.primitive.shape {
-                Shape::Cuboid { half_extents: h } => (SharedShape::new(Cuboid::new(Vector::new(h.x, h.y, h.z))), Pose::from(pose)),
-                Shape::Cylinder { radius, half_length } => {
+                Shape::Cuboid { half_extents: h } => (
+                    SharedShape::new(Cuboid::new(Vector::new(h.x, h.y, h.z))),
+                    Pose::from(pose),
+                ),
+                Shape::Cylinder {
+                    radius,
+                    half_length,
+                } => {
                     let y_to_z = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
-                    (SharedShape::new(Cylinder::new(*half_length, *radius)), Pose::from(pose * y_to_z))
+                    (
+                        SharedShape::new(Cylinder::new(*half_length, *radius)),
+                        Pose::from(pose * y_to_z),
+                    )
                 }
-                Shape::Sphere { radius } => (SharedShape::new(Ball::new(*radius)), Pose::from(pose)),
+                Shape::Sphere { radius } => {
+                    (SharedShape::new(Ball::new(*radius)), Pose::from(pose))
+                }
                 _ => return None,
             })
         })
@@ -188,7 +239,12 @@ fn mbm_files(dir: &Path) -> Vec<PathBuf> {
         .into_iter()
         .flatten()
         .flatten()
-        .flat_map(|family| std::fs::read_dir(family.path()).into_iter().flatten().flatten())
+        .flat_map(|family| {
+            std::fs::read_dir(family.path())
+                .into_iter()
+                .flatten()
+                .flatten()
+        })
         .map(|e| e.path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
@@ -205,7 +261,13 @@ impl Exact {
         let meshes = bodies
             .iter()
             .map(|b| {
-                let v = b.mesh.0.iter().map(|p| b.pose * p).map(|p| Vector::new(p.x, p.y, p.z)).collect();
+                let v = b
+                    .mesh
+                    .0
+                    .iter()
+                    .map(|p| b.pose * p)
+                    .map(|p| Vector::new(p.x, p.y, p.z))
+                    .collect();
                 TriMesh::new(v, b.mesh.1.clone()).map_err(|e| format!("{}: {e:?}", b.name))
             })
             .collect::<Result<_, _>>()?;
@@ -213,21 +275,39 @@ impl Exact {
     }
 
     /// FK and every body mesh against every obstacle.
-    fn collides(&self, chain: &Chain, bodies: &[PandaBody], obstacles: &[(SharedShape, Pose)], q: &[f64], data: &mut reach_kinematics::ChainData) -> bool {
+    fn collides(
+        &self,
+        chain: &Chain,
+        bodies: &[PandaBody],
+        obstacles: &[(SharedShape, Pose)],
+        q: &[f64],
+        data: &mut reach_kinematics::ChainData,
+    ) -> bool {
         if chain.update_frames(q, data).is_err() {
             return true;
         }
         bodies.iter().zip(&self.meshes).any(|(b, mesh)| {
-            let Some(link) = chain.link(&b.link) else { return true };
-            let Ok(pose) = chain.link_pose(link, data) else { return true };
+            let Some(link) = chain.link(&b.link) else {
+                return true;
+            };
+            let Ok(pose) = chain.link_pose(link, data) else {
+                return true;
+            };
             let pose = parry_pose(&pose);
-            obstacles.iter().any(|(shape, at)| query::intersection_test(&pose, mesh, at, &**shape).is_ok_and(|r| r.intersecting))
+            obstacles.iter().any(|(shape, at)| {
+                query::intersection_test(&pose, mesh, at, &**shape).is_ok_and(|r| r.intersecting)
+            })
         })
     }
 }
 
 fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
-    chain.lower_limits().iter().zip(chain.upper_limits()).map(|(lo, hi)| rng.random_range(*lo..*hi)).collect()
+    chain
+        .lower_limits()
+        .iter()
+        .zip(chain.upper_limits())
+        .map(|(lo, hi)| rng.random_range(*lo..*hi))
+        .collect()
 }
 
 #[derive(Default)]
@@ -242,14 +322,29 @@ struct Tightness {
     sphere_ns: Vec<f64>,
 }
 
-fn tightness(chain: &Chain, bodies: &[PandaBody], ours: &RobotSpheres, vamp: &RobotSpheres, files: &[PathBuf], configs: usize) -> Result<Tightness, String> {
+fn tightness(
+    chain: &Chain,
+    bodies: &[PandaBody],
+    ours: &RobotSpheres,
+    vamp: &RobotSpheres,
+    files: &[PathBuf],
+    configs: usize,
+) -> Result<Tightness, String> {
     let exact = Exact::new(bodies)?;
     let world_only = geometry(bodies, None)?;
     let mut vamp_bodies = RobotGeometry::new();
-    for b in world_only.bodies().iter().filter(|b| vamp.link(&b.name).is_some()) {
+    for b in world_only
+        .bodies()
+        .iter()
+        .filter(|b| vamp.link(&b.name).is_some())
+    {
         vamp_bodies.add_body(b.clone()).map_err(|e| e.to_string())?;
     }
-    let names: Vec<String> = vamp_bodies.bodies().iter().map(|b| b.name.clone()).collect();
+    let names: Vec<String> = vamp_bodies
+        .bodies()
+        .iter()
+        .map(|b| b.name.clone())
+        .collect();
     for (i, a) in names.iter().enumerate() {
         for b in &names[i + 1..] {
             vamp_bodies.allow(a, b).map_err(|e| e.to_string())?;
@@ -263,10 +358,15 @@ fn tightness(chain: &Chain, bodies: &[PandaBody], ours: &RobotSpheres, vamp: &Ro
         let scene = mbm_scene(file)?;
         let obstacles = parry_scene(&scene);
         let with = |spheres: &RobotSpheres, g: &RobotGeometry| {
-            let options = SphereOptions { spheres: Some(spheres.clone()), ..Default::default() };
-            RobotChecker::<SphereChecker>::new(chain.clone(), g.clone(), scene.clone(), options).map_err(|e| e.to_string())
+            let options = SphereOptions {
+                spheres: Some(spheres.clone()),
+                ..Default::default()
+            };
+            RobotChecker::<SphereChecker>::new(chain.clone(), g.clone(), scene.clone(), options)
+                .map_err(|e| e.to_string())
         };
-        let (mut our_checker, mut vamp_checker) = (with(ours, &world_only)?, with(vamp, &vamp_bodies)?);
+        let (mut our_checker, mut vamp_checker) =
+            (with(ours, &world_only)?, with(vamp, &vamp_bodies)?);
         for _ in 0..per_file.min(configs - t.configs) {
             let q = random_q(chain, &mut rng);
             let start = Instant::now();
@@ -288,9 +388,15 @@ fn tightness(chain: &Chain, bodies: &[PandaBody], ours: &RobotSpheres, vamp: &Ro
 }
 
 /// rrt-connect on the shared stacking queries: success rate and median plan time (ms).
-fn stacking(file: &QueryFile, mut checker_for: impl FnMut(&Scene) -> Result<RobotChecker<SphereChecker>, String>, seeds: u64) -> Result<(f64, f64), String> {
-    let space = JointSpace::new(file.lower.clone(), file.upper.clone()).map_err(|e| e.to_string())?;
-    let motion = DiscreteMotionValidator::new(1.0 / file.states_per_rad).map_err(|e| e.to_string())?;
+fn stacking(
+    file: &QueryFile,
+    mut checker_for: impl FnMut(&Scene) -> Result<RobotChecker<SphereChecker>, String>,
+    seeds: u64,
+) -> Result<(f64, f64), String> {
+    let space =
+        JointSpace::new(file.lower.clone(), file.upper.clone()).map_err(|e| e.to_string())?;
+    let motion =
+        DiscreteMotionValidator::new(1.0 / file.states_per_rad).map_err(|e| e.to_string())?;
     let mut checker = checker_for(&file.scene)?;
     let (mut times, mut solved, mut calls) = (Vec::new(), 0usize, 0usize);
     for query in &file.queries {
@@ -303,7 +409,9 @@ fn stacking(file: &QueryFile, mut checker_for: impl FnMut(&Scene) -> Result<Robo
                 .and_then(|problem| {
                     let mut planner = RrtConnect::default().with_motion_validator(motion.clone());
                     let mut stop = Termination::time(Duration::from_secs(1));
-                    planner.solve(&problem, &mut checker, &mut rng, &mut stop).ok()
+                    planner
+                        .solve(&problem, &mut checker, &mut rng, &mut stop)
+                        .ok()
                 })
                 .is_some();
             times.push(start.elapsed().as_secs_f64() * 1e3);
@@ -317,7 +425,12 @@ fn stacking(file: &QueryFile, mut checker_for: impl FnMut(&Scene) -> Result<Robo
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
-    let flag = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse::<u64>().ok());
+    let flag = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .and_then(|v| v.parse::<u64>().ok())
+    };
     let json_out = args.iter().any(|a| a == "--json");
     let configs = flag("--configs").unwrap_or(10_000) as usize;
     let seeds = flag("--seeds").unwrap_or(3);
@@ -332,7 +445,8 @@ fn main() -> Result<(), String> {
 
     let start = Instant::now();
     let urdf = urdf_rs::read_file(fixture.join("panda.urdf")).map_err(|e| e.to_string())?;
-    let chain = Chain::from_urdf_file(fixture.join("panda.urdf"), "panda_link0", "panda_hand").map_err(|e| e.to_string())?;
+    let chain = Chain::from_urdf_file(fixture.join("panda.urdf"), "panda_link0", "panda_hand")
+        .map_err(|e| e.to_string())?;
     let bodies = panda_bodies(&fixture, &urdf)?;
     let srdf = std::fs::read_to_string(fixture.join("panda.srdf")).map_err(|e| e.to_string())?;
     let mut allowed = srdf_pairs(&srdf);
@@ -341,19 +455,36 @@ fn main() -> Result<(), String> {
     let start = Instant::now();
     let shapes: Vec<(String, Vec<FitShape<'_>>)> = bodies
         .iter()
-        .map(|b| (b.name.clone(), vec![FitShape::Mesh { vertices: &b.mesh.0, triangles: &b.mesh.1, pose: b.pose }]))
+        .map(|b| {
+            (
+                b.name.clone(),
+                vec![FitShape::Mesh {
+                    vertices: &b.mesh.0,
+                    triangles: &b.mesh.1,
+                    pose: b.pose,
+                }],
+            )
+        })
         .collect();
-    let options = SphereFitOptions { target: SphereFitTarget::TotalSpheres(80), ..Default::default() };
+    let options = SphereFitOptions {
+        target: SphereFitTarget::TotalSpheres(80),
+        ..Default::default()
+    };
     let (ours, reports) = RobotSpheres::fit_shapes(&shapes, &options).map_err(|e| e.to_string())?;
     let sphere_gen_ms = start.elapsed().as_secs_f64() * 1e3;
 
-    let spherized = urdf_rs::read_file(fixture.join("panda_spherized.urdf")).map_err(|e| e.to_string())?;
+    let spherized =
+        urdf_rs::read_file(fixture.join("panda_spherized.urdf")).map_err(|e| e.to_string())?;
     let vamp = vamp_spheres(&spherized);
     let vamp_misses: Vec<LinkSphereReport> = bodies
         .iter()
         .filter_map(|b| {
             let spheres = &vamp.link(&b.name)?.spheres;
-            let shape = FitShape::Mesh { vertices: &b.mesh.0, triangles: &b.mesh.1, pose: b.pose };
+            let shape = FitShape::Mesh {
+                vertices: &b.mesh.0,
+                triangles: &b.mesh.1,
+                pose: b.pose,
+            };
             let mut r = measure_spheres(&[shape], spheres, 0.005).ok()?;
             r.link.clone_from(&b.name);
             Some(r)
@@ -368,11 +499,23 @@ fn main() -> Result<(), String> {
     allowed.push(("panda_hand".into(), "panda_link5".into()));
     let stacking_file = QueryFile::read(&shared.join("planning/stacking_queries.json"))?;
     let self_geometry = geometry(&bodies, Some(&allowed))?;
-    let generated = stacking(&stacking_file, |scene| {
-        let options = SphereOptions { spheres: Some(ours.clone()), ..Default::default() };
-        RobotChecker::new(chain.clone(), self_geometry.clone(), scene.clone(), options).map_err(|e| e.to_string())
-    }, seeds)?;
-    let builtin = stacking(&stacking_file, |scene| sphere_checker(scene, 0.005).map_err(|e| e.to_string()), seeds)?;
+    let generated = stacking(
+        &stacking_file,
+        |scene| {
+            let options = SphereOptions {
+                spheres: Some(ours.clone()),
+                ..Default::default()
+            };
+            RobotChecker::new(chain.clone(), self_geometry.clone(), scene.clone(), options)
+                .map_err(|e| e.to_string())
+        },
+        seeds,
+    )?;
+    let builtin = stacking(
+        &stacking_file,
+        |scene| sphere_checker(scene, 0.005).map_err(|e| e.to_string()),
+        seeds,
+    )?;
 
     let report = json!({
         "robots": [{
@@ -410,7 +553,10 @@ fn main() -> Result<(), String> {
     if json_out {
         println!("{report}");
     } else {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
+        );
     }
     Ok(())
 }

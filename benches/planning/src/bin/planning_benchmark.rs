@@ -40,8 +40,8 @@
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reach_bench_planning::{
-    Query, QueryFile, mbm, read_folder, invalid_edges, l2, mean, median, parry_checker, quantile, read_maps,
-    set_ignored, sphere_checker,
+    Query, QueryFile, invalid_edges, l2, mbm, mean, median, parry_checker, quantile, read_folder,
+    read_maps, set_ignored, sphere_checker,
 };
 use reach_collision::{RobotChecker, SphereChecker};
 use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_VELOCITY};
@@ -697,10 +697,11 @@ fn run_folder(args: &Args) -> Result<(), String> {
         .collect();
     let all = mbm::summary(&samples, |_| true);
     rows.push(("all".into(), all.clone()));
-    let spheres = reach_bench_planning::mbm_sphere_checker(&reach_collision::Scene::new(), opts.padding)
-        .map_err(|e| e.to_string())?
-        .backend()
-        .sphere_count();
+    let spheres =
+        reach_bench_planning::mbm_sphere_checker(&reach_collision::Scene::new(), opts.padding)
+            .map_err(|e| e.to_string())?
+            .backend()
+            .sphere_count();
     let limits = match &opts.limits {
         Some(k) => format!("the files' joint_limits.{k}_lower/{k}_upper"),
         None => "Franka's joint limits (the chain's own)".into(),
@@ -714,7 +715,10 @@ fn run_folder(args: &Args) -> Result<(), String> {
         .filter(|(f, _)| f != "all")
         .map(|(f, r)| {
             let n = files.iter().filter(|(_, x)| x.family == *f).count();
-            (f.clone(), json!({"queries": n, "planners": [r], "vamp": mbm::vamp_row(f)}))
+            (
+                f.clone(),
+                json!({"queries": n, "planners": [r], "vamp": mbm::vamp_row(f)}),
+            )
         })
         .collect();
     let states = files.first().map_or(32.0, |(_, f)| f.states_per_rad);
@@ -749,7 +753,10 @@ fn run_folder(args: &Args) -> Result<(), String> {
     );
     println!("robot: {robot}");
     println!("limits: {limits}");
-    println!("load (1, 5, 15 min): before {load_before}, after {}", load());
+    println!(
+        "load (1, 5, 15 min): before {load_before}, after {}",
+        load()
+    );
     mbm::print_table(&rows);
     Ok(())
 }
