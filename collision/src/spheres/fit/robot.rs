@@ -30,11 +30,13 @@ pub struct LinkSpheres {
 /// [`RobotSpheres::fit`] or read back from SRDF (`(link, spheres)` pairs).
 ///
 /// ```
-/// use reach_collision::{panda, RobotSpheres, SphereFitOptions, SphereFitTarget};
-/// let g = panda::geometry(&Default::default())?;
-/// let options = SphereFitOptions { target: SphereFitTarget::TotalSpheres(60), ..Default::default() };
+/// use reach_collision::{Body, Primitive, RobotGeometry, RobotSpheres, Shape, SphereFitOptions, SphereFitTarget};
+/// let mut g = RobotGeometry::new();
+/// g.add_body(Body::new("upper_arm", "link3", vec![Primitive::at(Shape::capsule(0.06, 0.15)?, [0.0, 0.0, -0.1])]))?;
+/// g.add_body(Body::new("hand", "link7", vec![Primitive::at(Shape::cuboid([0.03, 0.1, 0.03])?, [0.0; 3])]))?;
+/// let options = SphereFitOptions { target: SphereFitTarget::TotalSpheres(8), ..Default::default() };
 /// let (model, reports) = RobotSpheres::fit(&g, &options)?;
-/// assert!(model.sphere_count() <= 60);
+/// assert!(model.sphere_count() <= 8 && model.links.len() == 2);
 /// assert!(reports.iter().all(|r| r.vertex_misses == 0));
 /// # Ok::<(), reach_collision::CollisionError>(())
 /// ```
