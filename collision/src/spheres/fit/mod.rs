@@ -37,7 +37,7 @@ pub enum SphereFitTarget {
     /// At most this many spheres per link, with the smallest overshoot the search finds.
     Spheres(usize),
     /// At most this many spheres over the whole robot, one overshoot for every link (for
-    /// [`SphereModel::fit`]; a single link takes it as [`SphereFitTarget::Spheres`]).
+    /// [`RobotSpheres::fit`](crate::RobotSpheres::fit); a single link takes it as [`SphereFitTarget::Spheres`]).
     TotalSpheres(usize),
 }
 
@@ -279,8 +279,11 @@ pub(crate) fn search_price(n: usize, mut count: impl FnMut(f64) -> usize) -> f64
     hi.exp()
 }
 
-/// Fits spheres to one link's geometry (see the [module docs](self) for how, and
-/// [`LinkSphereReport`] for what is measured).
+/// Fits spheres to one link's geometry, conservatively: surface points (the corners of
+/// triangle pieces no longer than [`SphereFitOptions::spacing`]) are covered greedily by balls
+/// around grid points inside the solid, the spheres shrink and re-centre where that is
+/// tighter, and every piece is checked to lie wholly in one sphere ([`LinkSphereReport`]
+/// says what is measured).
 ///
 /// # Errors
 /// Bad options ([`CollisionError::InvalidSize`]), a bad primitive, or no geometry.
