@@ -162,48 +162,63 @@ impl SmoothTrajectory {
     /// For each corner, the worst ratio of a sample to a limit charged to its blend (0 if
     /// none; `None` if no sample passes a limit). A sample on a straight piece is charged to
     /// the blends at its ends.
+    ///
+    /// Only samples whose filter window can see a blend or a junction of two straight
+    /// pieces are evaluated (see [`check_windows`](Self::check_windows)): a window on a
+    /// single straight piece is within the limits by construction (velocity and
+    /// acceleration averages of admissible values along a constant direction, jerk bounded
+    /// by the filter width).
     fn violations(&self, limits: &JointLimits, period: f64) -> Option<Vec<f64>> {
         let mut bad = vec![0.0f64; self.path.corners().len()];
         let mut any = false;
-        let mut state = MotionState::new(self.path.dof());
+        let dof = self.path.dof();
+        let mut state = MotionState::new(dof);
         let mut hints = Hints::default();
-        let mut line_hints = (usize::MAX, usize::MAX);
-        let n = (self.duration() / period).ceil() as usize;
-        for k in 0..=n {
-            let t = (k as f64 * period).min(self.duration());
-            if self.on_one_line(t, &mut hints, &mut line_hints) {
-                continue;
-            }
-            let (_, p) = self.eval(t, &mut state, &mut hints);
-            if within(&state, limits) {
-                continue;
-            }
-            let ratio = worst_ratio(&state, limits);
-            any = true;
-            let pieces = self.path.pieces();
-            for q in [p.wrapping_sub(1), p, p + 1] {
-                if let Some(PieceKind::Blend { corner }) = pieces.get(q).map(|x| x.kind) {
-                    bad[corner] = bad[corner].max(ratio);
+        let duration = self.duration();
+        let last = (duration / period).ceil() as usize;
+        let pieces = self.path.pieces();
+        let mut next_k = 0usize;
+        for (lo, hi) in self.check_windows(period) {
+            let k0 = ((lo / period).floor().max(0.0) as usize).max(next_k);
+            let k1 = ((hi / period).ceil().max(0.0) as usize).min(last);
+            for k in k0..=k1 {
+                let t = (k as f64 * period).min(duration);
+                let p = self.eval_derivatives(t, &mut state, &mut hints);
+                if within(&state, limits) {
+                    continue;
+                }
+                let ratio = worst_ratio(&state, limits);
+                any = true;
+                for q in [p.wrapping_sub(1), p, p + 1] {
+                    if let Some(PieceKind::Blend { corner }) = pieces.get(q).map(|x| x.kind) {
+                        bad[corner] = bad[corner].max(ratio);
+                    }
                 }
             }
+            next_k = next_k.max(k1 + 1);
         }
         any.then_some(bad)
     }
 
-    /// Whether the filter window ending at `t` sees a single straight piece only: then the
-    /// sample is within the limits by construction (velocity and acceleration averages of
-    /// admissible values along a constant direction, jerk bounded by the filter width).
-    fn on_one_line(&self, t: f64, hints: &mut Hints, line: &mut (usize, usize)) -> bool {
-        let (mut ha, mut hb) = (hints.raw_a, hints.raw_b);
-        let sa = self.raw.at(t - self.width, &mut ha).0;
-        let sb = self.raw.at(t, &mut hb).0;
-        let pa = self.path.piece_at_from(sa, &mut line.0);
-        let pb = self.path.piece_at_from(sb, &mut line.1);
-        pa == pb
-            && matches!(
-                self.path.pieces().get(pa).map(|p| p.kind),
-                Some(PieceKind::Line { .. })
-            )
+    /// Time intervals (in order) outside which every filter window lies on a single
+    /// straight piece: for each blend and each junction of two straight pieces, from the
+    /// raw time at which `s` reaches its start to the raw time at which `s` reaches its
+    /// end plus the filter width, widened by a sample each side against rounding.
+    fn check_windows(&self, period: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let pieces = self.path.pieces();
+        let mut hint = 0usize;
+        (0..pieces.len()).filter_map(move |p| {
+            let piece = pieces[p];
+            let (lo, hi) = match (piece.kind, p.checked_sub(1).map(|q| pieces[q].kind)) {
+                (PieceKind::Blend { .. }, _) => (piece.s0, piece.s0 + piece.len),
+                // The junction at this line's start, if the piece before is a line too.
+                (PieceKind::Line { .. }, Some(PieceKind::Line { .. })) => (piece.s0, piece.s0),
+                _ => return None,
+            };
+            let t_in = self.raw.time_of(lo, &mut hint);
+            let t_out = self.raw.time_of(hi, &mut hint);
+            Some((t_in - period, t_out + self.width + period))
+        })
     }
 
     /// Duration in seconds, from rest to rest.
@@ -329,7 +344,24 @@ impl SmoothTrajectory {
         let (sb, vb, ab) = self.raw.at(t, &mut hints.raw_b);
         let mut from = hints.raw_a;
         let s = (sa + self.raw.window_excess(a, w, sa, &mut from) / w).clamp(0.0, self.raw.end);
-        (s, (sb - sa) / w, (vb - va) / w, (ab - aa) / w)
+        let inv = 1.0 / w;
+        (s, (sb - sa) * inv, (vb - va) * inv, (ab - aa) * inv)
+    }
+
+    /// Velocity, acceleration and jerk at `t` into `out` (its position is left alone), and
+    /// the index of the path piece: the verification's evaluation.
+    fn eval_derivatives(&self, t: f64, out: &mut MotionState, hints: &mut Hints) -> usize {
+        let (s, sd, sdd, sddd) = self.filtered(t, hints);
+        let p = self.path.piece_at_from(s, &mut hints.piece);
+        self.path.derivatives_of_piece(
+            p,
+            s,
+            &mut out.velocity,
+            &mut out.acceleration,
+            &mut out.jerk,
+        );
+        chain_rule(out, (sd, sdd, sddd));
+        p
     }
 
     /// Writes the state at `t` into `out` and returns the path parameter.
@@ -344,17 +376,24 @@ impl SmoothTrajectory {
         let p = self.path.piece_at_from(s, &mut hints.piece);
         self.path
             .eval_piece(p, s, position, Some((velocity, acceleration, jerk)));
-        for ((v, a), j) in velocity
-            .iter_mut()
-            .zip(acceleration.iter_mut())
-            .zip(jerk.iter_mut())
-        {
-            let (d1, d2, d3) = (*v, *a, *j);
-            *v = d1 * sd;
-            *a = d1 * sdd + d2 * sd * sd;
-            *j = d3 * sd * sd * sd + 3.0 * d2 * sd * sdd + d1 * sddd;
-        }
+        chain_rule(out, (sd, sdd, sddd));
         (s, p)
+    }
+}
+
+/// Turns the path derivatives `(q', q'', q''')` held in `out`'s velocity, acceleration and
+/// jerk into time derivatives, given `(s', s'', s''')`.
+fn chain_rule(out: &mut MotionState, (sd, sdd, sddd): (f64, f64, f64)) {
+    for ((v, a), j) in out
+        .velocity
+        .iter_mut()
+        .zip(out.acceleration.iter_mut())
+        .zip(out.jerk.iter_mut())
+    {
+        let (d1, d2, d3) = (*v, *a, *j);
+        *v = d1 * sd;
+        *a = d1 * sdd + d2 * sd * sd;
+        *j = d3 * sd * sd * sd + 3.0 * d2 * sd * sdd + d1 * sddd;
     }
 }
 
@@ -425,4 +464,64 @@ fn check_options(
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every sample of `traj` checked, the worst ratio charged as `violations` does.
+    fn brute_force(traj: &SmoothTrajectory, limits: &JointLimits, period: f64) -> Vec<f64> {
+        let mut bad = vec![0.0f64; traj.path.corners().len()];
+        let mut state = MotionState::new(traj.dof());
+        let n = (traj.duration() / period).ceil() as usize;
+        for k in 0..=n {
+            let (_, p) = traj.eval(k as f64 * period, &mut state, &mut Hints::default());
+            let ratio = worst_ratio(&state, limits);
+            if ratio <= 1.0 {
+                continue;
+            }
+            for q in [p.wrapping_sub(1), p, p + 1] {
+                if let Some(PieceKind::Blend { corner }) = traj.path.pieces().get(q).map(|x| x.kind)
+                {
+                    bad[corner] = bad[corner].max(ratio);
+                }
+            }
+        }
+        bad
+    }
+
+    /// The verification evaluates only the samples near blends and line junctions: on
+    /// coarse grids that break the limits, it finds exactly what checking every sample finds.
+    #[test]
+    fn windowed_verification_matches_every_sample() {
+        let waypoints = [
+            [0.0, 0.0, 0.0],
+            [0.6, 0.1, -0.2],
+            [0.7, 0.7, 0.1],
+            [0.1, 0.9, 0.5],
+            [0.1, 0.9, 1.2],
+            [-0.4, 0.2, 1.0],
+        ];
+        let path = Path::from_waypoints(&waypoints).unwrap();
+        let limits =
+            JointLimits::new(&[2.0, 1.5, 2.5], &[10.0, 7.5, 12.0], Some(&[5e3, 4e3, 6e3])).unwrap();
+        let mut blended = BlendedPath::new(&path, 0.5, 0.01, &mut |_: &[f64]| true).unwrap();
+        // One exact corner, so a junction of two straight pieces is covered as well.
+        blended = blended.without_blends(&[false, false, true, false]);
+        let mut found = 0;
+        for grid in [1, 2, 3, 5, 30] {
+            let scales = vec![1.0; blended.corners().len()];
+            let traj = SmoothTrajectory::timed(blended.clone(), &limits, &scales, grid);
+            let every = brute_force(&traj, &limits, 0.001);
+            match traj.violations(&limits, 0.001) {
+                Some(bad) => {
+                    found += 1;
+                    assert_eq!(bad, every, "grid {grid}");
+                }
+                None => assert!(every.iter().all(|&r| r == 0.0), "grid {grid}: {every:?}"),
+            }
+        }
+        assert!(found > 0, "the coarse grids were expected to break a limit");
+    }
 }

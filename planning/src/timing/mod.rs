@@ -154,7 +154,9 @@ pub struct TimingOptions {
     /// Largest joint-space distance between the checked states of a blend (the planning
     /// resolution, radians).
     pub resolution: f64,
-    /// Grid intervals per blend for the reachability analysis.
+    /// Grid intervals per blend for the reachability analysis (30 by default: at Franka's
+    /// limits, durations within 0.2 % of those on a grid of 40, at three quarters of the
+    /// cost).
     pub grid_per_blend: usize,
     /// The sampling period at which the limits are verified (the robot's control period).
     pub period: f64,
@@ -165,7 +167,7 @@ impl Default for TimingOptions {
         Self {
             blend_fraction: 0.5,
             resolution: 1.0 / 32.0,
-            grid_per_blend: 40,
+            grid_per_blend: 30,
             period: CONTROL_PERIOD,
         }
     }

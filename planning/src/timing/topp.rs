@@ -224,7 +224,8 @@ impl<'a> Grid<'a> {
                 .filter(|&j| d3[j] != 0.0)
                 .map(|j| BLEND_CURVE_JERK * jerk[j] * scale / d3[j].abs())
                 .fold(f64::INFINITY, f64::min);
-            if tightest.is_finite() {
+            // `x^3 <= tightest^2` already holds for most nodes: no cube root there.
+            if tightest.is_finite() && x * x * x > tightest * tightest {
                 x = x.min(tightest.cbrt().powi(2));
             }
         }
@@ -525,6 +526,31 @@ impl RawProfile {
             *hint += 1;
         }
         *hint
+    }
+
+    /// The first raw time at which `s` reaches `target` (0 before the start, the duration
+    /// past the end), searching forward from piece `hint` (the answer's piece for a
+    /// smaller `target`): the profile's `s` never decreases.
+    pub(crate) fn time_of(&self, target: f64, hint: &mut usize) -> f64 {
+        if target <= 0.0 {
+            return 0.0;
+        }
+        // The last piece starting below `target`: `s` crosses it there.
+        while *hint + 1 < self.pieces.len() && self.pieces[*hint + 1].s0 < target {
+            *hint += 1;
+        }
+        let Some(p) = self.pieces.get(*hint) else {
+            return self.duration;
+        };
+        let d = (target - p.s0).max(0.0);
+        // `s0 + v0 x + acc x^2 / 2 = target`, in the form without cancellation.
+        let root = (p.v0 * p.v0 + 2.0 * p.acc * d).max(0.0).sqrt();
+        let x = if p.v0 + root > 0.0 {
+            2.0 * d / (p.v0 + root)
+        } else {
+            p.dur
+        };
+        p.t0 + x.clamp(0.0, p.dur)
     }
 
     /// `(s, sdot, sddot)` at raw time `t` (at rest outside [0, duration]); `hint` as in

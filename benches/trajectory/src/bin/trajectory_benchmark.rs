@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! CARGO_TARGET_DIR=/work/target-benches cargo run --release --manifest-path benches/Cargo.toml \
-//!     -p reach-bench-trajectory --bin trajectory_benchmark -- [--json] [--paths FILE] [--repeats N]
+//!     -p reach-bench-trajectory --bin trajectory_benchmark -- [--json] [--paths FILE] [--repeats N] [--grid N] [--diag]
 //! ```
 //!
 //! Per path: `SmoothTrajectory::plan` (blends checked by an always-free checker) timed
@@ -52,7 +52,10 @@ fn main() {
     let lim = |k: &str| floats(&data["limits"][k]);
     let limits = JointLimits::new(&lim("velocity"), &lim("acceleration"), Some(&lim("jerk")))
         .expect("limits");
-    let options = TimingOptions::default();
+    let mut options = TimingOptions::default();
+    if let Some(g) = arg(&args, "--grid").and_then(|g| g.parse().ok()) {
+        options.grid_per_blend = g;
+    }
     let mut rows = Vec::new();
     let mut online_us = Vec::new();
     let mut online_unsync_us = Vec::new();
