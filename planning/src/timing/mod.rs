@@ -19,12 +19,15 @@
 //!    the limits). So the sampled trajectory always passes the checks.
 //!
 //! [`OnlineTrajectory`] is the online step: from the current position, velocity and
-//! acceleration to a target state that may change every cycle (Ruckig's problem, through
-//! the `rsruckig` crate).
+//! acceleration to a target state that may change every cycle (Ruckig's problem): targets
+//! at zero acceleration by a per-joint seven-segment solver here (time-optimal, then
+//! synchronised to the slowest joint by a slower cruise), the general case through the
+//! `rsruckig` crate.
 
 mod blend;
 mod jerk;
 mod online;
+mod profile;
 mod topp;
 
 pub use blend::{BlendedPath, CornerBlend};

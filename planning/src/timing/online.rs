@@ -1,10 +1,15 @@
 //! The online step: a jerk-limited, time-optimal move from the current state to a target
-//! state that may change every control cycle (Ruckig's problem, solved by `rsruckig`).
+//! state that may change every control cycle (Ruckig's problem). Targets at rest
+//! acceleration (the usual case: a position with a velocity) are solved here, per joint in
+//! closed form plus a bracketed scalar search ([`super::profile`]), allocation-free; a
+//! target with a nonzero acceleration, or a duration the joint's family cannot match, goes
+//! to the `rsruckig` crate.
 
 use rsruckig::prelude::{
     InputParameter, OutputParameter, Ruckig, RuckigResult, Synchronization, ThrowErrorHandler,
 };
 
+use super::profile::{Limits1, Profile, admissible};
 use super::{JointLimits, MotionState};
 use crate::PlanError;
 use crate::space::{check_finite, check_len};
@@ -23,9 +28,11 @@ pub enum OnlineStatus {
 /// current state (position, velocity, acceleration) and the target state, computes the
 /// time-optimal jerk-limited motion between them (time-synchronised over the joints,
 /// within the velocity, acceleration and jerk limits) and returns its state one period
-/// later. When neither changes from the state the previous step returned, nothing is
-/// recomputed. For following an intercept on the turntable, call it every 1 ms with the
-/// latest target.
+/// later. Every step solves afresh (a few microseconds for seven joints, allocation-free):
+/// targets with zero acceleration by this crate's seven-segment solver, the others (and
+/// the rare duration its profile family cannot match, see
+/// [`used_fallback`](Self::used_fallback)) by `rsruckig`. For following an intercept on
+/// the turntable, call it every 1 ms with the latest target.
 ///
 /// ```
 /// use reach_planning::{JointLimits, MotionState, OnlineStatus, OnlineTrajectory};
@@ -47,6 +54,12 @@ pub enum OnlineStatus {
 #[derive(Debug)]
 pub struct OnlineTrajectory {
     dof: usize,
+    period: f64,
+    synchronized: bool,
+    limits: Vec<Limits1>,
+    profiles: Vec<Profile>,
+    duration: f64,
+    fallback: bool,
     otg: Ruckig<0, ThrowErrorHandler>,
     input: InputParameter<0>,
     output: OutputParameter<0>,
@@ -88,8 +101,17 @@ impl OnlineTrajectory {
             .copy_from_slice(limits.acceleration());
         input.max_jerk.copy_from_slice(jerk);
         input.synchronization = Synchronization::Time;
+        let limits = (0..dof)
+            .map(|k| Limits1::new(limits.velocity()[k], limits.acceleration()[k], jerk[k]))
+            .collect();
         Ok(Self {
             dof,
+            period,
+            synchronized: true,
+            limits,
+            profiles: vec![Profile::default(); dof],
+            duration: 0.0,
+            fallback: false,
             otg: Ruckig::new(Some(dof), period),
             input,
             output: OutputParameter::new(Some(dof)),
@@ -112,6 +134,7 @@ impl OnlineTrajectory {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn unsynchronized(mut self) -> Self {
+        self.synchronized = false;
         self.input.synchronization = Synchronization::None;
         self
     }
@@ -152,6 +175,86 @@ impl OnlineTrajectory {
         ] {
             check_len(what, self.dof, v.len())?;
         }
+        self.fallback = false;
+        if let Some(status) = self.own_step(current, target, next) {
+            return Ok(status);
+        }
+        self.fallback = true;
+        self.ruckig_step(current, target, next)
+    }
+
+    /// The step by this module's own solver, `None` where it does not apply (a target
+    /// acceleration, a state past the limits, a blocked synchronisation).
+    fn own_step(
+        &mut self,
+        current: &MotionState,
+        target: &MotionState,
+        next: &mut MotionState,
+    ) -> Option<OnlineStatus> {
+        if target.acceleration.iter().any(|&a| a != 0.0) {
+            return None;
+        }
+        let mut duration: f64 = 0.0;
+        for k in 0..self.dof {
+            let l = self.limits[k];
+            let (v0, a0) = (current.velocity[k], current.acceleration[k]);
+            if !admissible(v0, a0, l) {
+                return None;
+            }
+            let start = (current.position[k], v0, a0);
+            let goal = (target.position[k], target.velocity[k]);
+            self.profiles[k] = Profile::time_optimal(start, goal, l)?;
+            duration = duration.max(self.profiles[k].duration);
+        }
+        if self.synchronized {
+            for k in 0..self.dof {
+                let p = self.profiles[k];
+                if p.duration < duration {
+                    let start = (
+                        current.position[k],
+                        current.velocity[k],
+                        current.acceleration[k],
+                    );
+                    let goal = (target.position[k], target.velocity[k]);
+                    self.profiles[k] =
+                        Profile::with_duration(start, goal, self.limits[k], duration, p.vp)?;
+                }
+            }
+        }
+        for k in 0..self.dof {
+            let p = &self.profiles[k];
+            let (q, v, a, j) = if p.duration <= self.period {
+                // Arrived within this step: exactly the target, moving on at its velocity.
+                let vf = target.velocity[k];
+                (
+                    target.position[k] + vf * (self.period - p.duration),
+                    vf,
+                    0.0,
+                    0.0,
+                )
+            } else {
+                p.at(self.period)
+            };
+            next.position[k] = q;
+            next.velocity[k] = v;
+            next.acceleration[k] = a;
+            next.jerk[k] = j;
+        }
+        self.duration = duration;
+        Some(if duration <= self.period {
+            OnlineStatus::Reached
+        } else {
+            OnlineStatus::Moving
+        })
+    }
+
+    /// The step by `rsruckig`.
+    fn ruckig_step(
+        &mut self,
+        current: &MotionState,
+        target: &MotionState,
+        next: &mut MotionState,
+    ) -> Result<OnlineStatus, PlanError> {
         let n = self.dof;
         self.input
             .current_position
@@ -179,6 +282,7 @@ impl OnlineTrajectory {
         next.velocity[..n].copy_from_slice(&self.output.new_velocity);
         next.acceleration[..n].copy_from_slice(&self.output.new_acceleration);
         next.jerk[..n].copy_from_slice(&self.output.new_jerk);
+        self.duration = self.output.trajectory.get_duration();
         match result {
             RuckigResult::Working => Ok(OnlineStatus::Moving),
             RuckigResult::Finished => Ok(OnlineStatus::Reached),
@@ -199,7 +303,28 @@ impl OnlineTrajectory {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn motion_duration(&self) -> f64 {
-        self.output.trajectory.get_duration()
+        self.duration
+    }
+
+    /// Whether the last step went to `rsruckig` (a target acceleration, a current state
+    /// past the limits, or a duration the own solver's profile family cannot match) rather
+    /// than this crate's solver.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, MotionState, OnlineTrajectory};
+    /// let limits = JointLimits::new(&[1.0], &[1.0], Some(&[1000.0]))?;
+    /// let mut online = OnlineTrajectory::new(&limits, 0.001)?;
+    /// let mut next = MotionState::new(1);
+    /// online.step(&MotionState::at_rest(&[0.0]), &MotionState::at_rest(&[2.0]), &mut next)?;
+    /// assert!(!online.used_fallback());
+    /// let mut accelerating = MotionState::at_rest(&[2.0]);
+    /// accelerating.acceleration[0] = 0.5;
+    /// online.step(&MotionState::at_rest(&[0.0]), &accelerating, &mut next)?;
+    /// assert!(online.used_fallback());
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn used_fallback(&self) -> bool {
+        self.fallback
     }
 
     fn check(&self, what: &'static str, s: &MotionState) -> Result<(), PlanError> {
