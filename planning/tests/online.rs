@@ -230,3 +230,61 @@ fn own_solver_handles_nearly_every_case() {
     }
     assert!(fallbacks * 50 <= n, "{fallbacks} of {n} fell back");
 }
+
+/// Towards a target that does not change, stepping from the returned states continues the
+/// motion solved first; solving afresh every step (a new generator each time) gives the
+/// same samples per joint (every tail of a time-optimal motion is time optimal) and, when
+/// synchronised, the same remaining duration (the slowest joint's), within the limits.
+#[test]
+fn continuing_equals_solving_afresh() {
+    let l = panda();
+    let start = state(
+        &l,
+        &[0.0, 0.2, -0.3, -1.5, 0.1, 1.0, 0.4],
+        &[0.2, -0.1, 0.0, 0.3, 0.0, -0.2, 0.1],
+        &[0.5, 0.0, -0.5, 0.2, 0.0, 0.0, 0.9],
+    );
+    // At rest: a joint that arrives early stays there either way.
+    let target = MotionState::at_rest(&[0.6, -0.2, 0.3, -1.0, 0.4, 1.4, -0.2]);
+    for sync in [false, true] {
+        let make = || {
+            let o = OnlineTrajectory::new(&l, PERIOD).unwrap();
+            if sync { o } else { o.unsynchronized() }
+        };
+        let mut kept = make();
+        let (mut a, mut b) = (start.clone(), start.clone());
+        let (mut na, mut nb) = (MotionState::new(7), MotionState::new(7));
+        let mut reached = false;
+        for k in 0..2000 {
+            let sa = kept.step(&a, &target, &mut na).unwrap();
+            let mut fresh = make();
+            let sb = fresh.step(&b, &target, &mut nb).unwrap();
+            assert!(!kept.used_fallback() && !fresh.used_fallback());
+            within(&na, &l).unwrap();
+            let (dk, df) = (kept.motion_duration(), fresh.motion_duration());
+            assert!((dk - df).abs() < 1e-6, "step {k}: {dk} vs {df}");
+            if !sync {
+                assert_eq!(sa, sb, "step {k}");
+                for j in 0..7 {
+                    let d = [
+                        na.position[j] - nb.position[j],
+                        na.velocity[j] - nb.velocity[j],
+                        na.acceleration[j] - nb.acceleration[j],
+                    ];
+                    assert!(
+                        d[0].abs() < 1e-9 && d[1].abs() < 1e-7 && d[2].abs() < 1e-5,
+                        "step {k} joint {j}: {d:?}"
+                    );
+                }
+            }
+            std::mem::swap(&mut a, &mut na);
+            std::mem::swap(&mut b, &mut nb);
+            if sa == OnlineStatus::Reached {
+                reached = true;
+                break;
+            }
+        }
+        assert!(reached, "sync {sync}");
+        assert_eq!(a, target);
+    }
+}

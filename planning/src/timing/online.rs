@@ -28,7 +28,9 @@ pub enum OnlineStatus {
 /// current state (position, velocity, acceleration) and the target state, computes the
 /// time-optimal jerk-limited motion between them (time-synchronised over the joints,
 /// within the velocity, acceleration and jerk limits) and returns its state one period
-/// later. Every step solves afresh (a few microseconds for seven joints, allocation-free):
+/// later. A step from exactly the state the previous one returned, towards exactly the
+/// same target, continues the motion already solved; otherwise it solves afresh (a few
+/// microseconds for seven joints, allocation-free):
 /// targets with zero acceleration by this crate's seven-segment solver, the others (and
 /// the rare duration its profile family cannot match, see
 /// [`used_fallback`](Self::used_fallback)) by `rsruckig`. For following an intercept on
@@ -60,6 +62,7 @@ pub struct OnlineTrajectory {
     profiles: Vec<Profile>,
     duration: f64,
     fallback: bool,
+    memo: Memo,
     otg: Ruckig<0, ThrowErrorHandler>,
     input: InputParameter<0>,
     output: OutputParameter<0>,
@@ -112,6 +115,13 @@ impl OnlineTrajectory {
             profiles: vec![Profile::default(); dof],
             duration: 0.0,
             fallback: false,
+            memo: Memo {
+                valid: false,
+                state: vec![0.0; 3 * dof],
+                target: vec![0.0; 2 * dof],
+                elapsed: 0.0,
+                total: 0.0,
+            },
             otg: Ruckig::new(Some(dof), period),
             input,
             output: OutputParameter::new(Some(dof)),
@@ -179,6 +189,7 @@ impl OnlineTrajectory {
         if let Some(status) = self.own_step(current, target, next) {
             return Ok(status);
         }
+        self.memo.valid = false;
         self.fallback = true;
         self.ruckig_step(current, target, next)
     }
@@ -194,6 +205,42 @@ impl OnlineTrajectory {
         if target.acceleration.iter().any(|&a| a != 0.0) {
             return None;
         }
+        let unchanged = self.memo.matches(current, target);
+        if unchanged {
+            // The same target from the state the last step returned: the same motion,
+            // one period further along.
+            self.memo.elapsed += self.period;
+        } else {
+            self.solve(current, target)?;
+            self.memo.elapsed = 0.0;
+        }
+        let t = self.memo.elapsed + self.period;
+        for k in 0..self.dof {
+            let p = &self.profiles[k];
+            let (q, v, a, j) = if p.duration <= t {
+                // Arrived within this step: exactly the target, moving on at its velocity.
+                let vf = target.velocity[k];
+                (target.position[k] + vf * (t - p.duration), vf, 0.0, 0.0)
+            } else {
+                p.at(t)
+            };
+            next.position[k] = q;
+            next.velocity[k] = v;
+            next.acceleration[k] = a;
+            next.jerk[k] = j;
+        }
+        self.memo.store(next, target);
+        self.duration = (self.memo.total - self.memo.elapsed).max(0.0);
+        Some(if self.duration <= self.period {
+            OnlineStatus::Reached
+        } else {
+            OnlineStatus::Moving
+        })
+    }
+
+    /// Every joint's profile from `current` to `target`, synchronised if asked; `None`
+    /// where the own solver does not apply.
+    fn solve(&mut self, current: &MotionState, target: &MotionState) -> Option<()> {
         let mut duration: f64 = 0.0;
         for k in 0..self.dof {
             let l = self.limits[k];
@@ -217,35 +264,12 @@ impl OnlineTrajectory {
                     );
                     let goal = (target.position[k], target.velocity[k]);
                     self.profiles[k] =
-                        Profile::with_duration(start, goal, self.limits[k], duration, p.vp)?;
+                        Profile::with_duration(start, goal, self.limits[k], duration, &p)?;
                 }
             }
         }
-        for k in 0..self.dof {
-            let p = &self.profiles[k];
-            let (q, v, a, j) = if p.duration <= self.period {
-                // Arrived within this step: exactly the target, moving on at its velocity.
-                let vf = target.velocity[k];
-                (
-                    target.position[k] + vf * (self.period - p.duration),
-                    vf,
-                    0.0,
-                    0.0,
-                )
-            } else {
-                p.at(self.period)
-            };
-            next.position[k] = q;
-            next.velocity[k] = v;
-            next.acceleration[k] = a;
-            next.jerk[k] = j;
-        }
-        self.duration = duration;
-        Some(if duration <= self.period {
-            OnlineStatus::Reached
-        } else {
-            OnlineStatus::Moving
-        })
+        self.memo.total = duration;
+        Some(())
     }
 
     /// The step by `rsruckig`.
@@ -333,6 +357,43 @@ impl OnlineTrajectory {
             check_finite(what, v)?;
         }
         Ok(())
+    }
+}
+
+/// What the last own step solved and returned: a step from exactly that state towards
+/// exactly that target continues the same motion instead of solving again.
+#[derive(Debug, Clone)]
+struct Memo {
+    valid: bool,
+    /// Position, velocity and acceleration returned, `dof` each.
+    state: Vec<f64>,
+    /// Target position and velocity, `dof` each.
+    target: Vec<f64>,
+    /// Time along the motion at the start of the last step.
+    elapsed: f64,
+    /// Duration of the motion from where it was solved.
+    total: f64,
+}
+
+impl Memo {
+    fn matches(&self, current: &MotionState, target: &MotionState) -> bool {
+        let n = self.target.len() / 2;
+        self.valid
+            && self.state[..n] == current.position[..n]
+            && self.state[n..2 * n] == current.velocity[..n]
+            && self.state[2 * n..] == current.acceleration[..n]
+            && self.target[..n] == target.position[..n]
+            && self.target[n..] == target.velocity[..n]
+    }
+
+    fn store(&mut self, next: &MotionState, target: &MotionState) {
+        let n = self.target.len() / 2;
+        self.state[..n].copy_from_slice(&next.position[..n]);
+        self.state[n..2 * n].copy_from_slice(&next.velocity[..n]);
+        self.state[2 * n..].copy_from_slice(&next.acceleration[..n]);
+        self.target[..n].copy_from_slice(&target.position[..n]);
+        self.target[n..].copy_from_slice(&target.velocity[..n]);
+        self.valid = true;
     }
 }
 

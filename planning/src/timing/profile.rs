@@ -16,6 +16,10 @@ const SEARCH_ITERATIONS: usize = 60;
 /// The scalar searches stop at this distance from the target position (radians): far
 /// below what a joint encoder resolves, and each step re-solves from the state reached.
 const RESIDUAL: f64 = 1e-12;
+/// A knot this close to the target position (radians) is a root: time-optimal motions
+/// keep the peak velocity exactly at a knot (the rest of a velocity change, or none), so
+/// rounding leaves it a hair off, where a double root shows no sign change.
+const KNOT_RESIDUAL: f64 = 1e-10;
 /// Sub-intervals per region between the breakpoints of the distance function.
 const SPLITS: usize = 1;
 
@@ -53,6 +57,7 @@ struct VelocityChange {
 }
 
 impl VelocityChange {
+    #[inline]
     fn new(v: f64, a: f64, target: f64, l: Limits1) -> Self {
         let stop = v + a * a.abs() * (0.5 * l.inv_j);
         let sigma = if target >= stop { 1.0 } else { -1.0 };
@@ -111,6 +116,7 @@ struct Candidate {
 }
 
 impl Candidate {
+    #[inline]
     fn new(v0: f64, a0: f64, vp: f64, vf: f64, l: Limits1) -> Self {
         Self {
             first: VelocityChange::new(v0, a0, vp, l),
@@ -214,7 +220,7 @@ impl Profile {
     }
 
     /// A profile to `(pf, vf, 0)` lasting exactly `duration` (at least the time-optimal
-    /// one's, whose peak velocity is `optimal_vp`): the same family with a cruise at
+    /// one's, `optimal`): the same family with a cruise at
     /// `|vp| <= V`. `None` where no member of the family lasts that long (a blocked
     /// duration).
     pub(crate) fn with_duration(
@@ -222,7 +228,7 @@ impl Profile {
         (pf, vf): (f64, f64),
         l: Limits1,
         duration: f64,
-        optimal_vp: f64,
+        optimal: &Self,
     ) -> Option<Self> {
         let (v0, a0) = clamp_state(v0, a0, l);
         let dp = pf - p0;
@@ -239,7 +245,10 @@ impl Profile {
         let mut found: Option<f64> = None;
         // Usually the slower motion cruises at a lower speed: a root between the optimal
         // peak and standing still.
-        let (g_opt, g_zero) = (g(optimal_vp), g(0.0));
+        // At the optimal peak, `D + vp * cruise = dp` over the optimal duration: what is
+        // left is the extra cruise at that peak.
+        let optimal_vp = optimal.vp;
+        let (g_opt, g_zero) = (optimal_vp * (duration - optimal.duration), g(0.0));
         if g_opt * g_zero <= 0.0 {
             let (lo, hi, glo, ghi) = if optimal_vp < 0.0 {
                 (optimal_vp, 0.0, g_opt, g_zero)
@@ -316,12 +325,17 @@ fn for_brackets<const N: usize>(
             return;
         }
         let fx = f(x);
-        if let Some((px, pf)) = prev
+        if fx.abs() <= KNOT_RESIDUAL {
+            // A root at a knot, possibly a double one (a cusp of the distance touching
+            // the target) that no sign change would show.
+            found(x, x, 0.0, 0.0);
+        } else if let Some((px, pf)) = prev
             && pf * fx <= 0.0
+            && pf != 0.0
         {
             found(px, x, pf, fx);
         }
-        prev = Some((x, fx));
+        prev = Some((x, if fx.abs() <= KNOT_RESIDUAL { 0.0 } else { fx }));
     };
     for w in knots.windows(2) {
         for k in 0..SPLITS {
