@@ -11,7 +11,7 @@
 
 /// Relative slack on the velocity and acceleration of the current state, for rounding.
 const STATE_SLACK: f64 = 1e-9;
-/// Scalar search: iterations of the bracketed secant (Illinois) method.
+/// Scalar search: iterations of the bracketed secant (Anderson-Bjoerck) method.
 const SEARCH_ITERATIONS: usize = 60;
 /// The scalar searches stop at this distance from the target position (radians): far
 /// below what a joint encoder resolves, and each step re-solves from the state reached.
@@ -89,6 +89,27 @@ impl VelocityChange {
         }
     }
 
+    /// As [`new`](Self::new) from zero acceleration: the velocity is then point symmetric
+    /// about the middle, so the distance is the mean velocity times the duration.
+    #[inline]
+    fn from_zero_acceleration(v: f64, target: f64, l: Limits1) -> Self {
+        let sigma = if target >= v { 1.0 } else { -1.0 };
+        let change = (target - v).abs();
+        let peak = (l.j * change).sqrt();
+        let t = if peak <= l.a {
+            let ramp = peak * l.inv_j;
+            [ramp, 0.0, ramp]
+        } else {
+            let ramp = l.a * l.inv_j;
+            [ramp, (change * l.inv_a - ramp).max(0.0), ramp]
+        };
+        Self {
+            sigma,
+            t,
+            d: 0.5 * (v + target) * (t[0] + t[1] + t[2]),
+        }
+    }
+
     fn duration(&self) -> f64 {
         self.t[0] + self.t[1] + self.t[2]
     }
@@ -120,7 +141,7 @@ impl Candidate {
     fn new(v0: f64, a0: f64, vp: f64, vf: f64, l: Limits1) -> Self {
         Self {
             first: VelocityChange::new(v0, a0, vp, l),
-            second: VelocityChange::new(vp, 0.0, vf, l),
+            second: VelocityChange::from_zero_acceleration(vp, vf, l),
         }
     }
     fn time(&self) -> f64 {
@@ -347,7 +368,8 @@ fn for_brackets<const N: usize>(
     }
 }
 
-/// A root of `f` in `[lo, hi]` where `f(lo)` and `f(hi)` differ in sign (Illinois).
+/// A root of `f` in `[lo, hi]` where `f(lo)` and `f(hi)` differ in sign (regula falsi
+/// with the Anderson-Bjoerck correction).
 fn solve(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, mut flo: f64, mut fhi: f64) -> f64 {
     if flo == 0.0 {
         return lo;
@@ -371,21 +393,85 @@ fn solve(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, mut flo: f64, mut fh
         if fx.abs() <= RESIDUAL || hi - lo <= 1e-15 * (1.0 + hi.abs().max(lo.abs())) {
             return x;
         }
+        // Anderson-Bjoerck: when the same end moves twice, scale the other end's value.
         if (fx > 0.0) == (fhi > 0.0) {
+            if side == 1 {
+                let m = 1.0 - fx / fhi;
+                flo *= if m > 0.0 { m } else { 0.5 };
+            }
             hi = x;
             fhi = fx;
-            if side == 1 {
-                flo *= 0.5;
-            }
             side = 1;
         } else {
+            if side == -1 {
+                let m = 1.0 - fx / flo;
+                fhi *= if m > 0.0 { m } else { 0.5 };
+            }
             lo = x;
             flo = fx;
-            if side == -1 {
-                fhi *= 0.5;
-            }
             side = -1;
         }
     }
     if flo.abs() < fhi.abs() { lo } else { hi }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shortcut from zero acceleration is the general velocity change there.
+    #[test]
+    fn zero_acceleration_shortcut_matches_the_general_change() {
+        let l = Limits1::new(2.0, 10.0, 5000.0);
+        for &(v, target) in &[
+            (0.0, 1.5),
+            (1.5, -2.0),
+            (-0.3, -0.31),
+            (0.2, 0.2),
+            (1.0, 0.0),
+        ] {
+            let (a, b) = (
+                VelocityChange::new(v, 0.0, target, l),
+                VelocityChange::from_zero_acceleration(v, target, l),
+            );
+            assert!(
+                (a.duration() - b.duration()).abs() < 1e-12,
+                "{v} -> {target}"
+            );
+            assert!(
+                (a.d - b.d).abs() < 1e-12,
+                "{v} -> {target}: {} vs {}",
+                a.d,
+                b.d
+            );
+        }
+    }
+
+    /// Every profile ends at the target state, and the root search finds a root.
+    #[test]
+    fn profiles_end_at_the_target() {
+        let l = Limits1::new(2.0, 10.0, 5000.0);
+        let cases = [
+            ((0.0, 0.0, 0.0), (1.0, 0.0)),
+            ((0.0, 1.9, 5.0), (0.1, -1.0)),
+            ((0.5, -1.0, -9.0), (0.5, 1.0)),
+            ((0.0, 0.0, 0.0), (1e-6, 0.0)),
+        ];
+        for (start, goal) in cases {
+            let p = Profile::time_optimal(start, goal, l).unwrap();
+            let (q, v, a, _) = p.at(p.duration);
+            assert!(
+                (q - goal.0).abs() < 1e-9 && (v - goal.1).abs() < 1e-9,
+                "{start:?}"
+            );
+            assert!(a.abs() < 1e-9);
+            let slow = Profile::with_duration(start, goal, l, p.duration + 0.3, &p).unwrap();
+            assert!((slow.duration - p.duration - 0.3).abs() < 1e-12);
+            let (q, v, _, _) = slow.at(slow.duration);
+            assert!(
+                (q - goal.0).abs() < 1e-9 && (v - goal.1).abs() < 1e-9,
+                "{start:?}"
+            );
+        }
+    }
 }
