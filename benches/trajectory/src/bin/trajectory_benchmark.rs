@@ -16,7 +16,9 @@
 //! each sample's distance to what was checked (the path's segments and the blend states the
 //! checker saw); and an online tracking run (`OnlineTrajectory::step` every 1 ms towards a
 //! target drifting from the path's goal, so every step recomputes), each step timed, time
-//! synchronised (`median_online_step_us`) and per joint (`..._unsynchronized_us`).
+//! synchronised (`median_online_step_us`) and per joint (`..._unsynchronized_us`), every
+//! step's output checked against the limits (`online_limit_violations`), and the steps the
+//! own solver handed to `rsruckig` counted (`online_fallback_steps`).
 
 use reach_planning::{
     JointLimits, MotionState, OnlineTrajectory, Path, SmoothTrajectory, TimingOptions, Trajectory,
@@ -59,6 +61,7 @@ fn main() {
     let mut rows = Vec::new();
     let mut online_us = Vec::new();
     let mut online_unsync_us = Vec::new();
+    let mut online_checks = OnlineChecks::default();
     for p in data["paths"].as_array().expect("paths") {
         let waypoints: Vec<Vec<f64>> = p["waypoints"]
             .as_array()
@@ -68,13 +71,24 @@ fn main() {
             .collect();
         let path = Path::from_waypoints(&waypoints).expect("path");
         rows.push(run_path(&path, &waypoints, &limits, &options, repeats, p));
-        online_us.extend(online(&limits, &waypoints, false));
-        online_unsync_us.extend(online(&limits, &waypoints, true));
+        for (unsync, times) in [(false, &mut online_us), (true, &mut online_unsync_us)] {
+            let run = online(&limits, &waypoints, unsync);
+            times.extend(run.times_us);
+            online_checks.violations += run.violations;
+            online_checks.fallbacks += run.fallbacks;
+            online_checks.steps += ONLINE_STEPS;
+        }
     }
     if args.iter().any(|a| a == "--diag") {
         diag(&data, &limits, &options);
     }
-    report(&rows, &mut online_us, &mut online_unsync_us, json_out);
+    report(
+        &rows,
+        &mut online_us,
+        &mut online_unsync_us,
+        &online_checks,
+        json_out,
+    );
 }
 
 /// Where the compute goes: blending alone, timing with verification at 1 s (nearly none),
@@ -176,9 +190,25 @@ fn run_path(
     }
 }
 
+/// What the online runs measured: each step's time, the steps whose output passed a
+/// limit, and those that went to the `rsruckig` fallback.
+struct OnlineRun {
+    times_us: Vec<f64>,
+    violations: usize,
+    fallbacks: usize,
+}
+
+/// Totals over all online runs.
+#[derive(Default)]
+struct OnlineChecks {
+    steps: usize,
+    violations: usize,
+    fallbacks: usize,
+}
+
 /// Online steps towards the path's goal drifting at 0.2 rad/s on every joint: the target
 /// changes each cycle, so each step is a full recomputation.
-fn online(limits: &JointLimits, waypoints: &[Vec<f64>], unsync: bool) -> Vec<f64> {
+fn online(limits: &JointLimits, waypoints: &[Vec<f64>], unsync: bool) -> OnlineRun {
     let dof = limits.dof();
     let mut otg = OnlineTrajectory::new(limits, PERIOD).expect("online");
     if unsync {
@@ -188,20 +218,32 @@ fn online(limits: &JointLimits, waypoints: &[Vec<f64>], unsync: bool) -> Vec<f64
     let mut next = MotionState::new(dof);
     let mut target = MotionState::at_rest(waypoints.last().expect("goal"));
     target.velocity.fill(0.2);
-    let mut out = Vec::with_capacity(ONLINE_STEPS);
+    let mut run = OnlineRun {
+        times_us: Vec::with_capacity(ONLINE_STEPS),
+        violations: 0,
+        fallbacks: 0,
+    };
     for _ in 0..ONLINE_STEPS {
         for x in &mut target.position {
             *x += 0.2 * PERIOD;
         }
         let t0 = Instant::now();
         otg.step(&state, &target, &mut next).expect("online step");
-        out.push(t0.elapsed().as_secs_f64() * 1e6);
+        run.times_us.push(t0.elapsed().as_secs_f64() * 1e6);
+        run.violations += usize::from(!within(&next, limits));
+        run.fallbacks += usize::from(otg.used_fallback());
         std::mem::swap(&mut state, &mut next);
     }
-    out
+    run
 }
 
-fn report(rows: &[Row], online_us: &mut [f64], online_unsync_us: &mut [f64], json_out: bool) {
+fn report(
+    rows: &[Row],
+    online_us: &mut [f64],
+    online_unsync_us: &mut [f64],
+    online: &OnlineChecks,
+    json_out: bool,
+) {
     let n = rows.len() as f64;
     let mean = |f: &dyn Fn(&Row) -> f64| rows.iter().map(f).sum::<f64>() / n;
     let mut compute: Vec<f64> = rows.iter().map(|r| r.compute_ms).collect();
@@ -213,6 +255,9 @@ fn report(rows: &[Row], online_us: &mut [f64], online_unsync_us: &mut [f64], jso
         "median_compute_ms": median(&mut compute),
         "median_online_step_us": median(online_us),
         "median_online_step_unsynchronized_us": median(online_unsync_us),
+        "online_steps": online.steps,
+        "online_limit_violations": online.violations,
+        "online_fallback_steps": online.fallbacks,
         "median_compute_ms_of_medians": median(&mut rows.iter().map(|r| r.compute_median_ms).collect::<Vec<_>>()),
         "limit_violations": rows.iter().map(|r| r.violations).sum::<usize>(),
         "max_deviation_rad": rows.iter().map(|r| r.deviation).fold(0.0, f64::max),
