@@ -339,6 +339,37 @@ impl BlendedPath {
         self.eval_piece(p, s, q, Some((d1, d2, d3)));
     }
 
+    /// Folds `f(acc, joint, q', q'', q''')` over the joints of piece `p` at `s` (clamped
+    /// into the piece): the verification's check without writing the derivatives out.
+    pub(crate) fn fold_derivatives<A>(
+        &self,
+        p: usize,
+        s: f64,
+        init: A,
+        mut f: impl FnMut(A, usize, f64, f64, f64) -> A,
+    ) -> A {
+        let Some(piece) = self.pieces.get(p) else {
+            return init;
+        };
+        let dof = self.dof;
+        let x = (s - piece.s0).clamp(0.0, piece.len);
+        let c = &self.coeffs[p * COEFFS * dof..(p + 1) * COEFFS * dof];
+        let (_, c) = c.split_at(dof);
+        let (c1, c) = c.split_at(dof);
+        let (c2, c) = c.split_at(dof);
+        let (c3, c) = c.split_at(dof);
+        let (c4, c5) = c.split_at(dof);
+        let rows = c1.iter().zip(c2).zip(c3).zip(c4).zip(c5);
+        let mut acc = init;
+        for (j, ((((c1, c2), c3), c4), c5)) in rows.enumerate() {
+            let d1 = c1 + x * (2.0 * c2 + x * (3.0 * c3 + x * (4.0 * c4 + x * 5.0 * c5)));
+            let d2 = 2.0 * c2 + x * (6.0 * c3 + x * (12.0 * c4 + x * 20.0 * c5));
+            let d3 = 6.0 * c3 + x * (24.0 * c4 + x * 60.0 * c5);
+            acc = f(acc, j, d1, d2, d3);
+        }
+        acc
+    }
+
     /// The first three derivatives of piece `p` at `s` (clamped into the piece), without
     /// the position: what the verification needs.
     pub(crate) fn derivatives_of_piece(

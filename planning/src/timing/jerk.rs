@@ -183,10 +183,10 @@ impl SmoothTrajectory {
             let k1 = ((hi / period).ceil().max(0.0) as usize).min(last);
             for k in k0..=k1 {
                 let t = (k as f64 * period).min(duration);
-                let p = self.eval_derivatives(t, &mut state, &mut hints);
-                if within(&state, limits) {
+                if self.within_at(t, limits, &mut hints) {
                     continue;
                 }
+                let p = self.eval_derivatives(t, &mut state, &mut hints);
                 let ratio = worst_ratio(&state, limits);
                 any = true;
                 for q in [p.wrapping_sub(1), p, p + 1] {
@@ -348,6 +348,22 @@ impl SmoothTrajectory {
         (s, (sb - sa) * inv, (vb - va) * inv, (ab - aa) * inv)
     }
 
+    /// Whether every joint's velocity, acceleration and jerk at `t` is within `limits`
+    /// (no division: the common case), in one pass over the joints.
+    fn within_at(&self, t: f64, limits: &JointLimits, hints: &mut Hints) -> bool {
+        let (s, sd, sdd, sddd) = self.filtered(t, hints);
+        let p = self.path.piece_at_from(s, &mut hints.piece);
+        let (lv, la, lj) = (limits.velocity(), limits.acceleration(), limits.jerk());
+        let (sd2, sd3, sdsdd3) = (sd * sd, sd * sd * sd, 3.0 * sd * sdd);
+        self.path.fold_derivatives(p, s, true, |ok, j, d1, d2, d3| {
+            let v = d1 * sd;
+            let a = d1 * sdd + d2 * sd2;
+            ok && v.abs() <= lv[j]
+                && a.abs() <= la[j]
+                && lj.is_none_or(|lj| (d3 * sd3 + d2 * sdsdd3 + d1 * sddd).abs() <= lj[j])
+        })
+    }
+
     /// Velocity, acceleration and jerk at `t` into `out` (its position is left alone), and
     /// the index of the path piece: the verification's evaluation.
     fn eval_derivatives(&self, t: f64, out: &mut MotionState, hints: &mut Hints) -> usize {
@@ -413,14 +429,6 @@ impl Default for Hints {
             piece: usize::MAX,
         }
     }
-}
-
-/// Whether every joint is within its limits (no division: the common case).
-fn within(state: &MotionState, limits: &JointLimits) -> bool {
-    let ok = |x: &[f64], l: &[f64]| x.iter().zip(l).all(|(x, l)| x.abs() <= *l);
-    ok(&state.velocity, limits.velocity())
-        && ok(&state.acceleration, limits.acceleration())
-        && limits.jerk().is_none_or(|jl| ok(&state.jerk, jl))
 }
 
 /// The largest ratio of a joint's velocity, acceleration or (if bounded) jerk to its limit.
