@@ -120,6 +120,12 @@ impl<'a> Grid<'a> {
             ab: Vec::new(),
         };
         let pieces = path.pieces();
+        // Room for every node up front: no regrowth while building.
+        let nodes = 1 + pieces.len() * grid;
+        g.nodes.reserve(nodes);
+        g.intervals.reserve(nodes);
+        g.d1.reserve(nodes * dof);
+        g.d2.reserve(nodes * dof);
         let mut buf = vec![0.0; 4 * dof];
         g.push_node(path, 0, 0.0, 1.0, false, &mut buf);
         for (p, piece) in pieces.iter().enumerate() {
@@ -130,8 +136,8 @@ impl<'a> Grid<'a> {
                     let near_blend = [p.wrapping_sub(1), p + 1].iter().any(|&q| {
                         matches!(pieces.get(q).map(|x| x.kind), Some(PieceKind::Blend { .. }))
                     });
-                    g.intervals
-                        .push(g.line_interval(path, p, piece.len, near_blend));
+                    let interval = g.line_interval(path, p, piece.len, near_blend, &mut buf);
+                    g.intervals.push(interval);
                     g.push_node(path, next, end, 1.0, false, &mut buf);
                 }
                 PieceKind::Blend { corner } => {
@@ -170,10 +176,10 @@ impl<'a> Grid<'a> {
         buf: &mut [f64],
     ) {
         let dof = self.dof;
-        let (q, rest) = buf.split_at_mut(dof);
+        let (_, rest) = buf.split_at_mut(dof);
         let (d1, rest) = rest.split_at_mut(dof);
         let (d2, d3) = rest.split_at_mut(dof);
-        path.eval_piece(owner, s, q, Some((d1, d2, d3)));
+        path.derivatives_of_piece(owner, s, d1, d2, d3);
         let stop = matches!(
             path.pieces().get(owner).map(|p| p.kind),
             Some(PieceKind::Line {
@@ -263,18 +269,24 @@ impl<'a> Grid<'a> {
         }
     }
 
-    fn line_interval(&self, path: &BlendedPath, p: usize, len: f64, near_blend: bool) -> Interval {
+    fn line_interval(
+        &self,
+        path: &BlendedPath,
+        p: usize,
+        len: f64,
+        near_blend: bool,
+        buf: &mut [f64],
+    ) -> Interval {
         let margin = if near_blend {
             LINE_VELOCITY_MARGIN
         } else {
             1.0
         };
         let dof = self.dof;
-        let mut q = vec![0.0; 4 * dof];
-        let (q0, rest) = q.split_at_mut(dof);
+        let (_, rest) = buf.split_at_mut(dof);
         let (d1, rest) = rest.split_at_mut(dof);
         let (d2, d3) = rest.split_at_mut(dof);
-        path.eval_piece(p, path.pieces()[p].s0, q0, Some((d1, d2, d3)));
+        path.derivatives_of_piece(p, path.pieces()[p].s0, d1, d2, d3);
         let (v, a) = (self.limits.velocity(), self.limits.acceleration());
         let (mut acc, mut vel) = (f64::INFINITY, f64::INFINITY);
         for j in 0..dof {
