@@ -341,6 +341,7 @@ impl BlendedPath {
 
     /// Folds `f(acc, joint, q', q'', q''')` over the joints of piece `p` at `s` (clamped
     /// into the piece): the verification's check without writing the derivatives out.
+    #[inline]
     pub(crate) fn fold_derivatives<A>(
         &self,
         p: usize,

@@ -355,12 +355,13 @@ impl SmoothTrajectory {
         let p = self.path.piece_at_from(s, &mut hints.piece);
         let (lv, la, lj) = (limits.velocity(), limits.acceleration(), limits.jerk());
         let (sd2, sd3, sdsdd3) = (sd * sd, sd * sd * sd, 3.0 * sd * sdd);
+        // Without short circuits, so the loop over the joints has no branches.
         self.path.fold_derivatives(p, s, true, |ok, j, d1, d2, d3| {
             let v = d1 * sd;
             let a = d1 * sdd + d2 * sd2;
-            ok && v.abs() <= lv[j]
-                && a.abs() <= la[j]
-                && lj.is_none_or(|lj| (d3 * sd3 + d2 * sdsdd3 + d1 * sddd).abs() <= lj[j])
+            let jerk = d3 * sd3 + d2 * sdsdd3 + d1 * sddd;
+            let jerk_limit = lj.map_or(f64::INFINITY, |lj| lj[j]);
+            ok & (v.abs() <= lv[j]) & (a.abs() <= la[j]) & (jerk.abs() <= jerk_limit)
         })
     }
 
