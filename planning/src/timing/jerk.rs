@@ -13,6 +13,9 @@ const SLOW_ROUNDS: usize = 6;
 const CORNER_ROUNDS: usize = 3;
 /// Factor on a failing blend's limits per round.
 const SLOW_FACTOR: f64 = 0.8;
+/// The verification's limits, shrunk by far more than the error of its position (see
+/// `RawProfile::at_integral`), so every sample it passes is strictly within the limits.
+const VERIFY_MARGIN: f64 = 1.0 - 1e-10;
 /// A failing blend is slowed to this fraction of what its worst sample allowed.
 const SLOW_MARGIN: f64 = 0.99;
 
@@ -136,6 +139,7 @@ impl SmoothTrajectory {
         } else {
             0.0
         };
+        raw.integrate();
         Self {
             path,
             raw,
@@ -187,7 +191,8 @@ impl SmoothTrajectory {
                     continue;
                 }
                 let p = self.eval_derivatives(t, &mut state, &mut hints);
-                let ratio = worst_ratio(&state, limits);
+                // Past a limit, even where the division rounds the ratio down to 1.
+                let ratio = worst_ratio(&state, limits).max(1.0 + 1e-12);
                 any = true;
                 for q in [p.wrapping_sub(1), p, p + 1] {
                     if let Some(PieceKind::Blend { corner }) = pieces.get(q).map(|x| x.kind) {
@@ -349,26 +354,28 @@ impl SmoothTrajectory {
     }
 
     /// Whether every joint's velocity, acceleration and jerk at `t` is within `limits`
-    /// (no division: the common case), in one pass over the joints.
+    /// (shrunk by [`VERIFY_MARGIN`]; no division: the common case), in one pass over the
+    /// joints.
     fn within_at(&self, t: f64, limits: &JointLimits, hints: &mut Hints) -> bool {
-        let (s, sd, sdd, sddd) = self.filtered(t, hints);
+        let (s, sd, sdd, sddd) = self.filtered_fast(t, hints);
         let p = self.path.piece_at_from(s, &mut hints.piece);
         let (lv, la, lj) = (limits.velocity(), limits.acceleration(), limits.jerk());
         let (sd2, sd3, sdsdd3) = (sd * sd, sd * sd * sd, 3.0 * sd * sdd);
+        let m = VERIFY_MARGIN;
         // Without short circuits, so the loop over the joints has no branches.
         self.path.fold_derivatives(p, s, true, |ok, j, d1, d2, d3| {
             let v = d1 * sd;
             let a = d1 * sdd + d2 * sd2;
             let jerk = d3 * sd3 + d2 * sdsdd3 + d1 * sddd;
             let jerk_limit = lj.map_or(f64::INFINITY, |lj| lj[j]);
-            ok & (v.abs() <= lv[j]) & (a.abs() <= la[j]) & (jerk.abs() <= jerk_limit)
+            ok & (v.abs() <= m * lv[j]) & (a.abs() <= m * la[j]) & (jerk.abs() <= m * jerk_limit)
         })
     }
 
     /// Velocity, acceleration and jerk at `t` into `out` (its position is left alone), and
     /// the index of the path piece: the verification's evaluation.
     fn eval_derivatives(&self, t: f64, out: &mut MotionState, hints: &mut Hints) -> usize {
-        let (s, sd, sdd, sddd) = self.filtered(t, hints);
+        let (s, sd, sdd, sddd) = self.filtered_fast(t, hints);
         let p = self.path.piece_at_from(s, &mut hints.piece);
         self.path.derivatives_of_piece(
             p,
@@ -379,6 +386,22 @@ impl SmoothTrajectory {
         );
         chain_rule(out, (sd, sdd, sddd));
         p
+    }
+
+    /// As [`filtered`](Self::filtered), with the position from the running integral of
+    /// the raw profile (to about 1e-13, no loop over the window's pieces): the
+    /// verification's evaluation.
+    fn filtered_fast(&self, t: f64, hints: &mut Hints) -> (f64, f64, f64, f64) {
+        let w = self.width;
+        if w <= 0.0 {
+            return self.filtered(t, hints);
+        }
+        let t = t.clamp(0.0, self.duration());
+        let (sa, va, aa, fa) = self.raw.at_integral(t - w, &mut hints.raw_a);
+        let (sb, vb, ab, fb) = self.raw.at_integral(t, &mut hints.raw_b);
+        let inv = 1.0 / w;
+        let s = ((fb - fa) * inv).clamp(sa.min(sb), sa.max(sb));
+        (s, (sb - sa) * inv, (vb - va) * inv, (ab - aa) * inv)
     }
 
     /// Writes the state at `t` into `out` and returns the path parameter.
@@ -526,7 +549,15 @@ mod tests {
             match traj.violations(&limits, 0.001) {
                 Some(bad) => {
                     found += 1;
-                    assert_eq!(bad, every, "grid {grid}");
+                    // The same corners charged, the same worst ratios (the verification's
+                    // position comes from a running integral: equal to ~1e-13).
+                    for (b, e) in bad.iter().zip(&every) {
+                        assert_eq!(*b == 0.0, *e == 0.0, "grid {grid}: {bad:?} vs {every:?}");
+                        assert!(
+                            (b - e).abs() <= 1e-9 * e,
+                            "grid {grid}: {bad:?} vs {every:?}"
+                        );
+                    }
                 }
                 None => assert!(every.iter().all(|&r| r == 0.0), "grid {grid}: {every:?}"),
             }

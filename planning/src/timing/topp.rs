@@ -52,6 +52,10 @@ pub(crate) struct RawProfile {
     pub(crate) pieces: Vec<RawPiece>,
     pub(crate) end: f64,
     pub(crate) duration: f64,
+    /// Per piece, the integral of `s` over time up to its start (see
+    /// [`integrate`](Self::integrate)), and the total.
+    cum: Vec<f64>,
+    cum_end: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -444,6 +448,8 @@ impl<'a> Grid<'a> {
             pieces: out,
             end,
             duration: 0.0,
+            cum: Vec::new(),
+            cum_end: 0.0,
         };
         profile.retime(0.0);
         profile
@@ -524,6 +530,44 @@ impl RawProfile {
             t += p.dur;
         }
         self.duration = t;
+    }
+
+    /// Sets the running integral of `s` at every piece's start, for
+    /// [`at_integral`](Self::at_integral) (after the last [`retime`](Self::retime)).
+    pub(crate) fn integrate(&mut self) {
+        self.cum.clear();
+        self.cum.reserve(self.pieces.len());
+        let mut sum = 0.0;
+        for p in &self.pieces {
+            self.cum.push(sum);
+            let x = p.dur;
+            sum += x * (p.s0 + x * (0.5 * p.v0 + p.acc * x * (1.0 / 6.0)));
+        }
+        self.cum_end = sum;
+    }
+
+    /// `(s, sdot, sddot, integral of s from 0 to t)` at raw time `t`; `hint` as in
+    /// [`locate`](Self::locate). The integral's differences over a filter window give the
+    /// filtered position to about 1e-13 (the verification's use; sampling keeps
+    /// [`window_excess`](Self::window_excess), exact to rounding).
+    pub(crate) fn at_integral(&self, t: f64, hint: &mut usize) -> (f64, f64, f64, f64) {
+        if t <= 0.0 {
+            return (0.0, 0.0, 0.0, 0.0);
+        }
+        if t >= self.duration || self.cum.len() != self.pieces.len() {
+            let tail = self.end * (t - self.duration).max(0.0);
+            let (s, v, a) = self.at(t, hint);
+            return (s, v, a, self.cum_end + tail);
+        }
+        let i = self.locate(t, hint);
+        let p = &self.pieces[i];
+        let x = t - p.t0;
+        (
+            p.s0 + x * (p.v0 + 0.5 * p.acc * x),
+            p.v0 + p.acc * x,
+            p.acc,
+            self.cum[i] + x * (p.s0 + x * (0.5 * p.v0 + p.acc * x * (1.0 / 6.0))),
+        )
     }
 
     /// Index of the piece holding raw time `t` (in [0, duration)), starting the search at
