@@ -58,6 +58,7 @@ pub struct OnlineTrajectory {
     dof: usize,
     period: f64,
     synchronized: bool,
+    own_solver: bool,
     limits: Vec<Limits1>,
     profiles: Vec<Profile>,
     duration: f64,
@@ -111,6 +112,7 @@ impl OnlineTrajectory {
             dof,
             period,
             synchronized: true,
+            own_solver: true,
             limits,
             profiles: vec![Profile::default(); dof],
             duration: 0.0,
@@ -146,6 +148,28 @@ impl OnlineTrajectory {
     pub fn unsynchronized(mut self) -> Self {
         self.synchronized = false;
         self.input.synchronization = Synchronization::None;
+        self
+    }
+
+    /// Every step by `rsruckig` (Ruckig's general solver), never this crate's: for
+    /// comparison, or to have Ruckig's exact behaviour.
+    ///
+    /// ```
+    /// use reach_planning::{JointLimits, MotionState, OnlineTrajectory};
+    /// let limits = JointLimits::new(&[1.0], &[1.0], Some(&[1000.0]))?;
+    /// let mut ours = OnlineTrajectory::new(&limits, 0.001)?;
+    /// let mut ruckig = OnlineTrajectory::new(&limits, 0.001)?.with_rsruckig();
+    /// let (mut a, mut b) = (MotionState::new(1), MotionState::new(1));
+    /// let (start, goal) = (MotionState::at_rest(&[0.0]), MotionState::at_rest(&[2.0]));
+    /// ours.step(&start, &goal, &mut a)?;
+    /// ruckig.step(&start, &goal, &mut b)?;
+    /// assert!(ruckig.used_fallback() && !ours.used_fallback());
+    /// assert!((a.position[0] - b.position[0]).abs() < 1e-12);
+    /// assert!((ours.motion_duration() - ruckig.motion_duration()).abs() < 1e-9);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn with_rsruckig(mut self) -> Self {
+        self.own_solver = false;
         self
     }
 
@@ -186,7 +210,9 @@ impl OnlineTrajectory {
             check_len(what, self.dof, v.len())?;
         }
         self.fallback = false;
-        if let Some(status) = self.own_step(current, target, next) {
+        if self.own_solver
+            && let Some(status) = self.own_step(current, target, next)
+        {
             return Ok(status);
         }
         self.memo.valid = false;
@@ -331,8 +357,8 @@ impl OnlineTrajectory {
     }
 
     /// Whether the last step went to `rsruckig` (a target acceleration, a current state
-    /// past the limits, or a duration the own solver's profile family cannot match) rather
-    /// than this crate's solver.
+    /// past the limits, a duration the own solver's profile family cannot match, or
+    /// [`with_rsruckig`](Self::with_rsruckig)) rather than this crate's solver.
     ///
     /// ```
     /// use reach_planning::{JointLimits, MotionState, OnlineTrajectory};

@@ -18,7 +18,8 @@
 //! target drifting from the path's goal, so every step recomputes), each step timed, time
 //! synchronised (`median_online_step_us`) and per joint (`..._unsynchronized_us`), every
 //! step's output checked against the limits (`online_limit_violations`), and the steps the
-//! own solver handed to `rsruckig` counted (`online_fallback_steps`).
+//! own solver handed to `rsruckig` counted (`online_fallback_steps`); the same synchronised
+//! runs with every step by `rsruckig` (`median_online_step_rsruckig_us`), for comparison.
 
 use reach_planning::{
     JointLimits, MotionState, OnlineTrajectory, Path, SmoothTrajectory, TimingOptions, Trajectory,
@@ -62,6 +63,7 @@ fn main() {
     let mut online_us = Vec::new();
     let mut online_unsync_us = Vec::new();
     let mut online_checks = OnlineChecks::default();
+    let mut online_ruckig_us = Vec::new();
     for p in data["paths"].as_array().expect("paths") {
         let waypoints: Vec<Vec<f64>> = p["waypoints"]
             .as_array()
@@ -72,16 +74,18 @@ fn main() {
         let path = Path::from_waypoints(&waypoints).expect("path");
         rows.push(run_path(&path, &waypoints, &limits, &options, repeats, p));
         for (unsync, times) in [(false, &mut online_us), (true, &mut online_unsync_us)] {
-            let run = online(&limits, &waypoints, unsync);
+            let run = online(&limits, &waypoints, unsync, false);
             times.extend(run.times_us);
             online_checks.violations += run.violations;
             online_checks.fallbacks += run.fallbacks;
             online_checks.steps += ONLINE_STEPS;
         }
+        online_ruckig_us.extend(online(&limits, &waypoints, false, true).times_us);
     }
     if args.iter().any(|a| a == "--diag") {
         diag(&data, &limits, &options);
     }
+    online_checks.rsruckig_median_us = median(&mut online_ruckig_us);
     report(
         &rows,
         &mut online_us,
@@ -204,15 +208,20 @@ struct OnlineChecks {
     steps: usize,
     violations: usize,
     fallbacks: usize,
+    /// The same synchronised runs, every step by `rsruckig`.
+    rsruckig_median_us: f64,
 }
 
 /// Online steps towards the path's goal drifting at 0.2 rad/s on every joint: the target
 /// changes each cycle, so each step is a full recomputation.
-fn online(limits: &JointLimits, waypoints: &[Vec<f64>], unsync: bool) -> OnlineRun {
+fn online(limits: &JointLimits, waypoints: &[Vec<f64>], unsync: bool, ruckig: bool) -> OnlineRun {
     let dof = limits.dof();
     let mut otg = OnlineTrajectory::new(limits, PERIOD).expect("online");
     if unsync {
         otg = otg.unsynchronized();
+    }
+    if ruckig {
+        otg = otg.with_rsruckig();
     }
     let mut state = MotionState::at_rest(&waypoints[0]);
     let mut next = MotionState::new(dof);
@@ -258,6 +267,7 @@ fn report(
         "online_steps": online.steps,
         "online_limit_violations": online.violations,
         "online_fallback_steps": online.fallbacks,
+        "median_online_step_rsruckig_us": online.rsruckig_median_us,
         "median_compute_ms_of_medians": median(&mut rows.iter().map(|r| r.compute_median_ms).collect::<Vec<_>>()),
         "limit_violations": rows.iter().map(|r| r.violations).sum::<usize>(),
         "max_deviation_rad": rows.iter().map(|r| r.deviation).fold(0.0, f64::max),
