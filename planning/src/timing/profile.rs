@@ -218,20 +218,24 @@ impl Profile {
         let stop = (v0 + a0 * a0.abs() * (0.5 * l.inv_j)).clamp(-l.v, l.v);
         let (d_top, d_bottom) = (top.dist() - dp, bottom.dist() - dp);
         let f = |vp: f64| {
-            // The two ends are known already.
+            let c = Candidate::new(v0, a0, vp, vf, l);
+            (c.dist() - dp, c)
+        };
+        // The two ends are known already.
+        let f_knot = |vp: f64| {
             if vp == l.v {
                 d_top
             } else if vp == -l.v {
                 d_bottom
             } else {
-                Candidate::new(v0, a0, vp, vf, l).dist() - dp
+                f(vp).0
             }
         };
         let mut best: Option<(f64, Candidate)> = None;
         let knots = [-l.v, stop, vf.clamp(-l.v, l.v), l.v];
-        for_brackets(knots, f, |lo, hi, flo, fhi| {
-            let vp = solve(&f, lo, hi, flo, fhi);
-            let c = Candidate::new(v0, a0, vp, vf, l);
+        for_brackets(knots, f_knot, |lo, hi, flo, fhi| {
+            let (vp, _, c) = solve(&f, (lo, hi), (flo, fhi));
+            let c = c.unwrap_or_else(|| f(vp).1);
             if best.is_none_or(|(_, b)| c.time() < b.time()) {
                 best = Some((vp, c));
             }
@@ -257,44 +261,46 @@ impl Profile {
         let g = |vp: f64| {
             let c = Candidate::new(v0, a0, vp, vf, l);
             let cruise = duration - c.time();
-            if cruise < 0.0 {
+            let value = if cruise < 0.0 {
                 f64::NAN
             } else {
                 c.dist() + vp * cruise - dp
-            }
-        };
-        let mut found: Option<f64> = None;
-        // Usually the slower motion cruises at a lower speed: a root between the optimal
-        // peak and standing still.
-        // At the optimal peak, `D + vp * cruise = dp` over the optimal duration: what is
-        // left is the extra cruise at that peak.
-        let optimal_vp = optimal.vp;
-        let (g_opt, g_zero) = (optimal_vp * (duration - optimal.duration), g(0.0));
-        if g_opt * g_zero <= 0.0 {
-            let (lo, hi, glo, ghi) = if optimal_vp < 0.0 {
-                (optimal_vp, 0.0, g_opt, g_zero)
-            } else {
-                (0.0, optimal_vp, g_zero, g_opt)
             };
-            let vp = solve(&g, lo, hi, glo, ghi);
-            if g(vp).is_finite() {
-                found = Some(vp);
-            }
+            (value, c)
+        };
+        let g_value = |vp: f64| g(vp).0;
+        // A feasible root and its candidate.
+        let accept = |(vp, value, c): (f64, f64, Option<Candidate>)| -> Option<(f64, Candidate)> {
+            let (value, c) = match c {
+                Some(c) => (value, c),
+                None => g(vp),
+            };
+            value.is_finite().then_some((vp, c))
+        };
+        let mut found: Option<(f64, Candidate)> = None;
+        // Usually the slower motion cruises at a lower speed: a root between the optimal
+        // peak and standing still. At the optimal peak, `D + vp * cruise = dp` over the
+        // optimal duration: what is left is the extra cruise at that peak.
+        let optimal_vp = optimal.vp;
+        let (g_opt, g_zero) = (optimal_vp * (duration - optimal.duration), g_value(0.0));
+        if g_opt * g_zero <= 0.0 {
+            let (ends, values) = if optimal_vp < 0.0 {
+                ((optimal_vp, 0.0), (g_opt, g_zero))
+            } else {
+                ((0.0, optimal_vp), (g_zero, g_opt))
+            };
+            found = accept(solve(&g, ends, values));
         }
         if found.is_none() {
             let stop = (v0 + a0 * a0.abs() * (0.5 * l.inv_j)).clamp(-l.v, l.v);
             let knots = [-l.v, stop, vf.clamp(-l.v, l.v), l.v, 0.0, optimal_vp];
-            for_brackets(knots, g, |lo, hi, glo, ghi| {
+            for_brackets(knots, g_value, |lo, hi, glo, ghi| {
                 if found.is_none() {
-                    let vp = solve(&g, lo, hi, glo, ghi);
-                    if g(vp).is_finite() {
-                        found = Some(vp);
-                    }
+                    found = accept(solve(&g, (lo, hi), (glo, ghi)));
                 }
             });
         }
-        let vp = found?;
-        let c = Candidate::new(v0, a0, vp, vf, l);
+        let (vp, c) = found?;
         let cruise = (duration - c.time()).max(0.0);
         Some(Self::build(p0, v0, a0, &c, vp, cruise, l))
     }
@@ -369,13 +375,19 @@ fn for_brackets<const N: usize>(
 }
 
 /// A root of `f` in `[lo, hi]` where `f(lo)` and `f(hi)` differ in sign (regula falsi
-/// with the Anderson-Bjoerck correction).
-fn solve(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, mut flo: f64, mut fhi: f64) -> f64 {
+/// with the Anderson-Bjoerck correction): `(x, f(x), what f computed there)`, the last
+/// `None` where `x` is a bracket end (not evaluated here). `f(x)` may be NaN (an
+/// infeasible point inside the bracket): the caller rejects it.
+fn solve<T>(
+    f: &impl Fn(f64) -> (f64, T),
+    (mut lo, mut hi): (f64, f64),
+    (mut flo, mut fhi): (f64, f64),
+) -> (f64, f64, Option<T>) {
     if flo == 0.0 {
-        return lo;
+        return (lo, 0.0, None);
     }
     if fhi == 0.0 {
-        return hi;
+        return (hi, 0.0, None);
     }
     let mut side = 0i8;
     for _ in 0..SEARCH_ITERATIONS {
@@ -385,13 +397,12 @@ fn solve(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, mut flo: f64, mut fh
         } else {
             0.5 * (lo + hi)
         };
-        let fx = f(x);
-        if !fx.is_finite() {
-            // Infeasible inside the bracket: bisect towards the side that is feasible.
-            return x;
-        }
-        if fx.abs() <= RESIDUAL || hi - lo <= 1e-15 * (1.0 + hi.abs().max(lo.abs())) {
-            return x;
+        let (fx, at) = f(x);
+        if !fx.is_finite()
+            || fx.abs() <= RESIDUAL
+            || hi - lo <= 1e-15 * (1.0 + hi.abs().max(lo.abs()))
+        {
+            return (x, fx, Some(at));
         }
         // Anderson-Bjoerck: when the same end moves twice, scale the other end's value.
         if (fx > 0.0) == (fhi > 0.0) {
@@ -412,7 +423,11 @@ fn solve(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, mut flo: f64, mut fh
             side = -1;
         }
     }
-    if flo.abs() < fhi.abs() { lo } else { hi }
+    if flo.abs() < fhi.abs() {
+        (lo, flo, None)
+    } else {
+        (hi, fhi, None)
+    }
 }
 
 #[cfg(test)]
