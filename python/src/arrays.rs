@@ -2,11 +2,13 @@
 //! buffers with their shape checked; outputs are new numpy arrays that own their data.
 
 use crate::errors::{Input, input};
-use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3};
+use nalgebra::{
+    Isometry3, IsometryMatrix3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
 use numpy::ndarray::{ArrayView, IxDyn};
 use numpy::{
-    PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
-    ToPyArray,
+    PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
+    PyUntypedArrayMethods, ToPyArray,
 };
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -86,6 +88,67 @@ fn wrong_shape(name: &str, expected: &str, got: &[usize]) -> PyErr {
     )
 }
 
+/// A float64 input array: borrowed in place when numpy already holds it contiguous, otherwise
+/// copied and converted (`floats`).
+pub(crate) enum FloatsIn<'py> {
+    /// numpy's own buffer, read-only while borrowed.
+    Borrowed(PyReadonlyArrayDyn<'py, f64>),
+    /// A converted copy.
+    Owned(Floats),
+}
+
+impl FloatsIn<'_> {
+    /// The array's shape.
+    pub(crate) fn shape(&self) -> &[usize] {
+        match self {
+            FloatsIn::Borrowed(a) => a.shape(),
+            FloatsIn::Owned(f) => &f.shape,
+        }
+    }
+
+    /// Its values in C order.
+    pub(crate) fn values(&self) -> &[f64] {
+        match self {
+            // Only contiguous arrays are borrowed (`floats_in`), so this never falls back.
+            FloatsIn::Borrowed(a) => a.as_slice().unwrap_or(&[]),
+            FloatsIn::Owned(f) => &f.data,
+        }
+    }
+}
+
+/// Any array-like as `f64` values without a copy when it is a contiguous float64 array (a
+/// batch's input is read in place, also by the threads a batch call runs on).
+pub(crate) fn floats_in<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<FloatsIn<'py>> {
+    if let Ok(array) = obj.cast::<PyArrayDyn<f64>>()
+        && let Ok(readonly) = array.try_readonly()
+        && readonly.as_slice().is_ok()
+    {
+        return Ok(FloatsIn::Borrowed(readonly));
+    }
+    floats(obj, name).map(FloatsIn::Owned)
+}
+
+/// The `n` values of a contiguous float64 vector, read straight into `out` (no allocation), or
+/// `None` when `obj` is anything else (the general path then converts or explains).
+fn read_f64_vector(obj: &Bound<'_, PyAny>, out: &mut [f64]) -> Option<()> {
+    let array = obj.cast::<numpy::PyArray1<f64>>().ok()?;
+    if array.len() != out.len() {
+        return None;
+    }
+    let readonly = array.try_readonly().ok()?;
+    out.copy_from_slice(readonly.as_slice().ok()?);
+    Some(())
+}
+
+/// The `out.len()` values of a vector, written into `out`.
+pub(crate) fn vector_into(obj: &Bound<'_, PyAny>, name: &str, out: &mut [f64]) -> PyResult<()> {
+    if read_f64_vector(obj, out).is_some() {
+        return Ok(());
+    }
+    out.copy_from_slice(&vector(obj, name, out.len())?);
+    Ok(())
+}
+
 /// A vector of `n` values.
 pub(crate) fn vector(obj: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
     let f = floats(obj, name)?;
@@ -125,39 +188,65 @@ pub(crate) fn positive(value: f64, name: &str) -> PyResult<f64> {
     }
 }
 
-/// A homogeneous 4 x 4 transform from 16 values in C order. The last row must be
-/// (0, 0, 0, 1); the rotation block is checked by the caller's crate (IK checks it is a
-/// rotation).
-pub(crate) fn pose_from(values: &[f64], name: &str) -> PyResult<IsometryMatrix3<f64>> {
+/// An IK target from the 16 values of a 4 x 4 matrix (C order): the last row must be
+/// (0, 0, 0, 1) (an input error otherwise) and the rotation block orthonormal (reach-ik's
+/// `InvalidTarget` otherwise, with its message).
+pub(crate) fn target_from(values: &[f64]) -> Result<Isometry3<f64>, TargetError> {
     let last = &values[12..16];
     if last != [0.0, 0.0, 0.0, 1.0] {
-        return Err(input(
-            Input::Value,
-            format!("{name}: the last row of a pose must be [0, 0, 0, 1], got {last:?}"),
-        ));
+        return Err(TargetError::LastRow([last[0], last[1], last[2], last[3]]));
     }
     let r = Matrix3::new(
         values[0], values[1], values[2], values[4], values[5], values[6], values[8], values[9],
         values[10],
     );
-    let t = Translation3::new(values[3], values[7], values[11]);
-    Ok(IsometryMatrix3::from_parts(
-        t,
-        Rotation3::from_matrix_unchecked(r),
-    ))
+    let t = Vector3::new(values[3], values[7], values[11]);
+    let finite = r.iter().chain(t.iter()).all(|v| v.is_finite());
+    // reach-ik's own test (`target_from_matrix`), whose conversion is nalgebra's iterative
+    // `Rotation3::from_matrix` (microseconds from the identity); a rotation that passes it
+    // is converted in closed form, and one that fails gets reach-ik's error.
+    if finite
+        && (r.transpose() * r - Matrix3::identity()).amax() <= ORTHONORMAL
+        && r.determinant() > 0.0
+    {
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        // Renormalised: the quaternion of a matrix 1e-6 off orthonormal is off unit too.
+        let q = UnitQuaternion::new_normalize(q.into_inner());
+        return Ok(Isometry3::from_parts(Translation3::from(t), q));
+    }
+    let pose =
+        IsometryMatrix3::from_parts(Translation3::from(t), Rotation3::from_matrix_unchecked(r));
+    match reach_ik::target_from_matrix(&pose) {
+        Err(e) => Err(TargetError::Ik(e)),
+        // Within reach-ik's tolerance after all (rounding at the threshold): its conversion.
+        Ok(target) => Ok(target),
+    }
 }
 
-/// One `(4, 4)` pose or a stack `(N, 4, 4)` of them.
-pub(crate) fn poses(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<IsometryMatrix3<f64>>> {
-    let f = floats(obj, name)?;
-    match f.shape[..] {
-        [4, 4] | [_, 4, 4] => f
-            .data
-            .chunks_exact(16)
-            .enumerate()
-            .map(|(i, m)| pose_from(m, &format!("{name}[{i}]")))
-            .collect(),
-        _ => Err(wrong_shape(name, "(4, 4) or (N, 4, 4)", &f.shape)),
+/// reach-ik's orthonormality tolerance of a target's rotation (`|R^T R - I|`, max entry).
+const ORTHONORMAL: f64 = 1e-6;
+
+/// Why a 4 x 4 matrix is no IK target.
+#[derive(Debug)]
+pub(crate) enum TargetError {
+    /// The last row, which is not (0, 0, 0, 1).
+    LastRow([f64; 4]),
+    /// reach-ik's verdict on the rotation block.
+    Ik(reach_ik::IkError),
+}
+
+impl TargetError {
+    /// The Python exception for the matrix called `name` (`target`, `targets[3]`); in a batch
+    /// reach-ik's message is prefixed with the name too.
+    pub(crate) fn into_py_err(self, name: &str, batch: bool) -> PyErr {
+        match self {
+            TargetError::LastRow(last) => input(
+                Input::Value,
+                format!("{name}: the last row of a pose must be [0, 0, 0, 1], got {last:?}"),
+            ),
+            TargetError::Ik(e) if batch => crate::errors::IkError::new_err(format!("{name}: {e}")),
+            TargetError::Ik(e) => crate::errors::IntoPyErr::into_py_err(e),
+        }
     }
 }
 
@@ -185,4 +274,9 @@ pub(crate) fn array<'py, T: numpy::Element>(
     let view = ArrayView::from_shape(IxDyn(shape), &data)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     Ok(view.to_pyarray(py))
+}
+
+/// The error of a new output array that numpy did not lay out contiguously (it always does).
+pub(crate) fn layout_error(e: numpy::AsSliceError) -> PyErr {
+    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
 }

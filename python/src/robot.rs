@@ -1,15 +1,17 @@
 //! `reach.Robot`: a chain with its forward kinematics, Jacobian and IK.
 
-use crate::arrays::{self, array, poses, positive, rows, vector};
+use crate::arrays::{
+    self, FloatsIn, TargetError, array, positive, target_from, vector, vector_into,
+};
 use crate::errors::{IntoPyErr, OrRaise};
 use crate::scratch::Scratch;
 use nalgebra::{Isometry3, Matrix6xX};
-use numpy::{PyArray1, PyArrayDyn};
+use numpy::ndarray::ArrayView2;
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayDyn, PyArrayMethods, ToPyArray};
 use pyo3::prelude::*;
 use reach_ik::{
-    BatchSeeds, IkError, IkReport as RustReport, IkSolver, LevenbergMarquardt, LmOptions,
-    PandaSolver, PandaSolverOptions, RestartOptions, Restarts, Tolerance, solve_batch,
-    target_from_matrix,
+    IkError, IkReport as RustReport, IkSolver, LevenbergMarquardt, LmOptions, PandaSolver,
+    PandaSolverOptions, RestartOptions, Restarts, Tolerance,
 };
 use reach_kinematics::{Chain, ChainData, robots};
 use std::sync::Arc;
@@ -178,6 +180,8 @@ pub(crate) struct Robot {
     pub(crate) chain: Arc<Chain>,
     /// Whether reach-ik's closed-form Panda solver accepts the chain.
     pub(crate) panda: bool,
+    /// The default seed (mid-limits), kept so a solve does not rebuild it.
+    mid: Vec<f64>,
     data: Scratch<ChainData>,
     solver: Scratch<Option<(IkConfig, Solver)>>,
 }
@@ -187,6 +191,7 @@ impl Robot {
         let chain = Arc::new(chain);
         Robot {
             panda: PandaSolver::new(chain.clone()).is_ok(),
+            mid: chain.mid_limits(),
             data: Scratch::new(chain.new_data()),
             solver: Scratch::new(None),
             chain,
@@ -214,15 +219,19 @@ impl Robot {
         )
     }
 
-    fn seed(&self, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
-        match seed {
-            Some(s) => vector(s, "seed", self.chain.dof()),
-            None => Ok(self.chain.mid_limits()),
+    /// The 16 values of one (4, 4) target, checked and converted.
+    fn target(target: &Bound<'_, PyAny>) -> PyResult<Isometry3<f64>> {
+        let input = arrays::floats_in(target, "target")?;
+        if input.shape() != [4, 4] {
+            return Err(crate::errors::input(
+                crate::errors::Input::Shape,
+                format!(
+                    "target must have shape (4, 4), got {}",
+                    arrays::shape_text(input.shape())
+                ),
+            ));
         }
-    }
-
-    fn target(pose: &nalgebra::IsometryMatrix3<f64>) -> PyResult<Isometry3<f64>> {
-        target_from_matrix(pose).or_raise()
+        target_from(input.values()).map_err(|e| e.into_py_err("target", false))
     }
 
     fn limits(&self, pick: impl Fn(&reach_kinematics::JointLimits) -> Option<f64>) -> Vec<f64> {
@@ -314,18 +323,24 @@ impl Robot {
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let q = vector(q, "q", self.chain.dof())?;
-        let mut out = vec![0.0; 16];
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q_in = q;
+        let mut buffer = [0.0; STACK_DOF];
+        let mut heap = Vec::new();
+        let q = joint_buffer(self.chain.dof(), &mut buffer, &mut heap);
+        vector_into(q_in, "q", q)?;
+        let mut out = [0.0; 16];
         self.data.with(
             || self.chain.new_data(),
             |data| {
-                self.chain.update_frames(&q, data).or_raise()?;
+                self.chain.update_frames(q, data).or_raise()?;
                 arrays::write_pose(data.tool_pose(), &mut out);
                 Ok::<_, PyErr>(())
             },
         )?;
-        array(py, &[4, 4], out)
+        Ok(ArrayView2::from_shape((4, 4), &out[..])
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?
+            .to_pyarray(py))
     }
 
     /// The tool poses of every row of `qs` (N, dof): an (N, 4, 4) array. Releases the GIL.
@@ -333,29 +348,40 @@ impl Robot {
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let dof = self.chain.dof();
-        let (n, qs) = rows(qs, "qs", dof)?;
-        let chain = &self.chain;
-        let out = py.detach(|| {
-            let mut data = chain.new_data();
-            let mut out = vec![0.0; 16 * n];
-            for (i, (q, o)) in qs
-                .chunks_exact(dof.max(1))
-                .zip(out.chunks_exact_mut(16))
-                .enumerate()
-            {
-                chain
-                    .update_frames(q, &mut data)
-                    .map_err(|e| (i, e.to_string()))?;
-                arrays::write_pose(data.tool_pose(), o);
+        let input = arrays::floats_in(qs, "qs")?;
+        let n = match input.shape() {
+            [n, c] if *c == dof => *n,
+            other => {
+                return Err(crate::errors::input(
+                    crate::errors::Input::Shape,
+                    format!(
+                        "qs must have shape (N, {dof}), got {}",
+                        arrays::shape_text(other)
+                    ),
+                ));
             }
-            Ok(out)
-        });
-        let out = out.map_err(|(i, m): (usize, String)| {
-            crate::errors::KinematicsError::new_err(format!("qs[{i}]: {m}"))
+        };
+        let out = PyArray3::<f64>::zeros(py, [n, 4, 4], false);
+        let mut writer = out.readwrite();
+        let poses = writer.as_slice_mut().map_err(arrays::layout_error)?;
+        let (chain, qs) = (&self.chain, input.values());
+        // Straight into numpy's buffer, the GIL released; one scratch for the whole batch.
+        py.detach(|| {
+            let mut data = chain.new_data();
+            for (i, pose) in poses.chunks_exact_mut(16).enumerate() {
+                let q = &qs[i * dof..(i + 1) * dof];
+                chain.update_frames(q, &mut data).map_err(|e| (i, e))?;
+                arrays::write_pose(data.tool_pose(), pose);
+            }
+            Ok(())
+        })
+        .map_err(|(i, e): (usize, reach_kinematics::KinematicsError)| {
+            crate::errors::KinematicsError::new_err(format!("qs[{i}]: {e}"))
         })?;
-        array(py, &[n, 4, 4], out)
+        drop(writer);
+        Ok(out)
     }
 
     /// The geometric Jacobian at `q`: (6, dof), linear rows then angular, in the base frame.
@@ -393,19 +419,22 @@ impl Robot {
         timeout: Option<f64>,
     ) -> PyResult<(Option<Bound<'py, PyArray1<f64>>>, IkReport)> {
         let config = IkConfig::new(tolerance, angle_tolerance, timeout)?;
-        let pose = poses(target, "target")?;
-        let [pose] = pose[..] else {
-            return Err(crate::errors::input(
-                crate::errors::Input::Shape,
-                "target must have shape (4, 4)",
-            ));
+        let target = Self::target(target)?;
+        let dof = self.chain.dof();
+        let (mut seed_buffer, mut q_buffer) = ([0.0; STACK_DOF], [0.0; STACK_DOF]);
+        let (mut seed_heap, mut q_heap) = (Vec::new(), Vec::new());
+        let seed = match seed {
+            Some(s) => {
+                let buffer = joint_buffer(dof, &mut seed_buffer, &mut seed_heap);
+                vector_into(s, "seed", buffer)?;
+                &*buffer
+            }
+            None => &self.mid[..],
         };
-        let target = Self::target(&pose)?;
-        let seed = self.seed(seed)?;
-        let mut q = vec![0.0; self.chain.dof()];
-        let result = self.with_solver(config, |s| Ok(s.solve(&target, &seed, &mut q)))?;
+        let q = joint_buffer(dof, &mut q_buffer, &mut q_heap);
+        let result = self.with_solver(config, |s| Ok(s.solve(&target, seed, q)))?;
         match IkReport::from_result(&result) {
-            Some(report) if report.success => Ok((Some(PyArray1::from_slice(py, &q)), report)),
+            Some(report) if report.success => Ok((Some(PyArray1::from_slice(py, q)), report)),
             Some(report) => Ok((None, report)),
             None => Err(result.err().map_or_else(
                 || pyo3::exceptions::PyRuntimeError::new_err("unreachable"),
@@ -429,51 +458,42 @@ impl Robot {
         tolerance: f64,
         angle_tolerance: Option<f64>,
         timeout: Option<f64>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArray1<bool>>)> {
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
         let config = IkConfig::new(tolerance, angle_tolerance, timeout)?;
         let dof = self.chain.dof();
-        let poses = poses(targets, "targets")?;
-        let targets = poses
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                target_from_matrix(p)
-                    .map_err(|e| crate::errors::IkError::new_err(format!("targets[{i}]: {e}")))
-            })
-            .collect::<PyResult<Vec<_>>>()?;
-        let n = targets.len();
-        let seeds = self.batch_seeds(seeds, n)?;
-        let solver = self.with_solver(config, |s| Ok(s.clone()))?;
-        let mut qs = vec![0.0; n * dof];
-        let results = py.detach(|| {
-            let seeds = if seeds.len() == n * dof {
-                BatchSeeds::PerTarget(&seeds)
-            } else {
-                BatchSeeds::Same(&seeds)
-            };
-            solve_batch(&solver, &targets, seeds, &mut qs)
-        });
-        let results = results.or_raise()?;
-        let mut success = Vec::with_capacity(n);
-        for (i, (r, q)) in results
-            .iter()
-            .zip(qs.chunks_exact_mut(dof.max(1)))
-            .enumerate()
-        {
-            match r {
-                Ok(_) => success.push(true),
-                Err(IkError::NotConverged { .. }) => {
-                    success.push(false);
-                    q.fill(f64::NAN);
-                }
-                Err(e) => {
-                    return Err(crate::errors::IkError::new_err(format!(
-                        "targets[{i}]: {e}"
-                    )));
-                }
+        let input = arrays::floats_in(targets, "targets")?;
+        let n = match input.shape() {
+            [4, 4] => 1,
+            [n, 4, 4] => *n,
+            other => {
+                return Err(crate::errors::input(
+                    crate::errors::Input::Shape,
+                    format!(
+                        "targets must have shape (4, 4) or (N, 4, 4), got {}",
+                        arrays::shape_text(other)
+                    ),
+                ));
             }
+        };
+        let seeds_in = seeds.map(|s| arrays::floats_in(s, "seeds")).transpose()?;
+        let seeds = self.batch_seeds(seeds_in.as_ref(), n)?;
+        let solver = self.with_solver(config, |s| Ok(s.clone()))?;
+        let qs = PyArray2::<f64>::zeros(py, [n, dof], false);
+        let success = PyArray1::<bool>::zeros(py, n, false);
+        let (mut q_writer, mut ok_writer) = (qs.readwrite(), success.readwrite());
+        let batch = Batch {
+            targets: input.values(),
+            seeds,
+            dof,
+        };
+        let q_out = q_writer.as_slice_mut().map_err(arrays::layout_error)?;
+        let ok_out = ok_writer.as_slice_mut().map_err(arrays::layout_error)?;
+        let failure = py.detach(|| batch.solve(&solver, q_out, ok_out));
+        if let Some((i, e)) = failure {
+            return Err(e.into_py_err(&format!("targets[{i}]"), true));
         }
-        Ok((array(py, &[n, dof], qs)?, PyArray1::from_vec(py, success)))
+        drop((q_writer, ok_writer));
+        Ok((qs, success))
     }
 
     fn __repr__(&self) -> String {
@@ -486,23 +506,118 @@ impl Robot {
 }
 
 impl Robot {
-    /// The seeds of a batch, flat: `dof` values for all, or `n * dof`.
-    fn batch_seeds(&self, seeds: Option<&Bound<'_, PyAny>>, n: usize) -> PyResult<Vec<f64>> {
+    /// The seeds of a batch: the same `dof` values for all, or `n * dof` (borrowed).
+    fn batch_seeds<'a>(&'a self, seeds: Option<&'a FloatsIn<'_>>, n: usize) -> PyResult<Seeds<'a>> {
         let dof = self.chain.dof();
         let Some(seeds) = seeds else {
-            return Ok(self.chain.mid_limits());
+            return Ok(Seeds::Same(&self.mid));
         };
-        let f = arrays::floats(seeds, "seeds")?;
-        match f.shape[..] {
-            [d] if d == dof => Ok(f.data),
-            [m, d] if m == n && d == dof => Ok(f.data),
-            _ => Err(crate::errors::input(
+        match seeds.shape() {
+            [d] if *d == dof => Ok(Seeds::Same(seeds.values())),
+            [m, d] if *m == n && *d == dof => Ok(Seeds::PerTarget(seeds.values())),
+            other => Err(crate::errors::input(
                 crate::errors::Input::Shape,
                 format!(
                     "seeds must have shape ({dof},) or ({n}, {dof}), got {}",
-                    arrays::shape_text(&f.shape)
+                    arrays::shape_text(other)
                 ),
             )),
         }
+    }
+}
+
+/// Joint vectors up to this length live on the stack in `fk` and `ik`.
+const STACK_DOF: usize = 16;
+
+/// A joint vector of `dof` values: in `stack` when it fits, else in `heap`.
+fn joint_buffer<'a>(
+    dof: usize,
+    stack: &'a mut [f64; STACK_DOF],
+    heap: &'a mut Vec<f64>,
+) -> &'a mut [f64] {
+    if dof <= STACK_DOF {
+        &mut stack[..dof]
+    } else {
+        heap.resize(dof, 0.0);
+        heap
+    }
+}
+
+/// The seeds of a batch, flat.
+#[derive(Clone, Copy, Debug)]
+enum Seeds<'a> {
+    /// One seed for every target.
+    Same(&'a [f64]),
+    /// `dof` values per target.
+    PerTarget(&'a [f64]),
+}
+
+/// The inputs of `ik_batch`, as numpy holds them.
+struct Batch<'a> {
+    /// 16 values (a 4 x 4 matrix, C order) per target.
+    targets: &'a [f64],
+    seeds: Seeds<'a>,
+    dof: usize,
+}
+
+impl Batch<'_> {
+    fn seed(&self, i: usize) -> &[f64] {
+        match self.seeds {
+            Seeds::Same(s) => s,
+            Seeds::PerTarget(s) => &s[i * self.dof..(i + 1) * self.dof],
+        }
+    }
+
+    /// Target `i`: converted and solved into `q`, `ok` set. A target that is not reached
+    /// gets NaN joints; an invalid one (or a failure other than not converging) is returned.
+    fn solve_one(
+        &self,
+        solver: &mut Solver,
+        i: usize,
+        q: &mut [f64],
+        ok: &mut bool,
+    ) -> Result<(), TargetError> {
+        let target = target_from(&self.targets[16 * i..16 * (i + 1)])?;
+        match solver.solve(&target, self.seed(i), q) {
+            Ok(_) => *ok = true,
+            Err(IkError::NotConverged { .. }) => {
+                *ok = false;
+                q.fill(f64::NAN);
+            }
+            Err(e) => return Err(TargetError::Ik(e)),
+        }
+        Ok(())
+    }
+
+    /// Every target over rayon's pool, each thread with its own solver (cloned from
+    /// `solver`: every solver of reach-ik reseeds its generator per solve, so the results are
+    /// those of solving one after the other). Returns the first invalid target, if any.
+    fn solve(
+        &self,
+        solver: &Solver,
+        q_out: &mut [f64],
+        ok_out: &mut [bool],
+    ) -> Option<(usize, TargetError)> {
+        use rayon::prelude::*;
+        if self.dof == 0 {
+            let mut solver = solver.clone();
+            return ok_out.iter_mut().enumerate().find_map(|(i, ok)| {
+                self.solve_one(&mut solver, i, &mut [], ok)
+                    .err()
+                    .map(|e| (i, e))
+            });
+        }
+        q_out
+            .par_chunks_mut(self.dof)
+            .zip(ok_out.par_iter_mut())
+            .enumerate()
+            // Chunks of a few dozen targets: few solver clones, still balanced.
+            .with_min_len(32)
+            .map_init(
+                || solver.clone(),
+                |s, (i, (q, ok))| self.solve_one(s, i, q, ok).err().map(|e| (i, e)),
+            )
+            .flatten()
+            .min_by_key(|(i, _)| *i)
     }
 }
