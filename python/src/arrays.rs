@@ -37,8 +37,11 @@ pub(crate) fn shape_text(shape: &[usize]) -> String {
 
 /// The values of a float64 array, contiguous or not.
 fn copy_f64(array: &Bound<'_, PyArrayDyn<f64>>, name: &str) -> PyResult<Floats> {
-    // Contiguous: one copy under the GIL, without rust-numpy's borrow bookkeeping.
-    if let Ok(data) = array.to_vec() {
+    // C-contiguous: one copy under the GIL, without rust-numpy's borrow bookkeeping. (Its
+    // `to_vec` also copies Fortran-order arrays, in memory order: those take the path below.)
+    if array.is_c_contiguous()
+        && let Ok(data) = array.to_vec()
+    {
         return Ok(Floats {
             shape: array.shape().to_vec(),
             data,
@@ -48,10 +51,8 @@ fn copy_f64(array: &Bound<'_, PyArrayDyn<f64>>, name: &str) -> PyResult<Floats> 
         .try_readonly()
         .map_err(|e| input(Input::Value, format!("{name}: {e}")))?;
     let shape = readonly.shape().to_vec();
-    let data = match readonly.as_slice() {
-        Ok(slice) => slice.to_vec(),
-        Err(_) => readonly.as_array().iter().copied().collect(),
-    };
+    // Logical (C) order whatever the strides.
+    let data = readonly.as_array().iter().copied().collect();
     Ok(Floats { shape, data })
 }
 
@@ -109,7 +110,7 @@ impl FloatsIn<'_> {
     /// Its values in C order.
     pub(crate) fn values(&self) -> &[f64] {
         match self {
-            // Only contiguous arrays are borrowed (`floats_in`), so this never falls back.
+            // Only C-contiguous arrays are borrowed (`floats_in`), so this never falls back.
             FloatsIn::Borrowed(a) => a.as_slice().unwrap_or(&[]),
             FloatsIn::Owned(f) => &f.data,
         }
@@ -119,9 +120,10 @@ impl FloatsIn<'_> {
 /// Any array-like as `f64` values without a copy when it is a contiguous float64 array (a
 /// batch's input is read in place, also by the threads a batch call runs on).
 pub(crate) fn floats_in<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<FloatsIn<'py>> {
+    // C order only: rust-numpy's `as_slice` also lends a Fortran-order buffer.
     if let Ok(array) = obj.cast::<PyArrayDyn<f64>>()
+        && array.is_c_contiguous()
         && let Ok(readonly) = array.try_readonly()
-        && readonly.as_slice().is_ok()
     {
         return Ok(FloatsIn::Borrowed(readonly));
     }

@@ -1,8 +1,10 @@
 """IK round trips, failures with their report, and ik_batch against ik."""
 
 import numpy as np
+import pytest
 
 import reach
+from conftest import NEUTRAL as NEUTRAL_Q
 
 
 def random_qs(robot, n, seed):
@@ -87,3 +89,81 @@ def test_threads_share_a_robot(robot):
         np.testing.assert_allclose(robot.fk(single), target, atol=1e-5)
     worker.join()
     np.testing.assert_array_equal(result["batch"][0], alone)
+
+
+def half_turn_targets():
+    """Gripper-down targets whose rotations are half turns and near them (trace near -1),
+    and the tool spun about its axis over a range: every branch of a matrix-to-quaternion
+    conversion."""
+    down = np.diag([1.0, -1.0, -1.0])
+    targets = []
+    for angle in [0.0, 1e-9, 0.5, np.pi / 2, np.pi - 1e-9, np.pi, -2.5]:
+        c, s = np.cos(angle), np.sin(angle)
+        spin = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        target = np.eye(4)
+        target[:3, :3] = down @ spin
+        target[:3, 3] = [0.45, 0.1, 0.35]
+        targets.append(target)
+    return np.stack(targets)
+
+
+def test_half_turn_targets_are_reached(robot):
+    for target in half_turn_targets():
+        solution, report = robot.ik(target, timeout=None)
+        assert report.success, (target, report)
+        np.testing.assert_allclose(robot.fk(solution), target, atol=2e-5)
+
+
+def test_nearly_orthonormal_rotations(robot):
+    """reach-ik's threshold (|R^T R - I| <= 1e-6): just inside is solved (to the rotation it
+    is nearest), just outside is its error."""
+    target = robot.fk(NEUTRAL_Q)
+    inside = target.copy()
+    inside[0, 0] *= 1 + 4e-7
+    solution, report = robot.ik(inside, timeout=None)
+    assert report.success
+    np.testing.assert_allclose(robot.fk(solution), target, atol=1e-5)
+    outside = target.copy()
+    outside[0, 0] *= 1 + 4e-6
+    with pytest.raises(reach.IkError, match="not orthonormal"):
+        robot.ik(outside)
+    with pytest.raises(reach.IkError, match=r"^targets\[1\]: invalid target pose"):
+        robot.ik_batch(np.stack([target, outside]))
+
+
+def test_batch_reads_any_layout_and_dtype(robot):
+    """Non-contiguous views, Fortran order, lists and float32 seeds are converted; the
+    answers are those of contiguous float64 input."""
+    qs = random_qs(robot, 20, 11)
+    targets = robot.fk_batch(qs)
+    expected, ok = robot.ik_batch(targets, seeds=qs, timeout=None)
+    assert ok.all()
+    strided = np.swapaxes(np.swapaxes(targets, 1, 2).copy(), 1, 2)
+    assert not strided.flags.c_contiguous
+    fortran_seeds = np.asfortranarray(qs)
+    got, _ = robot.ik_batch(strided, seeds=fortran_seeds, timeout=None)
+    np.testing.assert_array_equal(got, expected)
+    got, _ = robot.ik_batch(targets.tolist(), seeds=qs.tolist(), timeout=None)
+    np.testing.assert_array_equal(got, expected)
+    # One (4, 4) target is a batch of one.
+    one, ok_one = robot.ik_batch(targets[0], timeout=None)
+    assert one.shape == (1, 7) and ok_one.shape == (1,) and ok_one[0]
+    np.testing.assert_array_equal(one[0], robot.ik(targets[0], timeout=None)[0])
+    # Every row of the output is the solver's own (a view of nothing the caller holds).
+    assert got.flags.c_contiguous and got.flags.writeable
+
+
+def test_empty_batch(robot):
+    qs, ok = robot.ik_batch(np.zeros((0, 4, 4)))
+    assert qs.shape == (0, 7) and ok.shape == (0,) and ok.dtype == np.bool_
+
+
+def test_first_invalid_target_is_reported(robot):
+    targets = np.stack([robot.fk(NEUTRAL_Q)] * 12)
+    targets[7, 0, 1] = 0.3  # not a rotation
+    targets[9, 3, 0] = 1.0  # not a pose
+    with pytest.raises(reach.IkError, match=r"^targets\[7\]: invalid target pose"):
+        robot.ik_batch(targets)
+    targets[3, 3, 2] = 2.0
+    with pytest.raises(reach.InputError, match=r"^targets\[3\]: the last row"):
+        robot.ik_batch(targets)

@@ -69,3 +69,26 @@ def test_unknown_link_is_a_kinematics_error():
     path = REPO / "kinematics" / "robots" / "ur5.urdf"
     with pytest.raises(reach.KinematicsError, match="no link named `nowhere`"):
         reach.Robot.from_urdf(path, "base_link", "nowhere")
+
+
+def test_fk_batch_reads_any_layout(robot):
+    """Strided, Fortran-order and integer input give the poses of contiguous float64."""
+    rng = np.random.default_rng(5)
+    qs = rng.uniform(robot.lower_limits, robot.upper_limits, (40, 7))
+    expected = robot.fk_batch(qs)
+    np.testing.assert_array_equal(robot.fk_batch(np.asfortranarray(qs)), expected)
+    np.testing.assert_array_equal(robot.fk_batch(qs[::2]), expected[::2])
+    np.testing.assert_array_equal(robot.fk_batch(qs.tolist()), expected)
+    whole = np.round(qs).astype(np.int64)
+    np.testing.assert_array_equal(robot.fk_batch(whole), robot.fk_batch(whole.astype(float)))
+    assert expected.flags.c_contiguous and expected.flags.writeable
+
+
+def test_fk_results_are_independent(robot):
+    """Each call returns a new array: changing one leaves the next call's result alone."""
+    first = robot.fk(SEED_Q)
+    first[:] = 0.0
+    np.testing.assert_allclose(robot.fk(SEED_Q)[:3, 3], [0.5545, 0.0, 0.5215], atol=1e-9)
+    strided = np.stack([SEED_Q, NEUTRAL], axis=1)[:, 0]
+    assert not strided.flags.c_contiguous
+    np.testing.assert_array_equal(robot.fk(strided), robot.fk(SEED_Q))
