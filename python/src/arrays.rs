@@ -130,15 +130,24 @@ pub(crate) fn floats_in<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Fl
     floats(obj, name).map(FloatsIn::Owned)
 }
 
-/// The `n` values of a contiguous float64 vector, read straight into `out` (no allocation), or
-/// `None` when `obj` is anything else (the general path then converts or explains).
-fn read_f64_vector(obj: &Bound<'_, PyAny>, out: &mut [f64]) -> Option<()> {
-    let array = obj.cast::<numpy::PyArray1<f64>>().ok()?;
-    if array.len() != out.len() {
+/// The values of a C-contiguous float64 array of exactly `shape`, copied without rust-numpy's
+/// borrow bookkeeping (cheaper for a few values than borrowing), or `None` when `obj` is
+/// anything else (the general path then converts or explains).
+pub(crate) fn small_f64(obj: &Bound<'_, PyAny>, shape: &[usize]) -> Option<Vec<f64>> {
+    let array = obj.cast::<PyArrayDyn<f64>>().ok()?;
+    if array.shape() != shape || !array.is_c_contiguous() {
         return None;
     }
-    let readonly = array.try_readonly().ok()?;
-    out.copy_from_slice(readonly.as_slice().ok()?);
+    array.to_vec().ok()
+}
+
+/// The `n` values of a contiguous float64 vector, copied into `out`, or `None`.
+fn read_f64_vector(obj: &Bound<'_, PyAny>, out: &mut [f64]) -> Option<()> {
+    let array = obj.cast::<numpy::PyArray1<f64>>().ok()?;
+    if array.len() != out.len() || !array.is_c_contiguous() {
+        return None;
+    }
+    out.copy_from_slice(&array.to_vec().ok()?);
     Some(())
 }
 

@@ -221,6 +221,9 @@ impl Robot {
 
     /// The 16 values of one (4, 4) target, checked and converted.
     fn target(target: &Bound<'_, PyAny>) -> PyResult<Isometry3<f64>> {
+        if let Some(values) = arrays::small_f64(target, &[4, 4]) {
+            return target_from(&values).map_err(|e| e.into_py_err("target", false));
+        }
         let input = arrays::floats_in(target, "target")?;
         if input.shape() != [4, 4] {
             return Err(crate::errors::input(
@@ -314,8 +317,11 @@ impl Robot {
 
     /// Whether `q` lies within the joint limits.
     fn within_limits(&self, q: &Bound<'_, PyAny>) -> PyResult<bool> {
-        let q = vector(q, "q", self.chain.dof())?;
-        Ok(self.chain.within_limits(&q))
+        let mut buffer = [0.0; STACK_DOF];
+        let mut heap = Vec::new();
+        let values = joint_buffer(self.chain.dof(), &mut buffer, &mut heap);
+        vector_into(q, "q", values)?;
+        Ok(self.chain.within_limits(values))
     }
 
     /// The tool pose at `q` as a 4 x 4 homogeneous matrix in the base frame.
