@@ -5,12 +5,15 @@ when it is installed in the same interpreter.
     VENV/bin/python python/bench.py          # a table
     VENV/bin/python python/bench.py --json   # one JSON object
 
-Keys: fk_us (one Panda FK call), numpy_zeros_4x4_us (one small numpy array, for scale), fk_batch_10k_ms, ik_us (one solve of a random reachable
-target), ik_success_rate, ik_batch_10k_ms (all cores), plan_stacking_median_ms (RRT-Connect
-on the 15 stacking queries, 3 seeds each, sphere model padded 5 mm; twelve are straight
-lines, so plan_stacking_hard_median_ms gives the median of the three hard ones too). With
-roboticstoolbox-python: rtb_fk_us, rtb_fk_batch_10k_ms, rtb_ik_us, rtb_ik_success_rate
-(its `ik_LM`, default options).
+Keys: fk_us (one Panda FK call), numpy_zeros_4x4_us (one small numpy array, for scale),
+fk_batch_10k_ms, ik_us (one solve of a random reachable target), ik_success_rate,
+ik_batch_10k_ms (all cores), plan_stacking_median_ms (RRT-Connect on the 15 stacking queries,
+3 seeds each, sphere model padded 5 mm; twelve are straight lines, so
+plan_stacking_hard_median_ms gives the median of the three hard ones too). All wall times;
+cpu_fk_us, cpu_fk_batch_10k_ms, cpu_ik_us and cpu_ik_batch_10k_ms are the same calls' CPU
+time (summed over a batch's threads), which other jobs on a shared machine inflate far less,
+and load_average_1min the load they ran under. With roboticstoolbox-python: rtb_fk_us,
+rtb_fk_batch_10k_ms, rtb_ik_us, rtb_ik_success_rate (its `ik_LM`, default options).
 """
 
 import argparse
@@ -28,23 +31,36 @@ import reach
 DATA = pathlib.Path(__file__).parent / "tests" / "data" / "stacking_queries.json"
 
 
-def best_per_call(fn, calls, repeats=5):
-    """Seconds per call: the best of `repeats` runs of `calls` calls."""
-    best = float("inf")
+# The CPU time this process used (all its threads), beside the wall time: on a machine other
+# jobs load, the wall time of a call includes the time the scheduler gave them, its CPU time
+# does not (a batch's CPU time is summed over its threads, rayon's idle spinning included).
+CPU = {}
+
+
+def best_per_call(fn, calls, repeats=5, key=None):
+    """Seconds per call: the best of `repeats` runs of `calls` calls (the best CPU time
+    per call goes to CPU[key])."""
+    best, best_cpu = float("inf"), float("inf")
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         for _ in range(calls):
             fn()
         best = min(best, (time.perf_counter() - t) / calls)
+        best_cpu = min(best_cpu, (time.process_time() - c) / calls)
+    if key:
+        CPU[key] = best_cpu
     return best
 
 
-def best_once(fn, repeats=5):
-    best = float("inf")
+def best_once(fn, repeats=5, key=None):
+    best, best_cpu = float("inf"), float("inf")
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fn()
         best = min(best, time.perf_counter() - t)
+        best_cpu = min(best_cpu, time.process_time() - c)
+    if key:
+        CPU[key] = best_cpu
     return best
 
 
@@ -57,23 +73,30 @@ def random_targets(robot, n, seed):
 def ours():
     robot = reach.Robot.panda()
     q = np.array([0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4])
-    out = {"fk_us": best_per_call(lambda: robot.fk(q), 20000) * 1e6}
+    out = {"fk_us": best_per_call(lambda: robot.fk(q), 20000, key="fk") * 1e6}
     # The cost of making one small numpy array here, for scale (fk makes one and reads one).
     out["numpy_zeros_4x4_us"] = best_per_call(lambda: np.zeros((4, 4)), 20000) * 1e6
     qs, targets = random_targets(robot, 10000, 0)
-    out["fk_batch_10k_ms"] = best_once(lambda: robot.fk_batch(qs)) * 1e3
+    out["fk_batch_10k_ms"] = best_once(lambda: robot.fk_batch(qs), repeats=10, key="fk_batch") * 1e3
 
-    single = targets[:2000]
-    successes, t = 0, time.perf_counter()
-    for target in single:
-        successes += robot.ik(target)[1].success
+    # The targets as separate (4, 4) arrays made beforehand, as roboticstoolbox's below:
+    # slicing a row out of the stack costs about as much as a small solve.
+    single = list(targets[:2000])
+    t, c = time.perf_counter(), time.process_time()
+    reports = [robot.ik(target)[1] for target in single]
     out["ik_us"] = (time.perf_counter() - t) / len(single) * 1e6
-    out["ik_success_rate"] = successes / len(single)
-    out["ik_batch_10k_ms"] = best_once(lambda: robot.ik_batch(targets), repeats=3) * 1e3
+    CPU["ik"] = (time.process_time() - c) / len(single)
+    out["ik_success_rate"] = sum(r.success for r in reports) / len(single)
+    out["ik_batch_10k_ms"] = best_once(lambda: robot.ik_batch(targets), repeats=3, key="ik_batch") * 1e3
     _, ok = robot.ik_batch(targets)
     out["ik_batch_success_rate"] = float(ok.mean())
     out["plan_stacking_median_ms"], out["plan_stacking_hard_median_ms"] = plan_median(robot)
     out["cores"] = os.cpu_count()
+    out["cpu_fk_us"] = CPU["fk"] * 1e6
+    out["cpu_fk_batch_10k_ms"] = CPU["fk_batch"] * 1e3
+    out["cpu_ik_us"] = CPU["ik"] * 1e6
+    out["cpu_ik_batch_10k_ms"] = CPU["ik_batch"] * 1e3
+    out["load_average_1min"] = os.getloadavg()[0]
     return out
 
 
@@ -147,7 +170,11 @@ def main():
         peer_text = f"{peer_value:16.3f}" if peer_value is not None else f"{'-':>16}"
         goal_text = f"{goal:8.1f}" if goal is not None else f"{'':8}"
         print(f"{label:34} {figures[key]:10.3f} {goal_text} {peer_text}")
-    print(f"({figures['cores']} cores; numpy.zeros((4, 4)) takes {figures['numpy_zeros_4x4_us']:.3f} us here)")
+    print(f"({figures['cores']} cores, load average {figures['load_average_1min']:.1f}; numpy.zeros((4, 4)) takes {figures['numpy_zeros_4x4_us']:.3f} us here)")
+    print(
+        "CPU time (this process, all threads): FK {cpu_fk_us:.3f} us, fk_batch {cpu_fk_batch_10k_ms:.3f} ms, "
+        "IK {cpu_ik_us:.3f} us, ik_batch {cpu_ik_batch_10k_ms:.3f} ms".format(**figures)
+    )
     if note:
         print(note)
 

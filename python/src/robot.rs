@@ -373,19 +373,35 @@ impl Robot {
         let mut writer = out.readwrite();
         let poses = writer.as_slice_mut().map_err(arrays::layout_error)?;
         let (chain, qs) = (&self.chain, input.values());
-        // Straight into numpy's buffer, the GIL released; one scratch for the whole batch.
-        py.detach(|| {
-            let mut data = chain.new_data();
-            for (i, pose) in poses.chunks_exact_mut(16).enumerate() {
-                let q = &qs[i * dof..(i + 1) * dof];
-                chain.update_frames(q, &mut data).map_err(|e| (i, e))?;
-                arrays::write_pose(data.tool_pose(), pose);
-            }
-            Ok(())
-        })
-        .map_err(|(i, e): (usize, reach_kinematics::KinematicsError)| {
-            crate::errors::KinematicsError::new_err(format!("qs[{i}]: {e}"))
-        })?;
+        // Straight into numpy's buffer, the GIL released, over rayon's pool in chunks (one
+        // scratch per chunk); the first invalid row by index is the error.
+        let failure = py.detach(|| {
+            use rayon::prelude::*;
+            poses
+                .par_chunks_mut(16)
+                .enumerate()
+                .with_min_len(FK_CHUNK)
+                .map_init(
+                    || chain.new_data(),
+                    |data, (i, pose)| {
+                        let q = &qs[i * dof..(i + 1) * dof];
+                        match chain.update_frames(q, data) {
+                            Ok(()) => {
+                                arrays::write_pose(data.tool_pose(), pose);
+                                None
+                            }
+                            Err(e) => Some((i, e)),
+                        }
+                    },
+                )
+                .flatten()
+                .min_by_key(|(i, _)| *i)
+        });
+        if let Some((i, e)) = failure {
+            return Err(crate::errors::KinematicsError::new_err(format!(
+                "qs[{i}]: {e}"
+            )));
+        }
         drop(writer);
         Ok(out)
     }
@@ -531,6 +547,10 @@ impl Robot {
         }
     }
 }
+
+/// The fewest poses a thread of `fk_batch` computes at once (about 0.1 ms of work): small
+/// batches stay on one thread.
+const FK_CHUNK: usize = 1024;
 
 /// Joint vectors up to this length live on the stack in `fk` and `ik`.
 const STACK_DOF: usize = 16;
