@@ -97,7 +97,8 @@ class Robot:
     def fk(self, q: ArrayLike) -> F64:
         """The tool pose at `q` (dof,): a (4, 4) homogeneous matrix in the base frame."""
     def fk_batch(self, qs: ArrayLike) -> F64:
-        """Tool poses of every row of `qs` (N, dof): (N, 4, 4). Releases the GIL."""
+        """Tool poses of every row of `qs` (N, dof): (N, 4, 4), computed over all cores
+        with the GIL released (a C-contiguous float64 `qs` is read in place)."""
     def jacobian(self, q: ArrayLike) -> F64:
         """The geometric Jacobian at `q`: (6, dof), linear rows then angular."""
     def ik(
@@ -124,8 +125,10 @@ class Robot:
     ) -> Tuple[F64, Bool]:
         """Solves every target of `targets` (N, 4, 4) over all cores, releasing the GIL.
 
-        `seeds`: None, one (dof,) or one per target (N, dof). Returns `(qs, success)`:
-        qs (N, dof) with NaN rows where a target was not reached, success (N,).
+        `seeds`: None, one (dof,) or one per target (N, dof); one (4, 4) target is a batch
+        of one. Returns `(qs, success)`: qs (N, dof) with NaN rows where a target was not
+        reached, success (N,); the same answers as `ik` on each target. An invalid target
+        raises for the first one by index (`targets[i]: ...`).
         """
 
 class Scene:

@@ -349,7 +349,8 @@ impl Robot {
             .to_pyarray(py))
     }
 
-    /// The tool poses of every row of `qs` (N, dof): an (N, 4, 4) array. Releases the GIL.
+    /// The tool poses of every row of `qs` (N, dof): an (N, 4, 4) array, computed over all
+    /// cores with the GIL released.
     fn fk_batch<'py>(
         &self,
         py: Python<'py>,
@@ -467,9 +468,10 @@ impl Robot {
 
     /// Solves every target of `targets` (N, 4, 4) over all cores, releasing the GIL.
     ///
-    /// `seeds`: None (mid-limits), one seed (dof,) or one per target (N, dof). Returns
-    /// `(qs, success)`: qs (N, dof) with NaN rows where a target was not reached, success
-    /// (N,) booleans. The same options as `ik`.
+    /// `seeds`: None (mid-limits), one seed (dof,) or one per target (N, dof); one (4, 4)
+    /// target is a batch of one. Returns `(qs, success)`: qs (N, dof) with NaN rows where a
+    /// target was not reached, success (N,) booleans: the answers of `ik` on each target.
+    /// The same options as `ik`; an invalid target raises for the first one by index.
     #[pyo3(signature = (targets, seeds=None, tolerance=1e-5, angle_tolerance=None, timeout=Some(0.005)))]
     #[allow(clippy::type_complexity)]
     fn ik_batch<'py>(
