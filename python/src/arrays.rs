@@ -291,3 +291,81 @@ pub(crate) fn array<'py, T: numpy::Element>(
 pub(crate) fn layout_error(e: numpy::AsSliceError) -> PyErr {
     pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{TargetError, target_from, write_pose};
+    use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Unit, Vector3};
+    use std::f64::consts::PI;
+
+    fn values(pose: &IsometryMatrix3<f64>) -> [f64; 16] {
+        let mut v = [0.0; 16];
+        write_pose(pose, &mut v);
+        v
+    }
+
+    fn pose(axis: Vector3<f64>, angle: f64) -> IsometryMatrix3<f64> {
+        let r = Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle);
+        IsometryMatrix3::from_parts(Translation3::new(0.4, -0.2, 0.3), r)
+    }
+
+    /// The closed-form conversion gives reach-ik's target (its iterative conversion) for
+    /// rotations of every kind: near the identity, half turns, about every axis.
+    #[test]
+    fn targets_are_reach_ik_s() {
+        let axes = [
+            Vector3::x(),
+            Vector3::y(),
+            Vector3::z(),
+            Vector3::new(1.0, 1.0, 1.0),
+            Vector3::new(-0.3, 0.8, 0.1),
+        ];
+        for axis in axes {
+            for angle in [0.0, 1e-9, 0.3, 1.5, 2.5, PI - 1e-9, PI, -2.0] {
+                let p = pose(axis, angle);
+                let ours = target_from(&values(&p)).expect("a rotation");
+                let theirs = reach_ik::target_from_matrix(&p).expect("a rotation");
+                assert!(
+                    ours.rotation.angle_to(&theirs.rotation) < 1e-12,
+                    "{axis:?} {angle}"
+                );
+                assert_eq!(ours.translation, theirs.translation);
+                assert!((ours.rotation.as_ref().norm() - 1.0).abs() < 1e-15);
+            }
+        }
+    }
+
+    /// Matrices reach-ik rejects get its error and message; a wrong last row is ours.
+    #[test]
+    fn invalid_targets_get_reach_ik_s_errors() {
+        let good = pose(Vector3::z(), 0.7);
+        let mut skewed = values(&good);
+        skewed[1] += 0.01;
+        let mut nan = values(&good);
+        nan[3] = f64::NAN;
+        let mut mirrored = values(&good);
+        for v in &mut mirrored[8..11] {
+            *v = -*v;
+        }
+        for bad in [skewed, nan, mirrored] {
+            let m = |i: usize| bad[i];
+            let matrix =
+                nalgebra::Matrix3::new(m(0), m(1), m(2), m(4), m(5), m(6), m(8), m(9), m(10));
+            let pose = IsometryMatrix3::from_parts(
+                Translation3::new(m(3), m(7), m(11)),
+                Rotation3::from_matrix_unchecked(matrix),
+            );
+            let expected = reach_ik::target_from_matrix(&pose).expect_err("invalid");
+            match target_from(&bad) {
+                Err(TargetError::Ik(e)) => assert_eq!(e.to_string(), expected.to_string()),
+                other => panic!("{other:?}"),
+            }
+        }
+        let mut bottom = values(&good);
+        bottom[12] = 1.0;
+        assert!(matches!(
+            target_from(&bottom),
+            Err(TargetError::LastRow([1.0, 0.0, 0.0, 1.0]))
+        ));
+    }
+}
