@@ -167,3 +167,21 @@ def test_first_invalid_target_is_reported(robot):
     targets[3, 3, 2] = 2.0
     with pytest.raises(reach.InputError, match=r"^targets\[3\]: the last row"):
         robot.ik_batch(targets)
+
+
+def test_batch_equals_single_calls_with_the_generic_solver():
+    """A chain that is no Panda (Levenberg-Marquardt with restarts, one clone per thread's
+    chunk): the batch gives each single call's answer."""
+    from conftest import REPO
+
+    ur5 = reach.Robot.from_urdf(REPO / "kinematics" / "robots" / "ur5.urdf", "base_link", "ee_link")
+    qs = random_qs(ur5, 12, 21)
+    targets = ur5.fk_batch(qs)
+    batch, ok = ur5.ik_batch(targets, timeout=None)
+    assert batch.shape == (12, 6)
+    for target, q, solved in zip(targets, batch, ok):
+        single, report = ur5.ik(target, timeout=None)
+        assert solved == report.success
+        if solved:
+            np.testing.assert_array_equal(single, q)
+            np.testing.assert_allclose(ur5.fk(q), target, atol=1e-5)
