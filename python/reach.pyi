@@ -98,7 +98,7 @@ class Robot:
         """The tool pose at `q` (dof,): a (4, 4) homogeneous matrix in the base frame."""
     def fk_batch(self, qs: ArrayLike) -> F64:
         """Tool poses of every row of `qs` (N, dof): (N, 4, 4), computed over all cores
-        with the GIL released (a C-contiguous float64 `qs` is read in place)."""
+        with the GIL released."""
     def jacobian(self, q: ArrayLike) -> F64:
         """The geometric Jacobian at `q`: (6, dof), linear rows then angular."""
     def ik(

@@ -7,8 +7,8 @@ use nalgebra::{
 };
 use numpy::ndarray::{ArrayView, IxDyn};
 use numpy::{
-    PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
-    PyUntypedArrayMethods, ToPyArray,
+    PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+    ToPyArray,
 };
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -89,45 +89,16 @@ fn wrong_shape(name: &str, expected: &str, got: &[usize]) -> PyErr {
     )
 }
 
-/// A float64 input array: borrowed in place when numpy already holds it contiguous, otherwise
-/// copied and converted (`floats`).
-pub(crate) enum FloatsIn<'py> {
-    /// numpy's own buffer, read-only while borrowed.
-    Borrowed(PyReadonlyArrayDyn<'py, f64>),
-    /// A converted copy.
-    Owned(Floats),
-}
-
-impl FloatsIn<'_> {
+impl Floats {
     /// The array's shape.
     pub(crate) fn shape(&self) -> &[usize] {
-        match self {
-            FloatsIn::Borrowed(a) => a.shape(),
-            FloatsIn::Owned(f) => &f.shape,
-        }
+        &self.shape
     }
 
     /// Its values in C order.
     pub(crate) fn values(&self) -> &[f64] {
-        match self {
-            // Only C-contiguous arrays are borrowed (`floats_in`), so this never falls back.
-            FloatsIn::Borrowed(a) => a.as_slice().unwrap_or(&[]),
-            FloatsIn::Owned(f) => &f.data,
-        }
+        &self.data
     }
-}
-
-/// Any array-like as `f64` values without a copy when it is a contiguous float64 array (a
-/// batch's input is read in place, also by the threads a batch call runs on).
-pub(crate) fn floats_in<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<FloatsIn<'py>> {
-    // C order only: rust-numpy's `as_slice` also lends a Fortran-order buffer.
-    if let Ok(array) = obj.cast::<PyArrayDyn<f64>>()
-        && array.is_c_contiguous()
-        && let Ok(readonly) = array.try_readonly()
-    {
-        return Ok(FloatsIn::Borrowed(readonly));
-    }
-    floats(obj, name).map(FloatsIn::Owned)
 }
 
 /// The values of a C-contiguous float64 array of exactly `shape`, copied without rust-numpy's

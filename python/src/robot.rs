@@ -1,8 +1,6 @@
 //! `reach.Robot`: a chain with its forward kinematics, Jacobian and IK.
 
-use crate::arrays::{
-    self, FloatsIn, TargetError, array, positive, target_from, vector, vector_into,
-};
+use crate::arrays::{self, Floats, TargetError, array, positive, target_from, vector, vector_into};
 use crate::errors::{IntoPyErr, OrRaise};
 use crate::scratch::Scratch;
 use nalgebra::{Isometry3, Matrix6xX};
@@ -224,7 +222,7 @@ impl Robot {
         if let Some(values) = arrays::small_f64(target, &[4, 4]) {
             return target_from(&values).map_err(|e| e.into_py_err("target", false));
         }
-        let input = arrays::floats_in(target, "target")?;
+        let input = arrays::floats(target, "target")?;
         if input.shape() != [4, 4] {
             return Err(crate::errors::input(
                 crate::errors::Input::Shape,
@@ -357,7 +355,7 @@ impl Robot {
         qs: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let dof = self.chain.dof();
-        let input = arrays::floats_in(qs, "qs")?;
+        let input = arrays::floats(qs, "qs")?;
         let n = match input.shape() {
             [n, c] if *c == dof => *n,
             other => {
@@ -374,7 +372,8 @@ impl Robot {
         let mut writer = out.readwrite();
         let poses = writer.as_slice_mut().map_err(arrays::layout_error)?;
         let (chain, qs) = (&self.chain, input.values());
-        // Straight into numpy's buffer, the GIL released, over rayon's pool in chunks (one
+        // The input is a copy (Python code may write to its array while the GIL is
+        // released); the poses go straight into numpy's buffer, over rayon's pool in chunks (one
         // scratch per chunk); the first invalid row by index is the error.
         let failure = py.detach(|| {
             use rayon::prelude::*;
@@ -485,7 +484,7 @@ impl Robot {
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
         let config = IkConfig::new(tolerance, angle_tolerance, timeout)?;
         let dof = self.chain.dof();
-        let input = arrays::floats_in(targets, "targets")?;
+        let input = arrays::floats(targets, "targets")?;
         let n = match input.shape() {
             [4, 4] => 1,
             [n, 4, 4] => *n,
@@ -499,7 +498,7 @@ impl Robot {
                 ));
             }
         };
-        let seeds_in = seeds.map(|s| arrays::floats_in(s, "seeds")).transpose()?;
+        let seeds_in = seeds.map(|s| arrays::floats(s, "seeds")).transpose()?;
         let seeds = self.batch_seeds(seeds_in.as_ref(), n)?;
         let solver = self.with_solver(config, |s| Ok(s.clone()))?;
         let qs = PyArray2::<f64>::zeros(py, [n, dof], false);
@@ -531,7 +530,7 @@ impl Robot {
 
 impl Robot {
     /// The seeds of a batch: the same `dof` values for all, or `n * dof` (borrowed).
-    fn batch_seeds<'a>(&'a self, seeds: Option<&'a FloatsIn<'_>>, n: usize) -> PyResult<Seeds<'a>> {
+    fn batch_seeds<'a>(&'a self, seeds: Option<&'a Floats>, n: usize) -> PyResult<Seeds<'a>> {
         let dof = self.chain.dof();
         let Some(seeds) = seeds else {
             return Ok(Seeds::Same(&self.mid));
