@@ -305,6 +305,34 @@ impl<B: Backend> RobotChecker<B> {
         })
     }
 
+    /// Sets the position of one of the chain's extra joints (a gripper's finger joint,
+    /// [`Chain::extra_joints`]) for every later check: the frames off the path move with it.
+    ///
+    /// # Errors
+    /// An unknown joint or a value outside its limits
+    /// ([`CollisionError::Kinematics`]).
+    ///
+    /// ```
+    /// use reach_collision::{Body, ParryChecker, Primitive, RobotChecker, RobotGeometry, Scene, Shape};
+    /// use reach_kinematics::{robots, Chain};
+    /// let chain = Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// let mut g = RobotGeometry::new();
+    /// let pad = |side: f64| Primitive::at(Shape::sphere(0.012).unwrap(), [0.0, -side * 0.01, 0.03]);
+    /// g.add_body(Body::new("left", "panda_leftfinger", vec![pad(1.0)]))?;
+    /// g.add_body(Body::new("right", "panda_rightfinger", vec![pad(-1.0)]))?;
+    /// let mut c = RobotChecker::<ParryChecker>::new(chain, g, Scene::new(), Default::default())?;
+    /// assert!(!c.is_free(&robots::PANDA_NEUTRAL)); // closed: the pads overlap
+    /// c.set_extra_position("panda_finger_joint1", 0.03)?;
+    /// assert!(c.is_free(&robots::PANDA_NEUTRAL));
+    /// assert!(c.set_extra_position("panda_finger_joint1", 0.5).is_err());
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn set_extra_position(&mut self, joint: &str, value: f64) -> Result<(), CollisionError> {
+        self.chain
+            .set_extra_position(&mut self.data, joint, value)?;
+        Ok(())
+    }
+
     /// Whether `q` is collision free; a `q` the chain rejects (wrong length, NaN) is not.
     ///
     /// ```
@@ -612,6 +640,8 @@ impl RobotChecker<SphereChecker> {
     /// # Ok::<(), reach_collision::CollisionError>(())
     /// ```
     pub fn first_collision(&mut self, configs: &[f64]) -> Option<usize> {
+        self.backend
+            .set_extra_positions(self.data.extra_positions());
         self.backend.first_collision(configs)
     }
 }

@@ -539,11 +539,11 @@ impl RobotGeometry {
                 check_world: body.check_world,
             });
         }
-        let self_pairs = self.self_pairs(&bodies);
+        let self_pairs = self.self_pairs(chain, &bodies);
         Ok(Resolved { bodies, self_pairs })
     }
 
-    fn self_pairs(&self, resolved: &[ResolvedBody]) -> Vec<(usize, usize)> {
+    fn self_pairs(&self, chain: &Chain, resolved: &[ResolvedBody]) -> Vec<(usize, usize)> {
         let mut pairs = Vec::new();
         for (i, a) in resolved.iter().enumerate() {
             for (j, b) in resolved.iter().enumerate().skip(i + 1) {
@@ -553,7 +553,7 @@ impl RobotGeometry {
                 }
                 let both_links =
                     self.bodies[i].kind == BodyKind::Link && self.bodies[j].kind == BodyKind::Link;
-                if self.adjacent_allowed && both_links && a.frame.abs_diff(b.frame) == 1 {
+                if self.adjacent_allowed && both_links && adjacent_frames(chain, a.frame, b.frame) {
                     continue;
                 }
                 pairs.push((i, j));
@@ -561,4 +561,24 @@ impl RobotGeometry {
         }
         pairs
     }
+}
+
+/// The frame a frame moves relative to: frame `i - 1` for chain frame `i` (1..=dof), an
+/// extra frame's parent (which need not be the frame before it: both fingers ride on the
+/// hand); none for the base.
+fn parent_frame(chain: &Chain, frame: usize) -> Option<usize> {
+    let dof = chain.dof();
+    match frame {
+        0 => None,
+        f if f <= dof => Some(f - 1),
+        f => chain
+            .extra_frames()
+            .get(f - dof - 1)
+            .map(|e| e.parent_frame()),
+    }
+}
+
+/// Whether one frame is the other's parent: one joint between them.
+fn adjacent_frames(chain: &Chain, a: usize, b: usize) -> bool {
+    parent_frame(chain, a) == Some(b) || parent_frame(chain, b) == Some(a)
 }

@@ -10,7 +10,7 @@
 use super::lanes::P3;
 use super::model::{Frames, Model, Poses, Stop};
 use nalgebra::IsometryMatrix3;
-use reach_kinematics::{Chain, JointKind};
+use reach_kinematics::{Chain, JointKind, JointSource};
 use wide::f32x8;
 
 /// The lane type of the batch.
@@ -48,6 +48,19 @@ struct LaneJoint {
     rotation: OriginRotation,
     motion: Motion,
     offset: f64,
+}
+
+/// A frame off the base-to-tip path (a finger): `frames[parent] * origin * motion(value)`,
+/// `value = multiplier * source + offset`, the source a chain joint's lane or an extra
+/// joint's position (the same in every lane).
+#[derive(Clone, Copy, Debug)]
+struct LaneExtra {
+    joint: LaneJoint,
+    parent: usize,
+    source: JointSource,
+    multiplier: f64,
+    offset: f64,
+    rotational: bool,
 }
 
 /// A frame in lanes: `r[col][row]`, translation `t[row]`.
@@ -253,6 +266,9 @@ fn rodrigues(a: [f32; 3], s: V, c: V, k: usize, j: usize) -> V {
 #[derive(Clone, Debug)]
 pub(super) struct Batch {
     joints: Vec<LaneJoint>,
+    extras: Vec<LaneExtra>,
+    /// Positions of the chain's extra joints (the checker's chain data holds the same).
+    extra_positions: Vec<f64>,
     frames: Vec<Frame8>,
     /// Joint values of the group, offsets not yet added.
     q: Vec<V>,
@@ -275,8 +291,34 @@ impl Batch {
                 }
             })
             .collect();
-        let frames = vec![Frame8::splat(chain.base()); joints.len() + 1];
+        let extras: Vec<LaneExtra> = chain
+            .extra_frames()
+            .iter()
+            .map(|e| {
+                let a = e.axis();
+                LaneExtra {
+                    joint: LaneJoint {
+                        translation: e.origin().translation.vector.map(|v| v as f32).into(),
+                        rotation: classify_rotation(e.origin().rotation.matrix()),
+                        motion: classify_motion(e.kind(), [a.x, a.y, a.z]),
+                        offset: 0.0,
+                    },
+                    parent: e.parent_frame(),
+                    source: e.source(),
+                    multiplier: e.multiplier(),
+                    offset: e.offset(),
+                    rotational: e.kind().is_rotational(),
+                }
+            })
+            .collect();
+        let frames = vec![Frame8::splat(chain.base()); joints.len() + 1 + extras.len()];
         Batch {
+            extras,
+            extra_positions: chain
+                .extra_joints()
+                .iter()
+                .map(|j| j.default_position())
+                .collect(),
             q: vec![V::ZERO; joints.len()],
             sin_cos: vec![(V::ZERO, V::ONE); joints.len()],
             frames,
@@ -287,6 +329,13 @@ impl Batch {
 
     fn dof(&self) -> usize {
         self.joints.len()
+    }
+
+    /// Takes the extra joints' positions (as many as the chain has; others are ignored).
+    pub(super) fn set_extra_positions(&mut self, values: &[f64]) {
+        for (slot, v) in self.extra_positions.iter_mut().zip(values) {
+            *slot = *v;
+        }
     }
 
     /// Frames 1..=dof from `self.q` (frame 0, the base, never changes).
@@ -301,6 +350,31 @@ impl Batch {
             let (done, rest) = self.frames.split_at_mut(i + 1);
             let value = self.q[i] + joint.offset as f32;
             joint.apply(&done[i], &mut rest[0], value, self.sin_cos[i]);
+        }
+        if !self.extras.is_empty() {
+            self.extra_frames();
+        }
+    }
+
+    /// The frames off the path, after the chain's (each rides on an earlier frame).
+    #[inline(never)]
+    fn extra_frames(&mut self) {
+        let first = self.dof() + 1;
+        for (k, e) in self.extras.iter().enumerate() {
+            let value = match e.source {
+                JointSource::Chain(i) => self.q[i] * e.multiplier as f32 + e.offset as f32,
+                JointSource::Extra(i) => {
+                    let v = e.multiplier * self.extra_positions.get(i).copied().unwrap_or(0.0);
+                    V::splat((v + e.offset) as f32)
+                }
+            };
+            let sc = if e.rotational {
+                sin_cos(value)
+            } else {
+                (V::ZERO, V::ONE)
+            };
+            let (done, rest) = self.frames.split_at_mut(first + k);
+            e.joint.apply(&done[e.parent], &mut rest[0], value, sc);
         }
     }
 
@@ -399,6 +473,11 @@ mod tests {
         let model = Model::build(chain, &geometry, &Scene::new(), &Default::default()).unwrap();
         let mut batch = Batch::new(chain, &model);
         let mut data = chain.new_data();
+        if let Some(j) = chain.extra_joints().first() {
+            let open = 0.5 * (j.limits().lower + j.limits().upper);
+            chain.set_extra_position(&mut data, j.name(), open).unwrap();
+            batch.set_extra_positions(data.extra_positions());
+        }
         let lanes: Vec<Vec<f64>> = (0..4)
             .map(|l| {
                 (0..chain.dof())
@@ -434,6 +513,25 @@ mod tests {
     fn lane_fk_equals_scalar_fk_for_urdf_and_dh_pandas() {
         check_chain(&robots::panda());
         check_chain(&robots::panda_dh());
+    }
+
+    /// Franka's URDF with its prismatic fingers (extra frames driven by an extra joint,
+    /// one a mimic) and a revolute link off the path that follows joint 7 (a mimic of a
+    /// chain joint, with multiplier and offset).
+    #[test]
+    fn lane_fk_includes_extra_frames() {
+        let xml = robots::PANDA_URDF.replace(
+            "</robot>",
+            r#"<link name="spinner"/>
+               <joint name="spin" type="revolute"><parent link="panda_hand"/><child link="spinner"/>
+                 <origin xyz="0.01 0.02 0.03" rpy="0.1 0.2 0.3"/><axis xyz="0 1 0"/>
+                 <limit lower="-3" upper="3" effort="1" velocity="1"/>
+                 <mimic joint="panda_joint7" multiplier="-0.5" offset="0.25"/></joint>
+               </robot>"#,
+        );
+        let chain = Chain::from_urdf_str(&xml, "panda_link0", "panda_hand_tcp").unwrap();
+        assert_eq!(chain.extra_frames().len(), 3);
+        check_chain(&chain);
     }
 
     #[test]

@@ -219,6 +219,35 @@ impl SphereChecker {
         self.batch
             .edge_is_free(&self.model, &self.enabled, from, to, states)
     }
+
+    /// Sets the positions of the chain's extra joints (gripper fingers,
+    /// [`Chain::extra_joints`] order) that [`SphereChecker::first_collision`] and
+    /// [`SphereChecker::edge_is_free`] pose the frames off the path with; they start at the
+    /// joints' default positions. [`RobotChecker`](crate::RobotChecker) passes its chain
+    /// data's positions on each call, so through it this is never needed.
+    ///
+    /// ```
+    /// use reach_collision::{Body, Primitive, Scene, Shape, SphereChecker};
+    /// use reach_kinematics::robots;
+    /// let chain = reach_kinematics::Chain::from_urdf_str(robots::PANDA_URDF, "panda_link0", "panda_hand_tcp")?;
+    /// let mut g = reach_collision::RobotGeometry::new();
+    /// g.add_body(Body::new("finger", "panda_leftfinger", vec![Primitive::at(Shape::sphere(0.01)?, [0.0; 3])]))?;
+    /// // A small ball where the closed left finger's frame is at the neutral pose.
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&robots::PANDA_NEUTRAL, &mut data)?;
+    /// let finger = data.frames()[chain.link("panda_leftfinger").unwrap().frame()].translation.vector;
+    /// let mut scene = Scene::new();
+    /// scene.add("ball", Primitive::at(Shape::sphere(0.005)?, [finger.x, finger.y, finger.z]))?;
+    /// let mut c = SphereChecker::new(&chain, &g, &scene, &Default::default())?;
+    /// let q = robots::PANDA_NEUTRAL.repeat(1);
+    /// assert_eq!(c.first_collision(&q), Some(0)); // closed: the finger sits on the ball
+    /// c.set_extra_positions(&[0.04]);
+    /// assert_eq!(c.first_collision(&q), None); // open: it moved 4 cm away
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    pub fn set_extra_positions(&mut self, positions: &[f64]) {
+        self.batch.set_extra_positions(positions);
+    }
 }
 
 impl Checker for SphereChecker {
@@ -258,16 +287,17 @@ impl Backend for SphereChecker {
     }
 
     /// The SIMD batch of [`SphereChecker::edge_is_free`]: the lanes run their own forward
-    /// kinematics, so the chain data and scratch are not needed.
+    /// kinematics, so only the chain data's extra-joint positions are read.
     fn segment_is_free(
         &mut self,
         _chain: &Chain,
-        _data: &mut ChainData,
+        data: &mut ChainData,
         from: &[f64],
         to: &[f64],
         states: usize,
         _scratch: &mut [f64],
     ) -> bool {
+        self.batch.set_extra_positions(data.extra_positions());
         self.edge_is_free(from, to, states)
     }
 }

@@ -478,7 +478,11 @@ fn never_touch(chain: &Chain, bodies: &[SphereBody], spheres: &[Ball], a: usize,
     };
     let (mut centre, mut radius) = (Vector3::from(bodies[far].bound.0), bodies[far].bound.1);
     for k in (bodies[near].frame + 1..=bodies[far].frame).rev() {
-        let joint = &chain.joints()[k - 1];
+        // Frames off the path (past the chain's dof + 1) do not follow this sequence (the
+        // fingers ride on the hand, not on each other): no proof, the pair stays.
+        let Some(joint) = chain.joints().get(k - 1).filter(|_| k <= chain.dof()) else {
+            return false;
+        };
         if joint.kind() == JointKind::Prismatic {
             return false;
         }

@@ -7,6 +7,11 @@
 //! when that sticks out no further.
 
 use super::sample::{Samples, dist};
+
+fn dist2(a: P, b: P) -> f64 {
+    let d: [f64; 3] = std::array::from_fn(|k| a[k] - b[k]);
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+}
 use super::solid::{P, Solid};
 use std::collections::BinaryHeap;
 
@@ -141,38 +146,65 @@ pub(crate) fn levels(max_delta: f64) -> Vec<f64> {
 }
 
 /// The greedy's table: candidates (with the unreachable points added), the allowances,
-/// and how many sample points each (candidate, allowance) holds.
+/// and, per (candidate, allowance), the sample points it holds as a bit set (cumulative:
+/// an allowance holds what the smaller ones hold), so a gain is a few popcounts.
 pub(crate) struct Table {
     candidates: Candidates,
     levels: Vec<f64>,
-    counts: Vec<Vec<u32>>,
+    /// Words per bit set.
+    words: usize,
+    /// Bit sets, `(candidate * levels + level) * words` onwards.
+    sets: Vec<u64>,
+    /// Points per (candidate, level).
+    counts: Vec<u32>,
+    /// Volume outside the solid per (candidate, level).
+    excess: Vec<f64>,
+    points: usize,
 }
 
 impl Table {
     pub(crate) fn new(candidates: &Candidates, samples: &Samples, max_delta: f64) -> Table {
         let levels = levels(max_delta);
         let candidates = candidates.with_unreachable(samples, max_delta);
-        let counts = (0..candidates.centres.len())
-            .map(|c| {
-                let (centre, d) = (candidates.centres[c], candidates.depths[c]);
-                let mut count = vec![0u32; levels.len()];
-                for p in &samples.points {
-                    let need = dist(*p, centre) - d;
-                    if let Some(l) = levels.iter().position(|&x| need <= x) {
-                        count[l] += 1;
-                    }
+        let (nl, points) = (levels.len(), samples.points.len());
+        let words = points.div_ceil(64);
+        let mut sets = vec![0u64; candidates.centres.len() * nl * words];
+        for (c, set) in sets.chunks_exact_mut(nl * words).enumerate() {
+            let (centre, d) = (candidates.centres[c], candidates.depths[c]);
+            // A point is held at the first level whose radius reaches it (squared, so no
+            // square root per pair).
+            let reach: Vec<f64> = levels.iter().map(|x| (d + x) * (d + x)).collect();
+            let last = reach[nl - 1];
+            for (i, p) in samples.points.iter().enumerate() {
+                let d2 = dist2(*p, centre);
+                if d2 <= last {
+                    let l = reach.iter().position(|&r| d2 <= r).unwrap_or(nl - 1);
+                    set[l * words + i / 64] |= 1u64 << (i % 64);
                 }
-                // Cumulative: an allowance holds what the smaller ones hold.
-                for l in 1..count.len() {
-                    count[l] += count[l - 1];
+            }
+            for l in 1..nl {
+                let (lower, upper) = set.split_at_mut(l * words);
+                for (u, w) in upper[..words].iter_mut().zip(&lower[(l - 1) * words..]) {
+                    *u |= w;
                 }
-                count
-            })
+            }
+        }
+        let counts = sets
+            .chunks_exact(words.max(1))
+            .map(|w| w.iter().map(|x| x.count_ones()).sum())
+            .collect();
+        let excess = (0..candidates.centres.len())
+            .flat_map(|c| levels.iter().map(move |x| (c, x)))
+            .map(|(c, x)| candidates.excess(c, candidates.depths[c] + x))
             .collect();
         Table {
             candidates,
             levels,
+            words,
+            sets,
             counts,
+            excess,
+            points,
         }
     }
 
@@ -180,41 +212,44 @@ impl Table {
         self.candidates.depths[c] + self.levels[l]
     }
 
+    fn set(&self, c: usize, l: usize) -> &[u64] {
+        let at = (c * self.levels.len() + l) * self.words;
+        &self.sets[at..at + self.words]
+    }
+
     /// Greedy cover where a sphere costs `price` (m^3) plus its volume outside the
     /// solid; `f64::INFINITY` takes the sphere holding most (largest allowance).
     pub(crate) fn cover(&self, samples: &Samples, price: f64) -> Vec<(P, f64)> {
-        let points = &samples.points;
+        let nl = self.levels.len();
         let cost = |c: usize, l: usize| {
             if price.is_finite() {
-                price + self.candidates.excess(c, self.radius(c, l))
+                price + self.excess[c * nl + l]
             } else {
                 1.0
             }
         };
         let score = |gain: u32, c: usize, l: usize| gain as f64 / cost(c, l);
-        let mut heap: BinaryHeap<Entry> = BinaryHeap::new();
-        for c in 0..self.counts.len() {
-            for l in 0..self.levels.len() {
-                if price.is_finite() || l + 1 == self.levels.len() {
-                    heap.push(Entry(score(self.counts[c][l], c, l), c, l));
-                }
-            }
-        }
-        let mut covered = vec![false; points.len()];
-        let mut left = points.len();
+        let entries: Vec<Entry> = (0..self.candidates.centres.len())
+            .flat_map(|c| (0..nl).map(move |l| (c, l)))
+            .filter(|&(_, l)| price.is_finite() || l + 1 == nl)
+            .map(|(c, l)| Entry(score(self.counts[c * nl + l], c, l), c, l))
+            .collect();
+        let mut heap = BinaryHeap::from(entries);
+        let mut covered = vec![0u64; self.words];
+        let mut left = self.points;
         let mut chosen = Vec::new();
+        let mut sets = Vec::new();
         while left > 0 {
             let Some(Entry(stale, c, l)) = heap.pop() else {
                 break;
             };
-            let (centre, r) = (self.candidates.centres[c], self.radius(c, l));
-            let inside = |p: &P| dist(*p, centre) <= r;
-            let gain = points
+            let set = self.set(c, l);
+            let gain: u32 = set
                 .iter()
                 .zip(&covered)
-                .filter(|(p, d)| !**d && inside(p))
-                .count();
-            let fresh = score(gain as u32, c, l);
+                .map(|(s, d)| (s & !d).count_ones())
+                .sum();
+            let fresh = score(gain, c, l);
             if gain == 0 {
                 continue;
             }
@@ -222,15 +257,14 @@ impl Table {
                 heap.push(Entry(fresh, c, l));
                 continue;
             }
-            for (p, done) in points.iter().zip(covered.iter_mut()) {
-                if !*done && inside(p) {
-                    *done = true;
-                    left -= 1;
-                }
+            for (d, s) in covered.iter_mut().zip(set) {
+                *d |= s;
             }
-            chosen.push((centre, r));
+            left -= gain as usize;
+            chosen.push((self.candidates.centres[c], self.radius(c, l)));
+            sets.push(set.to_vec());
         }
-        shrink(points, &mut chosen);
+        shrink_sets(&samples.points, &mut chosen, &mut sets);
         chosen
     }
 }
@@ -260,16 +294,49 @@ impl Ord for Entry {
 }
 
 /// Each sphere, latest first, shrinks to the farthest point no other sphere holds; a
-/// sphere left with no such point goes.
-pub(crate) fn shrink(points: &[P], spheres: &mut Vec<(P, f64)>) {
+/// sphere left with no such point goes. `sets[i]` holds the points sphere `i` holds (updated as it
+/// shrinks), so "held by no other sphere" is a few word operations.
+fn shrink_sets(points: &[P], spheres: &mut Vec<(P, f64)>, sets: &mut Vec<Vec<u64>>) {
     let mut i = spheres.len();
     while i > 0 {
         i -= 1;
-        let own = own_points(points, spheres, i);
-        match own.iter().map(|&p| dist(p, spheres[i].0)).reduce(f64::max) {
-            Some(r) => spheres[i].1 = r,
+        let words = sets[i].len();
+        let mut others = vec![0u64; words];
+        for (j, s) in sets.iter().enumerate() {
+            if j != i {
+                for (o, w) in others.iter_mut().zip(s) {
+                    *o |= w;
+                }
+            }
+        }
+        let c = spheres[i].0;
+        let mut r = None::<f64>;
+        for (w, (s, o)) in sets[i].iter().zip(&others).enumerate() {
+            let mut own = s & !o;
+            while own != 0 {
+                let p = points[w * 64 + own.trailing_zeros() as usize];
+                r = Some(r.map_or(dist(p, c), |x| x.max(dist(p, c))));
+                own &= own - 1;
+            }
+        }
+        match r {
+            Some(r) => {
+                spheres[i].1 = r;
+                // What the shrunk sphere still holds.
+                for (w, s) in sets[i].iter_mut().enumerate() {
+                    let mut bits = *s;
+                    while bits != 0 {
+                        let b = bits.trailing_zeros() as usize;
+                        if dist(points[w * 64 + b], c) > r {
+                            *s &= !(1u64 << b);
+                        }
+                        bits &= bits - 1;
+                    }
+                }
+            }
             None => {
                 spheres.remove(i);
+                sets.remove(i);
             }
         }
     }

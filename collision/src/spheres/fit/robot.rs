@@ -99,13 +99,13 @@ impl RobotSpheres {
                 let total = |p: f64| {
                     fits.iter()
                         .zip(&tables)
-                        .map(|(f, t)| t.cover(&f.samples, p).len())
+                        .map(|(f, t)| t.cover(&f.samples, p * f.solid.area()).len())
                         .sum()
                 };
                 let price = super::search_price(n, total);
                 fits.iter()
                     .zip(&tables)
-                    .map(|(f, t)| f.finish(t, price, options.padding))
+                    .map(|(f, t)| f.finish(t, price * f.solid.area(), options.padding))
                     .collect()
             }
             _ => fits.iter().map(|f| f.fit(options)).collect(),

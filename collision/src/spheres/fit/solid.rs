@@ -122,6 +122,26 @@ impl Solid {
         Some(())
     }
 
+    /// The surface area (m^2): a link's sphere price scales with it, so one price over a
+    /// robot asks the same mean overshoot of a finger as of an upper arm.
+    pub(crate) fn area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|(t, _)| {
+                let (u, w): (P, P) = (
+                    std::array::from_fn(|k| t[1][k] - t[0][k]),
+                    std::array::from_fn(|k| t[2][k] - t[0][k]),
+                );
+                let n = [
+                    u[1] * w[2] - u[2] * w[1],
+                    u[2] * w[0] - u[0] * w[2],
+                    u[0] * w[1] - u[1] * w[0],
+                ];
+                0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+            })
+            .sum()
+    }
+
     /// Whether `p` is inside some part.
     pub(crate) fn inside(&self, p: P) -> bool {
         self.parts.iter().any(|part| part.inside(p))
