@@ -532,7 +532,7 @@ fn covers(
     for (body, given) in resolved.iter().zip(given) {
         let (first_group, first_sphere) = (groups.len(), spheres.len());
         let sets: Vec<Vec<Ball>> = match given {
-            Some(balls) => vec![balls.clone()],
+            Some(balls) => split(balls),
             None => body
                 .primitives
                 .iter()
@@ -556,6 +556,31 @@ fn covers(
         });
     }
     (bodies, groups, spheres)
+}
+
+/// Spheres per group of a given (fitted) body: a body's bound, then a group's, reject most
+/// obstacles before its spheres are placed.
+const GIVEN_GROUP: usize = 4;
+
+/// A given body's spheres in groups of at most [`GIVEN_GROUP`] neighbours: sorted along the
+/// axis their centres spread most on, then cut into even runs.
+fn split(balls: &[Ball]) -> Vec<Vec<Ball>> {
+    let spread = |k: usize| {
+        let (lo, hi) = balls
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), b| {
+                (l.min(b.0[k]), h.max(b.0[k]))
+            });
+        hi - lo
+    };
+    let axis = (0..3)
+        .max_by(|&a, &b| spread(a).total_cmp(&spread(b)))
+        .unwrap_or(0);
+    let mut sorted = balls.to_vec();
+    sorted.sort_by(|a, b| a.0[axis].total_cmp(&b.0[axis]));
+    let groups = sorted.len().div_ceil(GIVEN_GROUP).max(1);
+    let per = sorted.len().div_ceil(groups).max(1);
+    sorted.chunks(per).map(<[Ball]>::to_vec).collect()
 }
 
 /// Per body, the spheres `options.spheres` gives it, moved from its link frame into its

@@ -11,8 +11,8 @@
 //! ```
 //!
 //! Notes on what the figures are:
-//! - The meshes are read by the small OBJ reader below (the library's mesh loader was not
-//!   on this branch yet); `load_ms` is URDF chain + meshes + SRDF read.
+//! - `load_ms` is the library's `RobotModel::from_urdf_file` + `with_srdf` (URDF chain,
+//!   meshes, SRDF); the small OBJ reader below gives the exact reference check its meshes.
 //! - The world check only (every body pair allowed) for the tightness and timing figures, on
 //!   both sides, so the exact and sphere checks answer the same question.
 
@@ -24,7 +24,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reach_bench_planning::{QueryFile, median, set_ignored, sphere_checker};
 use reach_collision::{
-    Body, FitShape, LinkSphereReport, Primitive, RobotChecker, RobotGeometry, RobotSpheres, Scene,
+    FitShape, LinkSphereReport, PackageMap, RobotChecker, RobotGeometry, RobotModel, RobotSpheres, Scene,
     Shape, SphereChecker, SphereFitOptions, SphereFitTarget, SphereOptions, measure_spheres,
 };
 use reach_kinematics::Chain;
@@ -119,17 +119,12 @@ fn pose_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
 fn vamp_spheres(urdf: &urdf_rs::Robot) -> RobotSpheres {
     let mut pairs = Vec::new();
     for link in &urdf.links {
-        let host = urdf
-            .joints
-            .iter()
-            .find(|j| j.child.link == link.name && link.name.contains("finger"));
-        let to_host = host.map_or(Isometry3::identity(), |j| pose_of(&j.origin));
         let spheres: Vec<(Point3<f64>, f64)> = link
             .collision
             .iter()
             .filter_map(|c| match c.geometry {
                 urdf_rs::Geometry::Sphere { radius } => {
-                    Some((to_host * pose_of(&c.origin) * Point3::origin(), radius))
+                    Some((pose_of(&c.origin) * Point3::origin(), radius))
                 }
                 _ => None,
             })
@@ -153,30 +148,22 @@ fn srdf_pairs(text: &str) -> Vec<(String, String)> {
         .collect()
 }
 
-/// Bodies as placeholders (their meshes' hulls) for a checker that takes given spheres.
+/// The model's bodies (each on its own URDF link, as the fitted spheres are) with every
+/// pair allowed (`None`: the world check only) or the SRDF's pairs plus `extra`.
 fn geometry(
-    bodies: &[PandaBody],
-    allowed: Option<&[(String, String)]>,
+    model: &RobotModel,
+    extra: Option<&[(String, String)]>,
 ) -> Result<RobotGeometry, String> {
-    let mut g = RobotGeometry::new();
-    for b in bodies {
-        let hull: Vec<Point3<f64>> = b.mesh.0.iter().map(|p| b.pose * p).collect();
-        let shape = Shape::convex_hull(hull).map_err(|e| e.to_string())?;
-        g.add_body(Body::new(
-            &b.name,
-            &b.link,
-            vec![Primitive::new(shape, Isometry3::identity())],
-        ))
-        .map_err(|e| e.to_string())?;
-    }
-    for (i, a) in bodies.iter().enumerate() {
-        for b in &bodies[i + 1..] {
-            let listed = allowed.is_none_or(|l| {
+    let mut g = model.geometry().clone();
+    let names: Vec<String> = g.bodies().iter().map(|b| b.name.clone()).collect();
+    for (i, a) in names.iter().enumerate() {
+        for b in &names[i + 1..] {
+            let listed = extra.is_none_or(|l| {
                 l.iter()
-                    .any(|(x, y)| (x == &a.name && y == &b.name) || (x == &b.name && y == &a.name))
+                    .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
             });
             if listed {
-                g.allow(&a.name, &b.name).map_err(|e| e.to_string())?;
+                g.allow(a, b).map_err(|e| e.to_string())?;
             }
         }
     }
@@ -323,6 +310,7 @@ struct Tightness {
 }
 
 fn tightness(
+    model: &RobotModel,
     chain: &Chain,
     bodies: &[PandaBody],
     ours: &RobotSpheres,
@@ -331,7 +319,7 @@ fn tightness(
     configs: usize,
 ) -> Result<Tightness, String> {
     let exact = Exact::new(bodies)?;
-    let world_only = geometry(bodies, None)?;
+    let world_only = geometry(model, None)?;
     let mut vamp_bodies = RobotGeometry::new();
     for b in world_only
         .bodies()
@@ -443,34 +431,31 @@ fn main() -> Result<(), String> {
         .find(|p| p.is_dir())
         .ok_or("no shared folder next to the checkout")?;
 
+    // The library's one call: URDF chain, collision meshes (through the package map),
+    // SRDF; timed. The benchmark's own bodies (same meshes) serve the exact reference check.
     let start = Instant::now();
+    let packages = PackageMap::new().with("meshes", fixture.join("meshes"));
+    let model = RobotModel::from_urdf_file(
+        fixture.join("panda.urdf"),
+        &packages,
+        "panda_link0",
+        "panda_hand",
+    )
+    .and_then(|m| m.with_srdf(fixture.join("panda.srdf")))
+    .map_err(|e| e.to_string())?;
+    let load_ms = start.elapsed().as_secs_f64() * 1e3;
+    let chain = model.chain().clone();
     let urdf = urdf_rs::read_file(fixture.join("panda.urdf")).map_err(|e| e.to_string())?;
-    let chain = Chain::from_urdf_file(fixture.join("panda.urdf"), "panda_link0", "panda_hand")
-        .map_err(|e| e.to_string())?;
     let bodies = panda_bodies(&fixture, &urdf)?;
     let srdf = std::fs::read_to_string(fixture.join("panda.srdf")).map_err(|e| e.to_string())?;
     let mut allowed = srdf_pairs(&srdf);
-    let load_ms = start.elapsed().as_secs_f64() * 1e3;
 
     let start = Instant::now();
-    let shapes: Vec<(String, Vec<FitShape<'_>>)> = bodies
-        .iter()
-        .map(|b| {
-            (
-                b.name.clone(),
-                vec![FitShape::Mesh {
-                    vertices: &b.mesh.0,
-                    triangles: &b.mesh.1,
-                    pose: b.pose,
-                }],
-            )
-        })
-        .collect();
     let options = SphereFitOptions {
         target: SphereFitTarget::TotalSpheres(80),
         ..Default::default()
     };
-    let (ours, reports) = RobotSpheres::fit_shapes(&shapes, &options).map_err(|e| e.to_string())?;
+    let (ours, reports) = RobotSpheres::fit(model.geometry(), &options).map_err(|e| e.to_string())?;
     let sphere_gen_ms = start.elapsed().as_secs_f64() * 1e3;
 
     let spherized =
@@ -492,13 +477,18 @@ fn main() -> Result<(), String> {
         .collect();
 
     let files = mbm_files(&shared.join("planning/mbm/queries"));
-    let t = tightness(&chain, &bodies, &ours, &vamp, &files, configs)?;
+    let t = tightness(&model, &chain, &bodies, &ours, &vamp, &files, configs)?;
 
     // The pairs example-robot-data disables and this SRDF does not (they overlap at q = 0).
     allowed.push(("panda_link5".into(), "panda_link7".into()));
     allowed.push(("panda_hand".into(), "panda_link5".into()));
     let stacking_file = QueryFile::read(&shared.join("planning/stacking_queries.json"))?;
-    let self_geometry = geometry(&bodies, Some(&allowed))?;
+    let mut self_geometry = geometry(&model, Some(&allowed))?;
+    // The base never moves: like the built-in model, it is not checked against the table
+    // around it (its spheres reach past the mesh into the table top).
+    self_geometry
+        .set_world_check("panda_link0", false)
+        .map_err(|e| e.to_string())?;
     let generated = stacking(
         &stacking_file,
         |scene| {
@@ -546,9 +536,9 @@ fn main() -> Result<(), String> {
             "builtin_median_plan_ms": builtin.1,
             "builtin_success_rate": builtin.0,
             "seeds": seeds,
-            "note": "rrt-connect, 1 s budget, 32 states/rad edges; generated model unpadded with the SRDF's pairs plus link5-link7 and hand-link5 allowed, no camera; built-in model padded 5 mm as planning_benchmark",
+            "note": "rrt-connect, 1 s budget, 32 states/rad edges; generated model unpadded with the SRDF's pairs plus link5-link7 and hand-link5 allowed, panda_link0 not checked against the world (as the built-in model), no camera; built-in model padded 5 mm as planning_benchmark",
         },
-        "notes": "meshes read by the benchmark's own OBJ reader (the library's loader was not merged on this branch); UR5 / Gen3 fixtures not present on this branch",
+        "notes": "load_ms: RobotModel::from_urdf_file + with_srdf (URDF, OBJ meshes via mesh-loader, SRDF); sphere_gen_ms: RobotSpheres::fit on the model's geometry, 80 spheres over the robot; the exact reference check uses the benchmark's own copy of the meshes",
     });
     if json_out {
         println!("{report}");
