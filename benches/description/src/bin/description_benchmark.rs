@@ -411,6 +411,17 @@ fn stacking(
     Ok((solved as f64 / calls.max(1) as f64, median(&times)))
 }
 
+/// CPU time of this thread so far (s), from `/proc/thread-self/stat` (user + system, in
+/// the kernel's 100 Hz clock ticks): on a shared machine it says what the work costs where
+/// wall time also counts the waits for a core. `None` off Linux.
+fn thread_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    // After the command name: state is field 3, utime 14 and stime 15 (1-based).
+    let ticks = |i: usize| fields.get(i - 3)?.parse::<f64>().ok();
+    Some((ticks(14)? + ticks(15)?) / 100.0)
+}
+
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
     let flag = |name: &str| {
@@ -451,12 +462,16 @@ fn main() -> Result<(), String> {
     let mut allowed = srdf_pairs(&srdf);
 
     let start = Instant::now();
+    let cpu_start = thread_cpu_s();
     let options = SphereFitOptions {
         target: SphereFitTarget::TotalSpheres(80),
         ..Default::default()
     };
     let (ours, reports) = RobotSpheres::fit(model.geometry(), &options).map_err(|e| e.to_string())?;
     let sphere_gen_ms = start.elapsed().as_secs_f64() * 1e3;
+    let sphere_gen_cpu_ms = thread_cpu_s()
+        .zip(cpu_start)
+        .map(|(end, start)| (end - start) * 1e3);
 
     let spherized =
         urdf_rs::read_file(fixture.join("panda_spherized.urdf")).map_err(|e| e.to_string())?;
@@ -512,6 +527,7 @@ fn main() -> Result<(), String> {
             "name": "vamp_panda",
             "load_ms": load_ms,
             "sphere_gen_ms": sphere_gen_ms,
+            "sphere_gen_cpu_ms": sphere_gen_cpu_ms,
             "spheres": ours.sphere_count(),
             "vertex_misses": reports.iter().map(|r| r.vertex_misses).sum::<usize>(),
             "max_overshoot_m": reports.iter().map(|r| r.max_overshoot).fold(0.0, f64::max),

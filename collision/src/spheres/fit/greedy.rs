@@ -169,23 +169,32 @@ impl Table {
         let (nl, points) = (levels.len(), samples.points.len());
         let words = points.div_ceil(64);
         let mut sets = vec![0u64; candidates.centres.len() * nl * words];
+        // The points by coordinate, so the distance loop below runs in vector lanes.
+        let axis = |k: usize| -> Vec<f64> { samples.points.iter().map(|p| p[k]).collect() };
+        let (xs, ys, zs) = (axis(0), axis(1), axis(2));
+        let mut d2 = vec![0.0f64; 64];
         for (c, set) in sets.chunks_exact_mut(nl * words).enumerate() {
             let (centre, d) = (candidates.centres[c], candidates.depths[c]);
-            // A point is held at the first level whose radius reaches it (squared, so no
+            // A point is held at every level whose radius reaches it (squared, so no
             // square root per pair).
             let reach: Vec<f64> = levels.iter().map(|x| (d + x) * (d + x)).collect();
-            let last = reach[nl - 1];
-            for (i, p) in samples.points.iter().enumerate() {
-                let d2 = dist2(*p, centre);
-                if d2 <= last {
-                    let l = reach.iter().position(|&r| d2 <= r).unwrap_or(nl - 1);
-                    set[l * words + i / 64] |= 1u64 << (i % 64);
+            for w in 0..words {
+                let range = w * 64..((w + 1) * 64).min(points);
+                let n = range.len();
+                for (((out, x), y), z) in d2
+                    .iter_mut()
+                    .zip(&xs[range.clone()])
+                    .zip(&ys[range.clone()])
+                    .zip(&zs[range])
+                {
+                    let (dx, dy, dz) = (x - centre[0], y - centre[1], z - centre[2]);
+                    *out = dx * dx + dy * dy + dz * dz;
                 }
-            }
-            for l in 1..nl {
-                let (lower, upper) = set.split_at_mut(l * words);
-                for (u, w) in upper[..words].iter_mut().zip(&lower[(l - 1) * words..]) {
-                    *u |= w;
+                for (l, &r) in reach.iter().enumerate() {
+                    set[l * words + w] = d2[..n]
+                        .iter()
+                        .enumerate()
+                        .fold(0u64, |bits, (i, &v)| bits | (u64::from(v <= r) << i));
                 }
             }
         }
@@ -389,7 +398,7 @@ pub(crate) fn enclosing_ball(points: &[P]) -> (P, f64) {
         let far = points
             .iter()
             .copied()
-            .max_by(|a, b| dist(*a, c).total_cmp(&dist(*b, c)))
+            .max_by(|a, b| dist2(*a, c).total_cmp(&dist2(*b, c)))
             .unwrap_or(c);
         let t = 1.0 / (step as f64 + 1.0);
         c = std::array::from_fn(|k| c[k] + t * (far[k] - c[k]));
