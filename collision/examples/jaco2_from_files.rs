@@ -133,8 +133,8 @@ fn main() -> Result<(), Box<dyn Error>> {
 
     // From the SRDF's "arm_up" pose turned to one side of the post to the other side
     // (joint 3 at -pi/2 is 3 pi/2 within its limits): the straight line sweeps through it.
-    let a = [0.9, 2.618, 4.712, 3.1415, 2.618, 0.0];
-    let b = [-0.9, 2.618, 4.712, 3.1415, 2.618, 0.0];
+    let a = [0.9, 2.618, 4.712, std::f64::consts::PI, 2.618, 0.0];
+    let b = [-0.9, 2.618, 4.712, std::f64::consts::PI, 2.618, 0.0];
     for (name, q) in [("start", &a), ("goal", &b)] {
         if !checker.is_free(q) || !exact.is_free(q) {
             return Err(format!("the {name} state is in collision").into());
