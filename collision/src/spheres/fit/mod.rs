@@ -261,12 +261,19 @@ impl LinkFit {
     }
 }
 
-/// The price (m^3, on a log scale over 1e-9 .. 1e-1) at which `count` first drops to `n`
-/// or below: the search keeps the cheapest price that meets the target.
+/// The price (m^3, on a log scale over 1e-9 .. 1e-1, widened up to 1e6 while `count` there
+/// is still above `n`) at which `count` first drops to `n` or below: the search keeps the
+/// cheapest price that meets the target.
 pub(crate) fn search_price(n: usize, mut count: impl FnMut(f64) -> usize) -> f64 {
     let (mut lo, mut hi) = (1e-9f64.ln(), 1e-1f64.ln());
     if count(lo.exp()) <= n {
         return lo.exp();
+    }
+    // Prices scale with a link's surface (robot budgets): a small robot's may need more
+    // than the first bracket; widen it a hundredfold at a time.
+    while hi < 1e6f64.ln() && count(hi.exp()) > n {
+        lo = hi;
+        hi += 100f64.ln();
     }
     for _ in 0..14 {
         let mid = 0.5 * (lo + hi);
