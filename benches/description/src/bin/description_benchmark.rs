@@ -307,6 +307,9 @@ struct Tightness {
     vamp_accepts_exact_collides: usize,
     exact_ns: Vec<f64>,
     sphere_ns: Vec<f64>,
+    /// Per scene file, the mean time of the sphere check over its configurations checked
+    /// back to back (as a planner calls it), 20 rounds.
+    sphere_loop_ns: Vec<f64>,
 }
 
 fn tightness(
@@ -355,8 +358,10 @@ fn tightness(
         };
         let (mut our_checker, mut vamp_checker) =
             (with(ours, &world_only)?, with(vamp, &vamp_bodies)?);
+        let mut checked = Vec::new();
         for _ in 0..per_file.min(configs - t.configs) {
             let q = random_q(chain, &mut rng);
+            checked.push(q.clone());
             let start = Instant::now();
             let hit = exact.collides(chain, bodies, &obstacles, &q, &mut data);
             t.exact_ns.push(start.elapsed().as_nanos() as f64);
@@ -370,6 +375,17 @@ fn tightness(
             t.ours_accepts_of_vamp += usize::from(vamp_free && ours_free);
             t.ours_accepts_exact_collides += usize::from(ours_free && hit);
             t.vamp_accepts_exact_collides += usize::from(vamp_free && hit);
+        }
+        if !checked.is_empty() {
+            const ROUNDS: usize = 20;
+            let start = Instant::now();
+            for _ in 0..ROUNDS {
+                for q in &checked {
+                    std::hint::black_box(our_checker.is_free(std::hint::black_box(q)));
+                }
+            }
+            let per = start.elapsed().as_nanos() as f64 / (ROUNDS * checked.len()) as f64;
+            t.sphere_loop_ns.push(per);
         }
     }
     Ok(t)
@@ -533,6 +549,7 @@ fn main() -> Result<(), String> {
             "max_overshoot_m": reports.iter().map(|r| r.max_overshoot).fold(0.0, f64::max),
             "exact_check_us": median(&t.exact_ns) / 1e3,
             "sphere_check_ns": median(&t.sphere_ns),
+            "sphere_check_loop_ns": median(&t.sphere_loop_ns),
             "links": reports.iter().map(|r| json!({"link": r.link, "spheres": r.count, "max_overshoot_m": r.max_overshoot, "volume_ratio": r.volume_ratio})).collect::<Vec<_>>(),
         }],
         "tightness": {
