@@ -2,7 +2,7 @@
 
 use crate::IkError;
 use crate::orientation::{Pose, rotation_angle};
-use nalgebra::{Isometry3, IsometryMatrix3, Matrix3, Rotation3, Translation3};
+use nalgebra::{Isometry3, IsometryMatrix3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use reach_kinematics::{Chain, KinematicsError};
 use std::sync::Arc;
 
@@ -340,8 +340,11 @@ pub fn target_from_matrix(pose: &IsometryMatrix3<f64>) -> Result<Isometry3<f64>,
             reason: format!("the rotation is not orthonormal (|R^T R - I| = {defect:e})"),
         });
     }
-    let r = Rotation3::from_matrix(m);
-    Ok(Isometry3::from_parts(Translation3::from(t), r.into()))
+    // Closed form (Shepperd's method, then normalised): within the orthonormality tolerance
+    // checked above it differs from the nearest rotation by about that tolerance, at a tenth of
+    // the cost of nalgebra's iterative `Rotation3::from_matrix`.
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m));
+    Ok(Isometry3::from_parts(Translation3::from(t), q))
 }
 
 /// Residuals of the tool pose in `pose` against `target`.

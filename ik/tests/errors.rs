@@ -317,3 +317,32 @@ fn path_failures_are_typed() {
     );
     assert!(matches!(r, Err(IkError::InvalidSeed { .. })), "{r:?}");
 }
+
+proptest::proptest! {
+    /// The closed-form conversion returns the matrix it was given, at any rotation (half turns,
+    /// where a quaternion's largest component switches, included) and for a matrix off
+    /// orthonormal by less than the tolerance.
+    #[test]
+    fn matrix_targets_round_trip(
+        axis in proptest::array::uniform3(-1.0f64..1.0),
+        angle in -std::f64::consts::PI..=std::f64::consts::PI,
+        half_turn in proptest::bool::ANY,
+        skew in -4e-7f64..4e-7,
+    ) {
+        let axis = Vector3::from(axis);
+        proptest::prop_assume!(axis.norm() > 1e-3);
+        let angle = if half_turn { std::f64::consts::PI } else { angle };
+        let r = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
+        let mut m = *r.matrix();
+        m[(0, 1)] += skew;
+        let pose = IsometryMatrix3::from_parts(
+            Translation3::new(0.1, -0.2, 0.3),
+            Rotation3::from_matrix_unchecked(m),
+        );
+        let back = target_from_matrix(&pose).unwrap();
+        let err = (back.to_homogeneous() - pose.to_homogeneous()).amax();
+        proptest::prop_assert!(err < 1e-6, "{err:e}");
+        let exact = (back.rotation.to_rotation_matrix().matrix() - r.matrix()).amax();
+        proptest::prop_assert!(exact < 1e-6, "{exact:e}");
+    }
+}
