@@ -92,6 +92,98 @@ where
     Ok(run(planner, &make_validity, problems, seeds, budget))
 }
 
+/// Solves `problems[i]` against its own checker `validities[i]` (problems in different
+/// scenes: each its own collision world), with a `ChaCha8Rng` seeded with `seeds[i]` and a
+/// fresh [`Termination`] from `budget`, returning the results in problem order.
+///
+/// With the `parallel` feature the problems are spread over rayon's thread pool, each
+/// thread cloning the planner once; the checkers are built beforehand by the caller (a
+/// checker's construction is often dearer than an easy solve). As with [`solve_batch`],
+/// each result depends only on its problem, seed and checker, parallel or not (unless a
+/// time budget cuts a solve short).
+///
+/// # Errors
+/// [`PlanError::WrongLength`] unless there is one checker and one seed per problem; each
+/// problem's own failure is in its slot.
+///
+/// ```
+/// use rand::SeedableRng;
+/// use reach_planning::{BatchBudget, JointSpace, Planner, Problem, RrtConnect, Termination, solve_batch_each};
+///
+/// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?;
+/// let problems: Vec<Problem> = (0..3)
+///     .map(|_| Problem::new(space.clone(), vec![-0.8, 0.0], vec![0.8, 0.0]))
+///     .collect::<Result<_, _>>()?;
+/// // Three scenes: walls at x = -0.4, 0 and 0.4, each with a gap at the top.
+/// let wall = |x: f64| move |q: &[f64]| (q[0] - x).abs() > 0.05 || q[1] > 0.6;
+/// let mut worlds = [wall(-0.4), wall(0.0), wall(0.4)];
+/// let seeds = [7, 8, 9];
+/// let paths = solve_batch_each(&RrtConnect::default(), &mut worlds, &problems, &seeds, &BatchBudget::default())?;
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seeds[1]);
+/// let alone = RrtConnect::default().solve(&problems[1], &mut wall(0.0), &mut rng, &mut Termination::iterations(100_000));
+/// assert_eq!(paths[1], alone);
+/// assert!(paths.iter().all(|p| p.as_ref().is_ok_and(|p| p.len() > 2)));
+/// # Ok::<(), reach_planning::PlanError>(())
+/// ```
+pub fn solve_batch_each<P, V>(
+    planner: &P,
+    validities: &mut [V],
+    problems: &[Problem],
+    seeds: &[u64],
+    budget: &BatchBudget,
+) -> Result<Vec<Result<Path, PlanError>>, PlanError>
+where
+    P: Planner + Clone + Send + Sync,
+    V: StateValidityChecker + Send,
+{
+    crate::space::check_len("validities", problems.len(), validities.len())?;
+    crate::space::check_len("seeds", problems.len(), seeds.len())?;
+    Ok(run_each(planner, validities, problems, seeds, budget))
+}
+
+#[cfg(feature = "parallel")]
+fn run_each<P, V>(
+    planner: &P,
+    validities: &mut [V],
+    problems: &[Problem],
+    seeds: &[u64],
+    budget: &BatchBudget,
+) -> Vec<Result<Path, PlanError>>
+where
+    P: Planner + Clone + Send + Sync,
+    V: StateValidityChecker + Send,
+{
+    use rayon::prelude::*;
+    validities
+        .par_iter_mut()
+        .zip(problems.par_iter().zip(seeds.par_iter()))
+        .map_init(
+            || planner.clone(),
+            |p, (v, (problem, &seed))| solve_one(p, v, problem, seed, budget),
+        )
+        .collect()
+}
+
+#[cfg(not(feature = "parallel"))]
+fn run_each<P, V>(
+    planner: &P,
+    validities: &mut [V],
+    problems: &[Problem],
+    seeds: &[u64],
+    budget: &BatchBudget,
+) -> Vec<Result<Path, PlanError>>
+where
+    P: Planner + Clone + Send + Sync,
+    V: StateValidityChecker + Send,
+{
+    let mut p = planner.clone();
+    validities
+        .iter_mut()
+        .zip(problems.iter().zip(seeds))
+        .map(|(v, (problem, &seed))| solve_one(&mut p, v, problem, seed, budget))
+        .collect()
+}
+
 /// One solve of the batch.
 fn solve_one<P: Planner, V: StateValidityChecker>(
     planner: &mut P,

@@ -7,6 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use reach_planning::{
     BatchBudget, PlanError, Planner, Problem, RrtConnect, Termination, solve_batch,
+    solve_batch_each,
 };
 use stacking::{Batch, panda_space, queries};
 
@@ -72,6 +73,57 @@ fn a_batch_needs_one_seed_per_problem() {
             what: "seeds",
             expected: 1,
             got: 2
+        })
+    );
+}
+
+#[test]
+fn batch_each_uses_each_problems_own_world() {
+    // Every query in its own world (its ignored objects switched off), as MBM's problems.
+    let qs = queries();
+    let problems: Vec<Problem> = qs
+        .iter()
+        .map(|q| Problem::new(panda_space(), q.start.clone(), q.goal.clone()).unwrap())
+        .collect();
+    let mut worlds: Vec<Batch> = qs.iter().map(|q| Batch(q.spheres())).collect();
+    let seeds: Vec<u64> = (0..qs.len() as u64).map(|i| 77 + i).collect();
+    let budget = BatchBudget {
+        max_iterations: 50_000,
+        time: None,
+    };
+    let planner = RrtConnect::default();
+    let batch = solve_batch_each(&planner, &mut worlds, &problems, &seeds, &budget).unwrap();
+    for (i, q) in qs.iter().enumerate() {
+        let mut rng = ChaCha8Rng::seed_from_u64(seeds[i]);
+        let expected = RrtConnect::default().solve(
+            &problems[i],
+            &mut Batch(q.spheres()),
+            &mut rng,
+            &mut Termination::iterations(50_000),
+        );
+        assert!(expected.is_ok(), "query {i}");
+        assert_eq!(batch[i], expected, "query {i}");
+        // Each path is free in its own world, re-checked state by state at 0.005 rad.
+        let mut parry = q.parry();
+        let path = batch[i].as_ref().unwrap();
+        for (a, b) in path.segments() {
+            let d = a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt();
+            let n = (d / 0.005).ceil().max(1.0) as usize;
+            assert!(parry.edge_is_free(a, b, n), "query {i}");
+        }
+    }
+    let short = solve_batch_each(&planner, &mut worlds[..1], &problems, &seeds, &budget);
+    assert_eq!(
+        short,
+        Err(PlanError::WrongLength {
+            what: "validities",
+            expected: problems.len(),
+            got: 1
         })
     );
 }

@@ -6,6 +6,7 @@ use reach_collision::{
     SphereOptions, load_map, panda,
 };
 pub mod mbm;
+pub mod robot;
 use reach_kinematics::robots;
 use serde_json::Value;
 use std::path::Path;

@@ -9,14 +9,14 @@
 //! apart. Every final path is re-checked at 0.005 rad by parry on the same primitives,
 //! unpadded.
 
+use crate::robot::Robot;
 use crate::{QueryFile, invalid_edges, l2, mean, median, quantile};
-use crate::{mbm_parry_checker, mbm_sphere_checker};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use reach_collision::{RobotChecker, SphereChecker};
+use reach_collision::{ParryChecker, RobotChecker, SphereChecker};
 use reach_planning::{
-    DiscreteMotionValidator, JointSpace, Path, Planner, Problem, RrtConnect, RrtConnectOptions,
-    Simplifier, Termination,
+    BatchBudget, DiscreteMotionValidator, JointSpace, Path, Planner, Problem, RrtConnect,
+    RrtConnectOptions, Simplifier, StateValidityChecker, Termination, solve_batch_each,
 };
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
@@ -148,17 +148,30 @@ pub struct Sample {
     pub edges: usize,
     /// Edges not free at 0.005 rad under parry.
     pub invalid_exact: usize,
+    /// Why the solve failed (empty on success).
+    pub error: String,
 }
 
-/// The planner of one problem: coarse (VAMP's resolution) and dense.
-struct Planners {
+/// The planner of the MBM runs: RRT-Connect with edges at VAMP's resolution, whose
+/// straight-line answer counts only if it is also free at [`DENSE_RESOLUTION`] (VAMP's 32
+/// states per radian pass 48 MBM lines that a dense check rejects); if it is not, the
+/// problem is solved again with every edge at that resolution.
+#[derive(Debug, Clone)]
+pub struct MbmPlanner {
     coarse: RrtConnect,
     dense: RrtConnect,
     coarse_motion: DiscreteMotionValidator,
+    /// Whether the last solve needed the dense retry.
+    dense_retry: bool,
+    scratch: Vec<f64>,
 }
 
-impl Planners {
-    fn new(states_per_rad: f64) -> Result<Planners, String> {
+impl MbmPlanner {
+    /// The planner for files at `states_per_rad`.
+    ///
+    /// # Errors
+    /// A resolution the validator rejects.
+    pub fn new(states_per_rad: f64) -> Result<MbmPlanner, String> {
         let options = RrtConnectOptions {
             simplify: false,
             ..Default::default()
@@ -166,7 +179,7 @@ impl Planners {
         let e = |e: reach_planning::PlanError| e.to_string();
         let coarse_motion = DiscreteMotionValidator::new(1.0 / states_per_rad).map_err(e)?;
         let dense_motion = DiscreteMotionValidator::new(DENSE_RESOLUTION).map_err(e)?;
-        Ok(Planners {
+        Ok(MbmPlanner {
             coarse: RrtConnect::new(options)
                 .map_err(e)?
                 .with_motion_validator(coarse_motion.clone()),
@@ -174,27 +187,109 @@ impl Planners {
                 .map_err(e)?
                 .with_motion_validator(dense_motion),
             coarse_motion,
+            dense_retry: false,
+            scratch: Vec::new(),
         })
     }
 }
 
+impl Planner for MbmPlanner {
+    fn name(&self) -> &'static str {
+        "rrt-connect"
+    }
+
+    fn solve(
+        &mut self,
+        problem: &Problem,
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn rand::Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, reach_planning::PlanError> {
+        self.dense_retry = false;
+        let path = self.coarse.solve(problem, validity, rng, stop)?;
+        if path.len() > 2 || dense_free(validity, &path, &mut self.scratch) {
+            return Ok(path);
+        }
+        self.dense_retry = true;
+        let path = self.dense.solve(problem, validity, rng, stop)?;
+        match dense_free(validity, &path, &mut self.scratch) {
+            true => Ok(path),
+            false => Err(reach_planning::PlanError::NoPath),
+        }
+    }
+}
+
 /// Whether every edge of `path` is free at [`DENSE_RESOLUTION`] under `checker`.
-fn dense_free(checker: &mut RobotChecker<SphereChecker>, path: &Path) -> bool {
+fn dense_free(checker: &mut dyn StateValidityChecker, path: &Path, scratch: &mut Vec<f64>) -> bool {
     path.segments().all(|(a, b)| {
+        scratch.resize(a.len(), 0.0);
         let states = (l2(a, b) / DENSE_RESOLUTION).ceil().max(1.0) as usize;
-        checker.edge_is_free(a, b, states)
+        checker.is_segment_valid(a, b, states, scratch)
     })
 }
 
-/// The limits a run plans within.
-fn limits(file: &QueryFile, key: Option<&str>) -> Result<(Vec<f64>, Vec<f64>), String> {
-    match key {
-        Some(k) => file.limits_named(k),
-        None => Ok((
-            reach_kinematics::robots::PANDA_LOWER.to_vec(),
-            reach_kinematics::robots::PANDA_UPPER.to_vec(),
-        )),
+/// The limits a run plans within: the file's `KEY_lower`/`KEY_upper`, else the robot's.
+fn limits(
+    file: &QueryFile,
+    key: Option<&str>,
+    robot: &Robot,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let (lower, upper) = match key {
+        Some(k) => file.limits_named(k)?,
+        None => (
+            robot.chain().lower_limits().to_vec(),
+            robot.chain().upper_limits().to_vec(),
+        ),
+    };
+    let dof = robot.chain().dof();
+    if lower.len() != dof || upper.len() != dof {
+        return Err(format!(
+            "joint limits have {} and {} entries, the robot {dof} joints",
+            lower.len(),
+            upper.len()
+        ));
     }
+    Ok((lower, upper))
+}
+
+/// One MBM problem ready to plan: its space and its checkers.
+pub struct Prepared {
+    /// The joint space (the run's limits).
+    pub space: JointSpace,
+    /// The planning checker.
+    pub checker: RobotChecker<SphereChecker>,
+    /// The exact re-check.
+    pub exact: RobotChecker<ParryChecker>,
+}
+
+/// The space and checkers of one file, its queries' lengths checked against the robot.
+///
+/// # Errors
+/// A message naming the file: bad limits, scene, or a query of the wrong length.
+pub fn prepare(
+    path: &std::path::Path,
+    file: &QueryFile,
+    opts: &MbmOptions,
+    robot: &Robot,
+) -> Result<Prepared, String> {
+    let named = |e: String| format!("{}: {e}", path.display());
+    let (lower, upper) = limits(file, opts.limits.as_deref(), robot).map_err(named)?;
+    let dof = robot.chain().dof();
+    for q in &file.queries {
+        if q.start.len() != dof || q.goal.len() != dof {
+            return Err(named(format!(
+                "query {}: start has {} and goal {} joints, the robot (chain order) {dof}",
+                q.name,
+                q.start.len(),
+                q.goal.len()
+            )));
+        }
+    }
+    Ok(Prepared {
+        space: JointSpace::new(lower, upper).map_err(|e| named(e.to_string()))?,
+        checker: robot.sphere_checker(&file.scene).map_err(named)?,
+        exact: robot.exact_checker(&file.scene).map_err(named)?,
+    })
 }
 
 /// Every seed of every problem of `files` (each file one scene and its queries).
@@ -204,23 +299,23 @@ fn limits(file: &QueryFile, key: Option<&str>) -> Result<(Vec<f64>, Vec<f64>), S
 pub fn run(
     files: &[(std::path::PathBuf, QueryFile)],
     opts: &MbmOptions,
+    robot: &Robot,
 ) -> Result<Vec<Sample>, String> {
     let mut samples = Vec::new();
     for (problem, (path, file)) in files.iter().enumerate() {
-        let named = |e: String| format!("{}: {e}", path.display());
-        let (lower, upper) = limits(file, opts.limits.as_deref()).map_err(named)?;
-        let space = JointSpace::new(lower, upper).map_err(|e| named(e.to_string()))?;
-        let mut checker =
-            mbm_sphere_checker(&file.scene, opts.padding).map_err(|e| named(e.to_string()))?;
-        let mut exact = mbm_parry_checker(&file.scene).map_err(|e| named(e.to_string()))?;
-        let mut planners = Planners::new(file.states_per_rad).map_err(named)?;
+        let mut p = prepare(path, file, opts, robot)?;
+        let mut planner =
+            MbmPlanner::new(file.states_per_rad).map_err(|e| format!("{}: {e}", path.display()))?;
         for query in &file.queries {
             for seed in 0..opts.seeds {
                 let (mut s, waypoints) =
-                    solve_once(&mut planners, &mut checker, &space, query, seed, opts);
+                    solve_once(&mut planner, &mut p.checker, &p.space, query, seed, opts);
                 s.problem = problem;
                 if let Some(waypoints) = waypoints {
-                    s.invalid_exact = invalid_edges(&waypoints, |q| exact.is_free(q));
+                    s.invalid_exact = invalid_edges(&waypoints, |q| p.exact.is_free(q));
+                }
+                if !s.solved && std::env::var_os("MBM_DEBUG").is_some() {
+                    eprintln!("{}: seed {seed} failed: {}", path.display(), s.error);
                 }
                 samples.push(s);
             }
@@ -229,9 +324,86 @@ pub fn run(
     Ok(samples)
 }
 
+/// What a `--batch` run measured.
+#[derive(Debug, Clone)]
+pub struct BatchRun {
+    /// Wall time of each batch solve (s): one batch per seed, every problem once.
+    pub walls_s: Vec<f64>,
+    /// Wall time of building every problem's checkers beforehand (s).
+    pub setup_s: f64,
+    /// Solves.
+    pub plans: usize,
+    /// Solves that returned a path.
+    pub solved: usize,
+    /// Edges of the returned paths.
+    pub edges: usize,
+    /// Of those, edges not free at 0.005 rad under the exact re-check.
+    pub invalid_exact: usize,
+    /// Threads of rayon's pool (its default: the cores available).
+    pub threads: usize,
+}
+
+/// Every problem of `files` as one batch on all cores ([`solve_batch_each`], feature
+/// `parallel`), each with its own checker, once per seed; the paths are re-checked
+/// afterwards.
+///
+/// # Errors
+/// A file the checkers reject (named), or a batch of inconsistent lengths.
+pub fn run_batch(
+    files: &[(std::path::PathBuf, QueryFile)],
+    opts: &MbmOptions,
+    robot: &Robot,
+) -> Result<BatchRun, String> {
+    let t0 = Instant::now();
+    let (mut problems, mut checkers, mut exact) = (vec![], vec![], vec![]);
+    for (path, file) in files {
+        for query in &file.queries {
+            // One checker per problem: a problem's solves run one after another.
+            let p = prepare(path, file, opts, robot)?;
+            let problem = Problem::new(p.space.clone(), query.start.clone(), query.goal.clone())
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            problems.push(problem);
+            checkers.push(p.checker);
+            exact.push(p.exact);
+        }
+    }
+    let states = files.first().map_or(32.0, |(_, f)| f.states_per_rad);
+    let planner = MbmPlanner::new(states)?;
+    let budget = BatchBudget {
+        max_iterations: u64::MAX,
+        time: Some(opts.budget),
+    };
+    let mut run = BatchRun {
+        walls_s: Vec::new(),
+        setup_s: t0.elapsed().as_secs_f64(),
+        plans: 0,
+        solved: 0,
+        edges: 0,
+        invalid_exact: 0,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    for seed in 0..opts.seeds {
+        let seeds = vec![seed; problems.len()];
+        let t1 = Instant::now();
+        let paths = solve_batch_each(&planner, &mut checkers, &problems, &seeds, &budget)
+            .map_err(|e| e.to_string())?;
+        run.walls_s.push(t1.elapsed().as_secs_f64());
+        run.plans += paths.len();
+        for (path, exact) in paths.iter().zip(&mut exact) {
+            if let Ok(path) = path {
+                let waypoints = path.to_waypoints();
+                run.solved += 1;
+                run.edges += waypoints.len().saturating_sub(1);
+                run.invalid_exact += invalid_edges(&waypoints, |q| exact.is_free(q));
+            }
+        }
+    }
+    Ok(run)
+}
+
 /// One timed solve and simplification; the final waypoints come back for the re-check.
 fn solve_once(
-    planners: &mut Planners,
+    planner: &mut MbmPlanner,
     checker: &mut RobotChecker<SphereChecker>,
     space: &JointSpace,
     query: &crate::Query,
@@ -240,52 +412,37 @@ fn solve_once(
 ) -> (Sample, Option<Vec<Vec<f64>>>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let t0 = Instant::now();
-    let mut dense_retry = false;
     let result = Problem::new(space.clone(), query.start.clone(), query.goal.clone())
-        .ok()
+        .map_err(|e| e.to_string())
         .and_then(|problem| {
             let mut stop = Termination::time(opts.budget);
-            let path = match planners
-                .coarse
+            planner
                 .solve(&problem, checker, &mut rng, &mut stop)
-            {
-                Ok(p) => p,
-                Err(e) => {
-                    if std::env::var_os("MBM_DEBUG").is_some() {
-                        eprintln!("{}: {e}", query.name);
-                    }
-                    return None;
-                }
-            };
-            if path.len() > 2 || dense_free(checker, &path) {
-                return Some(path);
-            }
-            dense_retry = true;
-            let mut stop = Termination::time(opts.budget);
-            let path = planners
-                .dense
-                .solve(&problem, checker, &mut rng, &mut stop)
-                .ok()?;
-            dense_free(checker, &path).then_some(path)
+                .map_err(|e| e.to_string())
         });
     let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut sample = Sample {
         problem: 0,
         plan_ms,
         simplify_ms: 0.0,
-        solved: result.is_some(),
-        dense_retry,
+        solved: result.is_ok(),
+        dense_retry: planner.dense_retry,
         length: [f64::NAN; 2],
         edges: 0,
         invalid_exact: 0,
+        error: String::new(),
     };
-    let Some(raw) = result else {
-        return (sample, None);
+    let raw = match result {
+        Ok(raw) => raw,
+        Err(e) => {
+            sample.error = e;
+            return (sample, None);
+        }
     };
     let t1 = Instant::now();
     let mut path = raw.clone();
     let mut simplifier = Simplifier::new();
-    let motion = &mut planners.coarse_motion;
+    let motion = &mut planner.coarse_motion;
     simplifier.reduce_vertices(&mut path, space, checker, motion);
     simplifier.shortcut(
         &mut path,
@@ -295,7 +452,7 @@ fn solve_once(
         &mut rng,
         opts.shortcut_attempts,
     );
-    if !dense_free(checker, &path) {
+    if !dense_free(checker, &path, &mut planner.scratch) {
         path = raw.clone();
     }
     sample.simplify_ms = t1.elapsed().as_secs_f64() * 1e3;
@@ -424,6 +581,7 @@ mod tests {
             length: [2.0, 1.0],
             edges: 2,
             invalid_exact: 0,
+            error: String::new(),
         }
     }
 

@@ -32,10 +32,14 @@
 //! `--family NAME,..` and `--problems N` (first N per family) pick a subset, `--shortcuts N`
 //! sets the shortcut attempts of the simplification (default 20).
 //!
-//! Planned, not built yet: `--urdf FILE --srdf FILE --package NAME=DIR --base LINK --tip LINK`
-//! (a robot from its description files with generated spheres instead of the built-in MBM
-//! Panda) once reach-collision reads description files; `--batch` (all problems on every
-//! core, `batch_wall_s`) once reach-planning has its batch call.
+//! `--urdf FILE [--srdf FILE] [--package NAME=DIR]... --base LINK --tip LINK [--overshoot M]
+//! [--spheres N]` plans with a robot read from its description files instead of the built-in
+//! MBM Panda (spheres fitted to its collision geometry by `reach_collision::RobotSpheres::fit`
+//! at M of overshoot, default 0.01, or at most N spheres over the robot; the SRDF's allowed-collision matrix; the query files' joint
+//! vectors in the chain's joint order; without `--limits`, the chain's own limits);
+//! `--batch` also plans every problem and seed as one batch on all cores
+//! (`reach_planning::solve_batch_each`, each problem its own checker) and reports
+//! `batch_wall_s`.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -88,6 +92,10 @@ struct Args {
     shortcuts: usize,
     /// Seeds given explicitly.
     seeds_set: bool,
+    /// MBM mode: a robot from description files instead of the built-in MBM Panda.
+    description: Option<reach_bench_planning::robot::Description>,
+    /// MBM mode: also plan everything as one batch on all cores.
+    batch: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -109,7 +117,14 @@ fn parse_args() -> Result<Args, String> {
         problems: None,
         shortcuts: 20,
         seeds_set: false,
+        description: None,
+        batch: false,
     };
+    let mut d = reach_bench_planning::robot::Description {
+        overshoot: 0.01,
+        ..Default::default()
+    };
+    let mut description_args = Vec::new();
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         let mut value = || it.next().ok_or(format!("{a} needs a value"));
@@ -127,11 +142,20 @@ fn parse_args() -> Result<Args, String> {
             "--shortcuts" => {
                 args.shortcuts = value()?.parse().map_err(|e| format!("--shortcuts: {e}"))?
             }
-            "--urdf" | "--srdf" | "--package" | "--base" | "--tip" | "--batch" => {
-                return Err(format!(
-                    "{a} is not built yet: it waits for description-file robots (reach-collision) and batch planning (reach-planning)"
-                ));
+            "--urdf" => d.urdf = value()?.into(),
+            "--srdf" => d.srdf = Some(value()?.into()),
+            "--package" => d
+                .packages
+                .push(reach_bench_planning::robot::parse_package(&value()?)?),
+            "--base" => d.base = value()?,
+            "--tip" => d.tip = value()?,
+            "--overshoot" => {
+                d.overshoot = value()?.parse().map_err(|e| format!("--overshoot: {e}"))?
             }
+            "--spheres" => {
+                d.spheres = Some(value()?.parse().map_err(|e| format!("--spheres: {e}"))?)
+            }
+            "--batch" => args.batch = true,
             "--json" => args.json = true,
             "--per-query" => args.per_query = true,
             "--maps" => args.maps = Some(value()?.into()),
@@ -150,6 +174,37 @@ fn parse_args() -> Result<Args, String> {
             }
             other => return Err(format!("unknown argument {other}")),
         }
+        if matches!(
+            a.as_str(),
+            "--urdf" | "--srdf" | "--package" | "--base" | "--tip" | "--overshoot" | "--spheres"
+        ) {
+            description_args.push(a);
+        }
+    }
+    if !description_args.is_empty() {
+        let missing: Vec<&str> = [
+            ("--urdf", d.urdf.as_os_str().is_empty()),
+            ("--base", d.base.is_empty()),
+            ("--tip", d.tip.is_empty()),
+        ]
+        .iter()
+        .filter(|(_, m)| *m)
+        .map(|(n, _)| *n)
+        .collect();
+        if !missing.is_empty() {
+            return Err(format!(
+                "{} given without {}",
+                description_args.join(", "),
+                missing.join(", ")
+            ));
+        }
+        args.description = Some(d);
+    }
+    if (args.description.is_some() || args.batch) && !args.queries.is_dir() {
+        return Err(format!(
+            "--urdf and --batch plan MotionBenchMaker folders: --queries {} is not a folder",
+            args.queries.display()
+        ));
     }
     Ok(args)
 }
@@ -684,32 +739,35 @@ fn run_folder(args: &Args) -> Result<(), String> {
         budget: args.budget,
         shortcut_attempts: args.shortcuts,
     };
+    let robot = match &args.description {
+        Some(d) => reach_bench_planning::robot::Robot::from_description(d, opts.padding)?,
+        None => reach_bench_planning::robot::Robot::built_in(opts.padding)?,
+    };
     let load_before = load();
-    let samples = mbm::run(&files, &opts)?;
+    let samples = mbm::run(&files, &opts, &robot)?;
+    let batch = match args.batch {
+        true => Some(mbm::run_batch(&files, &opts, &robot)?),
+        false => None,
+    };
     let mut families: Vec<String> = files.iter().map(|(_, f)| f.family.clone()).collect();
     families.dedup();
-    let mut rows: Vec<(String, serde_json::Value)> = families
+    let rows: Vec<(String, serde_json::Value)> = families
         .iter()
         .map(|fam| {
             let row = mbm::summary(&samples, |p| files[p].1.family == *fam);
             (fam.clone(), row)
         })
+        .chain(std::iter::once((
+            "all".to_owned(),
+            mbm::summary(&samples, |_| true),
+        )))
         .collect();
-    let all = mbm::summary(&samples, |_| true);
-    rows.push(("all".into(), all.clone()));
-    let spheres =
-        reach_bench_planning::mbm_sphere_checker(&reach_collision::Scene::new(), opts.padding)
-            .map_err(|e| e.to_string())?
-            .backend()
-            .sphere_count();
+    let all = rows.last().map(|(_, r)| r.clone()).unwrap_or_default();
     let limits = match &opts.limits {
         Some(k) => format!("the files' joint_limits.{k}_lower/{k}_upper"),
-        None => "Franka's joint limits (the chain's own)".into(),
+        None => "the robot's own joint limits (the chain's)".into(),
     };
-    let robot = format!(
-        "built-in MBM Panda (reach_collision::panda::mbm_geometry: Franka's capsules and finger boxes,          fingers 6.5 cm apart, no camera), sphere model of {spheres} spheres (1 cm overshoot),          padding {} m; re-check: parry on the same primitives unpadded at 0.005 rad",
-        opts.padding
-    );
+    let robot = format!("{}; re-checked at 0.005 rad", robot.label());
     let family_json: serde_json::Map<String, serde_json::Value> = rows
         .iter()
         .filter(|(f, _)| f != "all")
@@ -738,6 +796,15 @@ fn run_folder(args: &Args) -> Result<(), String> {
         "vamp": mbm::vamp_row("all"),
         "vamp_published_ms": {"median": mbm::VAMP_PUBLISHED_MS[0], "mean": mbm::VAMP_PUBLISHED_MS[1], "p95": mbm::VAMP_PUBLISHED_MS[2]},
     });
+    let mut out = out;
+    if let Some(b) = &batch {
+        out["batch_wall_s"] = json!(median(&b.walls_s));
+        out["batch"] = json!({
+            "wall_s": median(&b.walls_s), "walls_s": b.walls_s, "problems": files.len(),
+            "setup_s": b.setup_s, "plans": b.plans, "solved": b.solved,
+            "threads": b.threads, "edges": b.edges, "invalid_edges_exact": b.invalid_exact,
+        });
+    }
     if let Some(path) = &args.json_file {
         std::fs::write(path, format!("{out}\n")).map_err(|e| format!("{}: {e}", path.display()))?;
     }
@@ -758,6 +825,22 @@ fn run_folder(args: &Args) -> Result<(), String> {
         load()
     );
     mbm::print_table(&rows);
+    if let Some(b) = &batch {
+        println!(
+            "batch (solve_batch_each, {} threads): all {} problems in {:.4} s wall (median of {} \
+             batches, one per seed; {:.3} s to build the checkers before), {}/{} plans solved, \
+             {} of {} edges invalid under parry at 0.005 rad",
+            b.threads,
+            files.len(),
+            median(&b.walls_s),
+            b.walls_s.len(),
+            b.setup_s,
+            b.solved,
+            b.plans,
+            b.invalid_exact,
+            b.edges
+        );
+    }
     Ok(())
 }
 
