@@ -21,6 +21,12 @@ use reach_planning::{
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 
+/// RRT-Connect's range in the MBM runs (rad). On 30 problems per family x 4 seeds (built-in
+/// model), ranges 0.5 / 0.75 / 1 / 1.5 / 2.6 (a fifth of the extent, the library's default)
+/// / 4 gave overall medians 0.189 / 0.174 / 0.161 / 0.167 / 0.212 / 0.266 ms and `cage`
+/// medians 1.74 / 2.37 / 1.70 / 2.58 / 16.9 / 24.1 ms.
+pub const DEFAULT_RANGE: f64 = 1.0;
+
 /// Resolution (rad) of the dense edge check of straight lines and simplified paths.
 pub const DENSE_RESOLUTION: f64 = 0.005;
 
@@ -126,6 +132,8 @@ pub struct MbmOptions {
     pub budget: Duration,
     /// Random shortcut attempts after the vertex reduction.
     pub shortcut_attempts: usize,
+    /// RRT-Connect's range (`None`: its default, a fifth of the space's extent).
+    pub range: Option<f64>,
 }
 
 /// One solve of one problem.
@@ -171,9 +179,10 @@ impl MbmPlanner {
     ///
     /// # Errors
     /// A resolution the validator rejects.
-    pub fn new(states_per_rad: f64) -> Result<MbmPlanner, String> {
+    pub fn new(states_per_rad: f64, range: Option<f64>) -> Result<MbmPlanner, String> {
         let options = RrtConnectOptions {
             simplify: false,
+            range,
             ..Default::default()
         };
         let e = |e: reach_planning::PlanError| e.to_string();
@@ -304,14 +313,17 @@ pub fn run(
     let mut samples = Vec::new();
     for (problem, (path, file)) in files.iter().enumerate() {
         let mut p = prepare(path, file, opts, robot)?;
-        let mut planner =
-            MbmPlanner::new(file.states_per_rad).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut planner = MbmPlanner::new(file.states_per_rad, opts.range)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         for query in &file.queries {
             for seed in 0..opts.seeds {
                 let (mut s, waypoints) =
                     solve_once(&mut planner, &mut p.checker, &p.space, query, seed, opts);
                 s.problem = problem;
-                if let Some(waypoints) = waypoints {
+                // MBM_NO_RECHECK: profiling the planner alone.
+                if let Some(waypoints) =
+                    waypoints.filter(|_| std::env::var_os("MBM_NO_RECHECK").is_none())
+                {
                     s.invalid_exact = invalid_edges(&waypoints, |q| p.exact.is_free(q));
                 }
                 if !s.solved && std::env::var_os("MBM_DEBUG").is_some() {
@@ -368,7 +380,7 @@ pub fn run_batch(
         }
     }
     let states = files.first().map_or(32.0, |(_, f)| f.states_per_rad);
-    let planner = MbmPlanner::new(states)?;
+    let planner = MbmPlanner::new(states, opts.range)?;
     let budget = BatchBudget {
         max_iterations: u64::MAX,
         time: Some(opts.budget),

@@ -47,14 +47,15 @@ pub struct Robot {
 
 impl Robot {
     /// The built-in MBM Panda: Franka's capsules and finger boxes, fingers 6.5 cm apart,
-    /// covered with spheres at 1 cm overshoot, padded by `padding`.
+    /// covered with spheres reaching at most `overshoot` past them, padded by `padding`.
     ///
     /// # Errors
-    /// A bad padding.
-    pub fn built_in(padding: f64) -> Result<Robot, String> {
+    /// A bad padding or overshoot.
+    pub fn built_in(padding: f64, overshoot: f64) -> Result<Robot, String> {
         let geometry = panda::mbm_geometry().map_err(|e| e.to_string())?;
         let spheres = SphereOptions {
             padding,
+            overshoot,
             ..Default::default()
         };
         let mut robot = Robot {
@@ -67,7 +68,7 @@ impl Robot {
         let count = robot.sphere_count()?;
         robot.label = format!(
             "built-in MBM Panda (reach_collision::panda::mbm_geometry: Franka's capsules and finger \
-             boxes, fingers 6.5 cm apart, no camera), sphere model of {count} spheres (1 cm \
+             boxes, fingers 6.5 cm apart, no camera), sphere model of {count} spheres ({overshoot} m \
              overshoot), padding {padding} m; re-check: parry on the same primitives unpadded"
         );
         Ok(robot)

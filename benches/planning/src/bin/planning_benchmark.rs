@@ -30,7 +30,8 @@
 //! ours. There `--padding` defaults to 0 (as VAMP), `--limits KEY` plans within the files'
 //! `joint_limits.KEY_lower`/`KEY_upper` (`--limits vamp` for MBM; default the Panda's own),
 //! `--family NAME,..` and `--problems N` (first N per family) pick a subset, `--shortcuts N`
-//! sets the shortcut attempts of the simplification (default 20).
+//! sets the shortcut attempts of the simplification (default 20), `--range R` RRT-Connect's
+//! range (default 1 rad: on MBM a tenth of the cage's median time at a fifth of the extent).
 //!
 //! `--urdf FILE [--srdf FILE] [--package NAME=DIR]... --base LINK --tip LINK [--overshoot M]
 //! [--spheres N]` plans with a robot read from its description files instead of the built-in
@@ -96,6 +97,10 @@ struct Args {
     description: Option<reach_bench_planning::robot::Description>,
     /// MBM mode: also plan everything as one batch on all cores.
     batch: bool,
+    /// MBM mode: RRT-Connect's range.
+    range: Option<f64>,
+    /// MBM mode: the sphere model's overshoot (m).
+    overshoot: f64,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -119,6 +124,8 @@ fn parse_args() -> Result<Args, String> {
         seeds_set: false,
         description: None,
         batch: false,
+        range: None,
+        overshoot: 0.01,
     };
     let mut d = reach_bench_planning::robot::Description {
         overshoot: 0.01,
@@ -156,6 +163,7 @@ fn parse_args() -> Result<Args, String> {
                 d.spheres = Some(value()?.parse().map_err(|e| format!("--spheres: {e}"))?)
             }
             "--batch" => args.batch = true,
+            "--range" => args.range = Some(value()?.parse().map_err(|e| format!("--range: {e}"))?),
             "--json" => args.json = true,
             "--per-query" => args.per_query = true,
             "--maps" => args.maps = Some(value()?.into()),
@@ -176,11 +184,12 @@ fn parse_args() -> Result<Args, String> {
         }
         if matches!(
             a.as_str(),
-            "--urdf" | "--srdf" | "--package" | "--base" | "--tip" | "--overshoot" | "--spheres"
+            "--urdf" | "--srdf" | "--package" | "--base" | "--tip" | "--spheres"
         ) {
             description_args.push(a);
         }
     }
+    args.overshoot = d.overshoot;
     if !description_args.is_empty() {
         let missing: Vec<&str> = [
             ("--urdf", d.urdf.as_os_str().is_empty()),
@@ -738,10 +747,11 @@ fn run_folder(args: &Args) -> Result<(), String> {
         limits: args.limits.clone(),
         budget: args.budget,
         shortcut_attempts: args.shortcuts,
+        range: Some(args.range.unwrap_or(mbm::DEFAULT_RANGE)),
     };
     let robot = match &args.description {
         Some(d) => reach_bench_planning::robot::Robot::from_description(d, opts.padding)?,
-        None => reach_bench_planning::robot::Robot::built_in(opts.padding)?,
+        None => reach_bench_planning::robot::Robot::built_in(opts.padding, args.overshoot)?,
     };
     let load_before = load();
     let samples = mbm::run(&files, &opts, &robot)?;
