@@ -162,11 +162,14 @@ pub struct Sample {
 
 /// The planner of the MBM runs: RRT-Connect with edges at VAMP's resolution, whose
 /// straight-line answer counts only if it is also free at [`DENSE_RESOLUTION`] (VAMP's 32
-/// states per radian pass 48 MBM lines that a dense check rejects); if it is not, the
-/// problem is solved again with every edge at that resolution.
+/// states per radian pass 48 MBM lines that a dense check rejects); if it is not, trees are
+/// grown at the coarse resolution without the line, and if their path is not free at the
+/// dense resolution either, the problem is solved again with every edge at that resolution.
 #[derive(Debug, Clone)]
 pub struct MbmPlanner {
     coarse: RrtConnect,
+    /// The coarse planner without the straight-line try.
+    trees: RrtConnect,
     dense: RrtConnect,
     coarse_motion: DiscreteMotionValidator,
     /// Whether the last solve needed the dense retry.
@@ -192,6 +195,12 @@ impl MbmPlanner {
             coarse: RrtConnect::new(options)
                 .map_err(e)?
                 .with_motion_validator(coarse_motion.clone()),
+            trees: RrtConnect::new(RrtConnectOptions {
+                try_direct: false,
+                ..options
+            })
+            .map_err(e)?
+            .with_motion_validator(coarse_motion.clone()),
             dense: RrtConnect::new(options)
                 .map_err(e)?
                 .with_motion_validator(dense_motion),
@@ -220,6 +229,10 @@ impl Planner for MbmPlanner {
             return Ok(path);
         }
         self.dense_retry = true;
+        let path = self.trees.solve(problem, validity, rng, stop)?;
+        if dense_free(validity, &path, &mut self.scratch) {
+            return Ok(path);
+        }
         let path = self.dense.solve(problem, validity, rng, stop)?;
         match dense_free(validity, &path, &mut self.scratch) {
             true => Ok(path),
@@ -595,6 +608,94 @@ mod tests {
             invalid_exact: 0,
             error: String::new(),
         }
+    }
+
+    fn file(start: &str) -> QueryFile {
+        let text = format!(
+            r#"{{"scene": {{"objects": [{{"name": "b", "type": "box", "center": [2, 0, 0],
+            "half_extents": [0.1, 0.1, 0.1], "quat_xyzw": [0, 0, 0, 1]}}]}},
+            "joint_limits": {{"vamp_lower": [-2, -1.7, -2, -3, -2, 0, -2],
+                             "vamp_upper": [2, 1.7, 2, 0, 2, 3.7, 2], "short_lower": [-1], "short_upper": [1]}},
+            "queries": [{{"name": "q", "start": {start}, "goal": [0, 0, 0, -1.5, 0, 1.5, 0]}}]}}"#
+        );
+        let dir = std::env::temp_dir().join(format!("reach-mbm-prep-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("cage_007.json");
+        std::fs::write(&path, text).unwrap();
+        let f = QueryFile::read(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        f
+    }
+
+    #[test]
+    fn a_straight_line_counts_only_if_densely_free() {
+        use reach_planning::MotionValidator;
+        // A wall 1 cm thick between two of the line's coarse states (32 per rad), open
+        // above q1 = 0.6: the coarse check passes the line, the dense one does not.
+        let mut wall = |q: &[f64]| (q[0] - 0.0154).abs() >= 0.005 || q[1] > 0.6;
+        let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2]).unwrap();
+        let problem = Problem::new(space.clone(), vec![-0.8, 0.0], vec![0.8, 0.0]).unwrap();
+        let mut coarse = DiscreteMotionValidator::new(1.0 / 32.0).unwrap();
+        assert!(coarse.is_motion_valid(&space, &mut wall, &[-0.8, 0.0], &[0.8, 0.0]));
+        let mut planner = MbmPlanner::new(32.0, Some(DEFAULT_RANGE)).unwrap();
+        for seed in 0..5 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut stop = Termination::iterations(100_000);
+            let path = planner
+                .solve(&problem, &mut wall, &mut rng, &mut stop)
+                .unwrap();
+            assert!(planner.dense_retry && path.len() > 2, "seed {seed}");
+            let waypoints = path.to_waypoints();
+            assert_eq!(invalid_edges(&waypoints, |q| wall(q)), 0, "seed {seed}");
+        }
+        // Without the wall the line itself comes back.
+        let mut free = |_: &[f64]| true;
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut stop = Termination::iterations(100);
+        let path = planner
+            .solve(&problem, &mut free, &mut rng, &mut stop)
+            .unwrap();
+        assert!(!planner.dense_retry && path.len() == 2);
+    }
+
+    #[test]
+    fn prepare_checks_queries_and_limits_against_the_robot() {
+        let robot = Robot::built_in(0.0, 0.01).unwrap();
+        let opts = MbmOptions {
+            seeds: 1,
+            padding: 0.0,
+            limits: Some("vamp".into()),
+            budget: Duration::from_millis(100),
+            shortcut_attempts: 0,
+            range: Some(DEFAULT_RANGE),
+        };
+        let path = std::path::Path::new("mbm/cage/cage_007.json");
+        let good = file("[0, 0, 0, -1.0, 0, 1.5, 0]");
+        let p = prepare(path, &good, &opts, &robot).unwrap();
+        assert_eq!(p.space.upper()[3], 0.0);
+        // A six-joint start for the seven-joint chain: named with the file and the query.
+        let err = prepare(path, &file("[0, 0, 0, -1.0, 0, 1.5]"), &opts, &robot)
+            .err()
+            .unwrap();
+        assert!(
+            err.contains("cage_007.json") && err.contains("query q"),
+            "{err}"
+        );
+        let short = MbmOptions {
+            limits: Some("short".into()),
+            ..opts.clone()
+        };
+        let err = prepare(path, &good, &short, &robot).err().unwrap();
+        assert!(
+            err.contains("cage_007.json") && err.contains("7 joints"),
+            "{err}"
+        );
+        let missing = MbmOptions {
+            limits: Some("franka".into()),
+            ..opts
+        };
+        let err = prepare(path, &good, &missing, &robot).err().unwrap();
+        assert!(err.contains("joint_limits.franka_lower"), "{err}");
     }
 
     #[test]
