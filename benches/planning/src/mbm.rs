@@ -3,11 +3,14 @@
 //!
 //! Each call is timed whole (problem set-up, solve, and the dense check of a straight-line
 //! answer: VAMP's 32 states per radian pass 48 MBM lines that a dense check rejects, so a
-//! line counts only if it is free at [`DENSE_RESOLUTION`]; if not, the problem is solved
-//! again with edges checked at that resolution). Simplification (vertex reduction and
-//! shortcuts, then a dense check of the result, falling back to the raw path) is timed
-//! apart. Every final path is re-checked at 0.005 rad by parry on the same primitives,
-//! unpadded.
+//! line counts only if it is free at [`DENSE_RESOLUTION`]; if not, trees are grown at the
+//! coarse resolution, and then at the dense one if their path fails the dense check; see
+//! [`MbmPlanner`]). Simplification (vertex reduction and shortcuts, then a dense check of the
+//! result; if that fails, the dense check of the raw tree path, and a dense solve if that
+//! fails too) is timed apart, so every final path is free at [`DENSE_RESOLUTION`] under the
+//! planning spheres. Every final path is re-checked at 0.005 rad by parry on the robot's
+//! geometry, unpadded. The batch ([`run_batch`]) runs [`MbmPlanner::verified`], which checks
+//! every path densely inside the timed solve.
 
 use crate::robot::Robot;
 use crate::{QueryFile, invalid_edges, l2, mean, median, quantile};
@@ -158,6 +161,32 @@ pub struct Sample {
     pub invalid_exact: usize,
     /// Why the solve failed (empty on success).
     pub error: String,
+    /// States the solve handed to the checker (an edge's states all count, though the
+    /// SIMD check stops at its first colliding group of eight).
+    pub states: u64,
+    /// Checker calls of the solve (states and edges).
+    pub checks: u64,
+}
+
+/// The planning checker, counting what it is asked.
+struct Counting<'a> {
+    checker: &'a mut RobotChecker<SphereChecker>,
+    states: u64,
+    calls: u64,
+}
+
+impl StateValidityChecker for Counting<'_> {
+    fn is_valid(&mut self, q: &[f64]) -> bool {
+        self.states += 1;
+        self.calls += 1;
+        self.checker.is_free(q)
+    }
+
+    fn is_segment_valid(&mut self, from: &[f64], to: &[f64], n: usize, _: &mut [f64]) -> bool {
+        self.states += n.max(1) as u64;
+        self.calls += 1;
+        self.checker.edge_is_free(from, to, n)
+    }
 }
 
 /// The planner of the MBM runs: RRT-Connect with edges at VAMP's resolution, whose
@@ -175,6 +204,8 @@ pub struct MbmPlanner {
     /// Whether the last solve needed the dense retry.
     dense_retry: bool,
     scratch: Vec<f64>,
+    /// Check every returned path densely ([`MbmPlanner::verified`]).
+    verify: bool,
 }
 
 impl MbmPlanner {
@@ -183,11 +214,17 @@ impl MbmPlanner {
     /// # Errors
     /// A resolution the validator rejects.
     pub fn new(states_per_rad: f64, range: Option<f64>) -> Result<MbmPlanner, String> {
-        let options = RrtConnectOptions {
+        let mut options = RrtConnectOptions {
             simplify: false,
             range,
             ..Default::default()
         };
+        if std::env::var_os("MBM_NO_DD").is_some() {
+            options.dynamic_domain = None;
+        }
+        if std::env::var_os("MBM_NO_BALANCE").is_some() {
+            options.balance = false;
+        }
         let e = |e: reach_planning::PlanError| e.to_string();
         let coarse_motion = DiscreteMotionValidator::new(1.0 / states_per_rad).map_err(e)?;
         let dense_motion = DiscreteMotionValidator::new(DENSE_RESOLUTION).map_err(e)?;
@@ -207,7 +244,38 @@ impl MbmPlanner {
             coarse_motion,
             dense_retry: false,
             scratch: Vec::new(),
+            verify: false,
         })
+    }
+
+    /// The same planner, checking every path it returns at [`DENSE_RESOLUTION`] (not only
+    /// straight lines), falling back to trees grown at that resolution: what the batch
+    /// runs, whose paths are not simplified afterwards.
+    pub fn verified(self) -> MbmPlanner {
+        MbmPlanner {
+            verify: true,
+            ..self
+        }
+    }
+
+    /// `path` if every edge is free at [`DENSE_RESOLUTION`], else a path solved with every
+    /// edge at that resolution.
+    ///
+    /// # Errors
+    /// The dense solve's failure.
+    pub fn densely_valid(
+        &mut self,
+        path: Path,
+        problem: &Problem,
+        validity: &mut dyn StateValidityChecker,
+        rng: &mut dyn rand::Rng,
+        stop: &mut Termination<'_>,
+    ) -> Result<Path, reach_planning::PlanError> {
+        if dense_free(validity, &path, &mut self.scratch) {
+            return Ok(path);
+        }
+        self.dense_retry = true;
+        self.dense.solve(problem, validity, rng, stop)
     }
 }
 
@@ -225,7 +293,13 @@ impl Planner for MbmPlanner {
     ) -> Result<Path, reach_planning::PlanError> {
         self.dense_retry = false;
         let path = self.coarse.solve(problem, validity, rng, stop)?;
-        if path.len() > 2 || dense_free(validity, &path, &mut self.scratch) {
+        if path.len() > 2 {
+            return match self.verify {
+                true => self.densely_valid(path, problem, validity, rng, stop),
+                false => Ok(path),
+            };
+        }
+        if dense_free(validity, &path, &mut self.scratch) {
             return Ok(path);
         }
         self.dense_retry = true;
@@ -393,7 +467,7 @@ pub fn run_batch(
         }
     }
     let states = files.first().map_or(32.0, |(_, f)| f.states_per_rad);
-    let planner = MbmPlanner::new(states, opts.range)?;
+    let planner = MbmPlanner::new(states, opts.range)?.verified();
     let budget = BatchBudget {
         max_iterations: u64::MAX,
         time: Some(opts.budget),
@@ -436,14 +510,22 @@ fn solve_once(
     opts: &MbmOptions,
 ) -> (Sample, Option<Vec<Vec<f64>>>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut counted = [0, 0];
     let t0 = Instant::now();
     let result = Problem::new(space.clone(), query.start.clone(), query.goal.clone())
         .map_err(|e| e.to_string())
         .and_then(|problem| {
             let mut stop = Termination::time(opts.budget);
-            planner
-                .solve(&problem, checker, &mut rng, &mut stop)
-                .map_err(|e| e.to_string())
+            let mut counting = Counting {
+                checker: &mut *checker,
+                states: 0,
+                calls: 0,
+            };
+            let r = planner
+                .solve(&problem, &mut counting, &mut rng, &mut stop)
+                .map_err(|e| e.to_string());
+            counted = [counting.states, counting.calls];
+            r
         });
     let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut sample = Sample {
@@ -456,6 +538,8 @@ fn solve_once(
         edges: 0,
         invalid_exact: 0,
         error: String::new(),
+        states: counted[0],
+        checks: counted[1],
     };
     let raw = match result {
         Ok(raw) => raw,
@@ -478,7 +562,21 @@ fn solve_once(
         opts.shortcut_attempts,
     );
     if !dense_free(checker, &path, &mut planner.scratch) {
-        path = raw.clone();
+        // The tree's path was checked at VAMP's resolution only: check it densely too, and
+        // solve densely if it fails (counted in the simplification's time).
+        let problem = Problem::new(space.clone(), query.start.clone(), query.goal.clone());
+        let mut stop = Termination::time(opts.budget);
+        let valid = problem.and_then(|problem| {
+            planner.densely_valid(raw.clone(), &problem, checker, &mut rng, &mut stop)
+        });
+        match valid {
+            Ok(valid) => path = valid,
+            Err(e) => {
+                sample.solved = false;
+                sample.error = format!("no densely valid path: {e}");
+                return (sample, None);
+            }
+        }
     }
     sample.simplify_ms = t1.elapsed().as_secs_f64() * 1e3;
     sample.length = [raw.length(), path.length()];
@@ -515,6 +613,8 @@ pub fn summary(samples: &[Sample], keep: impl Fn(usize) -> bool) -> Value {
         "median_length_before_rad": median(&before),
         "median_length_after_rad": median(&after),
         "dense_retries": mine.iter().filter(|s| s.dense_retry).count(),
+        "median_states_checked": median(&mine.iter().map(|s| s.states as f64).collect::<Vec<_>>()),
+        "median_checker_calls": median(&mine.iter().map(|s| s.checks as f64).collect::<Vec<_>>()),
         "edges": solved.iter().map(|s| s.edges).sum::<usize>(),
         "invalid_edges_exact": solved.iter().map(|s| s.invalid_exact).sum::<usize>(),
     })
@@ -537,7 +637,7 @@ pub fn vamp_row(family: &str) -> Value {
 /// The per-family and overall table, VAMP's warm and cold wall figures beside ours.
 pub fn print_table(rows: &[(String, Value)]) {
     println!(
-        "\n{:<17} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9} {:>7} {:>7} {:>6}   {:>15} {:>15}",
+        "\n{:<17} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9} {:>7} {:>7} {:>6} {:>7}   {:>15} {:>15}",
         "family",
         "success",
         "solved",
@@ -550,6 +650,7 @@ pub fn print_table(rows: &[(String, Value)]) {
         "len0",
         "len1",
         "bad",
+        "states",
         "VAMP warm wall",
         "VAMP cold wall",
     );
@@ -565,7 +666,7 @@ pub fn print_table(rows: &[(String, Value)]) {
             )
         };
         println!(
-            "{:<17} {:>7.2}% {:>3}/{:<3} {:>8.4} {:>8.4} {:>8.4} {:>8.3} {:>8.4} {:>9.4} {:>7.2} {:>7.2} {:>6}   {:>15} {:>15}",
+            "{:<17} {:>7.2}% {:>3}/{:<3} {:>8.4} {:>8.4} {:>8.4} {:>8.3} {:>8.4} {:>9.4} {:>7.2} {:>7.2} {:>6} {:>7.0}   {:>15} {:>15}",
             family,
             100.0 * f("success_rate"),
             r["problems_solved"],
@@ -579,6 +680,7 @@ pub fn print_table(rows: &[(String, Value)]) {
             f("median_length_before_rad"),
             f("median_length_after_rad"),
             r["invalid_edges_exact"],
+            f("median_states_checked"),
             pair("warm_wall_ms"),
             pair("cold_wall_ms"),
         );
@@ -587,7 +689,7 @@ pub fn print_table(rows: &[(String, Value)]) {
         "(ms per plan, wall time of the whole solve; VAMP columns: median/p95 of VAMP 0.6.4 RRT-Connect \
          on this kind of machine, its 59-sphere Panda, VAMP's joint limits, no padding; VAMP published \
          (Ryzen 9 7950X, own timer): median {:.3}, mean {:.3}, p95 {:.3} ms; bad: edges invalid under \
-         parry at 0.005 rad)",
+         parry at 0.005 rad; states: median states handed to the checker per solve)",
         VAMP_PUBLISHED_MS[0], VAMP_PUBLISHED_MS[1], VAMP_PUBLISHED_MS[2]
     );
 }
@@ -607,6 +709,8 @@ mod tests {
             edges: 2,
             invalid_exact: 0,
             error: String::new(),
+            states: 10,
+            checks: 2,
         }
     }
 

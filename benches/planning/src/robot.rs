@@ -135,10 +135,14 @@ impl Robot {
             "robot from {urdf} ({} to {}, {} joints), {srdf}; {count} spheres fitted to its \
              collision geometry by reach_collision::RobotSpheres::fit ({target}, fitted in \
              {fit_s:.1} s), padding {padding} m; re-check: parry on the URDF's collision \
-             geometry (triangle meshes) unpadded",
+             geometry unpadded, meshes as {}",
             d.base,
             d.tip,
             chain.dof(),
+            match std::env::var_os("MBM_MESH_RECHECK") {
+                Some(_) => "triangle meshes",
+                None => "their convex hulls (which contain them)",
+            }
         );
         Ok(Robot {
             chain,
@@ -149,7 +153,12 @@ impl Robot {
                 ..Default::default()
             },
             exact: ParryOptions {
-                mesh: MeshMode::TriMesh,
+                // Hulls contain the meshes: an edge free of them is free of the meshes, and
+                // the check is several times faster. MBM_MESH_RECHECK: the meshes themselves.
+                mesh: match std::env::var_os("MBM_MESH_RECHECK") {
+                    Some(_) => MeshMode::TriMesh,
+                    None => MeshMode::ConvexHull,
+                },
                 ..Default::default()
             },
             label,
