@@ -30,6 +30,9 @@ use std::time::{Duration, Instant};
 /// medians 1.74 / 2.37 / 1.70 / 2.58 / 16.9 / 24.1 ms.
 pub const DEFAULT_RANGE: f64 = 1.0;
 
+/// Radius (rad) around the goal of the exact confirmation by default ([`PlanningChecker`]).
+pub const DEFAULT_CONFIRM_RADIUS: f64 = 0.5;
+
 /// Resolution (rad) of the dense edge check of straight lines and simplified paths.
 pub const DENSE_RESOLUTION: f64 = 0.005;
 
@@ -137,6 +140,9 @@ pub struct MbmOptions {
     pub shortcut_attempts: usize,
     /// RRT-Connect's range (`None`: its default, a fifth of the space's extent).
     pub range: Option<f64>,
+    /// States within this distance (rad) of the goal that the spheres reject get the exact
+    /// check ([`PlanningChecker`]); 0: spheres only.
+    pub confirm_radius: f64,
 }
 
 /// One solve of one problem.
@@ -170,7 +176,7 @@ pub struct Sample {
 
 /// The planning checker, counting what it is asked.
 struct Counting<'a> {
-    checker: &'a mut RobotChecker<SphereChecker>,
+    checker: &'a mut PlanningChecker,
     states: u64,
     calls: u64,
 }
@@ -179,13 +185,98 @@ impl StateValidityChecker for Counting<'_> {
     fn is_valid(&mut self, q: &[f64]) -> bool {
         self.states += 1;
         self.calls += 1;
-        self.checker.is_free(q)
+        self.checker.is_valid(q)
     }
 
     fn is_segment_valid(&mut self, from: &[f64], to: &[f64], n: usize, _: &mut [f64]) -> bool {
         self.states += n.max(1) as u64;
         self.calls += 1;
-        self.checker.edge_is_free(from, to, n)
+        self.checker.is_segment_valid(from, to, n, &mut [])
+    }
+}
+
+/// The planning check: the sphere model, and where it calls a state within `radius` (rad)
+/// of the goal in collision, the exact geometry. The spheres cover the robot with up to a
+/// centimetre to spare, so goals that touch obstacles (MBM's grasps; VAMP's own spheres are
+/// not conservative) are in collision for them; the exact check accepts only states free
+/// of the exact geometry, so every state it accepts is free, and only the goal's
+/// neighbourhood pays for it.
+pub struct PlanningChecker {
+    spheres: RobotChecker<SphereChecker>,
+    exact: Option<RobotChecker<ParryChecker>>,
+    goal: Vec<f64>,
+    radius: f64,
+    q: Vec<f64>,
+    /// States the exact check accepted after the spheres rejected them.
+    pub confirmed: u64,
+}
+
+impl PlanningChecker {
+    /// Spheres only (`exact` `None` or `radius` 0), or confirmed by `exact` within
+    /// `radius` of the goal.
+    pub fn new(
+        spheres: RobotChecker<SphereChecker>,
+        exact: Option<RobotChecker<ParryChecker>>,
+        radius: f64,
+    ) -> PlanningChecker {
+        PlanningChecker {
+            exact: exact.filter(|_| radius > 0.0),
+            spheres,
+            goal: Vec::new(),
+            radius,
+            q: Vec::new(),
+            confirmed: 0,
+        }
+    }
+
+    /// The goal whose neighbourhood gets the exact check.
+    pub fn set_goal(&mut self, goal: &[f64]) {
+        self.goal.clear();
+        self.goal.extend_from_slice(goal);
+    }
+
+    fn near(&self, q: &[f64]) -> bool {
+        self.exact.is_some() && q.len() == self.goal.len() && l2(q, &self.goal) <= self.radius
+    }
+
+    fn state_free(&mut self, q: &[f64]) -> bool {
+        if self.spheres.is_free(q) {
+            return true;
+        }
+        if !self.near(q) {
+            return false;
+        }
+        let free = self.exact.as_mut().is_some_and(|exact| exact.is_free(q));
+        self.confirmed += u64::from(free);
+        free
+    }
+}
+
+impl StateValidityChecker for PlanningChecker {
+    fn is_valid(&mut self, q: &[f64]) -> bool {
+        self.state_free(q)
+    }
+
+    fn is_segment_valid(&mut self, from: &[f64], to: &[f64], n: usize, _: &mut [f64]) -> bool {
+        if self.spheres.edge_is_free(from, to, n) {
+            return true;
+        }
+        if !(self.near(from) || self.near(to)) {
+            return false;
+        }
+        // State by state, so the exact check sees the states the spheres reject.
+        let mut q = std::mem::take(&mut self.q);
+        q.resize(from.len(), 0.0);
+        let n = n.max(1);
+        let free = reach_planning::BisectionOrder::new(n).all(|k| {
+            let t = k as f64 / n as f64;
+            for ((o, a), b) in q.iter_mut().zip(from).zip(to) {
+                *o = a + t * (b - a);
+            }
+            self.state_free(&q)
+        });
+        self.q = q;
+        free
     }
 }
 
@@ -353,7 +444,7 @@ pub struct Prepared {
     /// The joint space (the run's limits).
     pub space: JointSpace,
     /// The planning checker.
-    pub checker: RobotChecker<SphereChecker>,
+    pub checker: PlanningChecker,
     /// The exact re-check.
     pub exact: RobotChecker<ParryChecker>,
 }
@@ -383,7 +474,14 @@ pub fn prepare(
     }
     Ok(Prepared {
         space: JointSpace::new(lower, upper).map_err(|e| named(e.to_string()))?,
-        checker: robot.sphere_checker(&file.scene).map_err(named)?,
+        checker: PlanningChecker::new(
+            robot.sphere_checker(&file.scene).map_err(named)?,
+            match opts.confirm_radius > 0.0 {
+                true => Some(robot.exact_checker(&file.scene).map_err(named)?),
+                false => None,
+            },
+            opts.confirm_radius,
+        ),
         exact: robot.exact_checker(&file.scene).map_err(named)?,
     })
 }
@@ -403,6 +501,7 @@ pub fn run(
         let mut planner = MbmPlanner::new(file.states_per_rad, opts.range)
             .map_err(|e| format!("{}: {e}", path.display()))?;
         for query in &file.queries {
+            p.checker.set_goal(&query.goal);
             for seed in 0..opts.seeds {
                 let (mut s, waypoints) =
                     solve_once(&mut planner, &mut p.checker, &p.space, query, seed, opts);
@@ -458,7 +557,8 @@ pub fn run_batch(
     for (path, file) in files {
         for query in &file.queries {
             // One checker per problem: a problem's solves run one after another.
-            let p = prepare(path, file, opts, robot)?;
+            let mut p = prepare(path, file, opts, robot)?;
+            p.checker.set_goal(&query.goal);
             let problem = Problem::new(p.space.clone(), query.start.clone(), query.goal.clone())
                 .map_err(|e| format!("{}: {e}", path.display()))?;
             problems.push(problem);
@@ -503,7 +603,7 @@ pub fn run_batch(
 /// One timed solve and simplification; the final waypoints come back for the re-check.
 fn solve_once(
     planner: &mut MbmPlanner,
-    checker: &mut RobotChecker<SphereChecker>,
+    checker: &mut PlanningChecker,
     space: &JointSpace,
     query: &crate::Query,
     seed: u64,
@@ -732,6 +832,56 @@ mod tests {
     }
 
     #[test]
+    fn the_planning_check_accepts_only_exactly_free_states() {
+        use rand::RngExt;
+        let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../collision/tests/fixtures/mbm");
+        let robot = Robot::built_in(0.0, 0.01).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (mut confirmed, mut rejected) = (0, 0);
+        for name in ["cage_001.json", "table_pick_001.json"] {
+            let file = QueryFile::read(&fixtures.join(name)).unwrap();
+            let goal = &file.queries[0].goal;
+            let mut planning = PlanningChecker::new(
+                robot.sphere_checker(&file.scene).unwrap(),
+                Some(robot.exact_checker(&file.scene).unwrap()),
+                0.5,
+            );
+            planning.set_goal(goal);
+            let mut spheres = robot.sphere_checker(&file.scene).unwrap();
+            let mut exact = robot.exact_checker(&file.scene).unwrap();
+            for i in 0..400 {
+                // Half the states within 0.5 rad of the goal, half up to 1.5 rad away.
+                let scale = if i % 2 == 0 { 0.18 } else { 0.6 };
+                let q: Vec<f64> = goal
+                    .iter()
+                    .map(|g| g + scale * (rng.random::<f64>() - 0.5))
+                    .collect();
+                let ok = planning.is_valid(&q);
+                if ok {
+                    assert!(exact.is_free(&q), "{name}: accepted a colliding state");
+                }
+                if l2(&q, goal) > 0.5 {
+                    assert_eq!(ok, spheres.is_free(&q), "{name}: far from the goal");
+                }
+                rejected += usize::from(!ok);
+                // Edges from the goal: accepted only if their 16 states are exactly free.
+                if planning.is_segment_valid(goal, &q, 16, &mut []) {
+                    for k in 1..=16 {
+                        let t = k as f64 / 16.0;
+                        let s: Vec<f64> =
+                            goal.iter().zip(&q).map(|(a, b)| a + t * (b - a)).collect();
+                        assert!(exact.is_free(&s), "{name}: accepted a colliding edge");
+                    }
+                }
+            }
+            confirmed += planning.confirmed;
+        }
+        // Both outcomes occur: the test sees states the exact check rescued and rejected.
+        assert!(confirmed > 0 && rejected > 0, "{confirmed} {rejected}");
+    }
+
+    #[test]
     fn a_straight_line_counts_only_if_densely_free() {
         use reach_planning::MotionValidator;
         // A wall 1 cm thick between two of the line's coarse states (32 per rad), open
@@ -772,6 +922,7 @@ mod tests {
             budget: Duration::from_millis(100),
             shortcut_attempts: 0,
             range: Some(DEFAULT_RANGE),
+            confirm_radius: 0.0,
         };
         let path = std::path::Path::new("mbm/cage/cage_007.json");
         let good = file("[0, 0, 0, -1.0, 0, 1.5, 0]");

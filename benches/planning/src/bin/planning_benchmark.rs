@@ -101,6 +101,8 @@ struct Args {
     range: Option<f64>,
     /// MBM mode: the sphere model's overshoot (m).
     overshoot: f64,
+    /// MBM mode: radius of the exact confirmation around the goal (rad).
+    confirm: f64,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -126,6 +128,7 @@ fn parse_args() -> Result<Args, String> {
         batch: false,
         range: None,
         overshoot: 0.01,
+        confirm: mbm::DEFAULT_CONFIRM_RADIUS,
     };
     let mut d = reach_bench_planning::robot::Description {
         overshoot: 0.01,
@@ -748,6 +751,7 @@ fn run_folder(args: &Args) -> Result<(), String> {
         budget: args.budget,
         shortcut_attempts: args.shortcuts,
         range: Some(args.range.unwrap_or(mbm::DEFAULT_RANGE)),
+        confirm_radius: args.confirm,
     };
     let robot = match &args.description {
         Some(d) => reach_bench_planning::robot::Robot::from_description(d, opts.padding)?,
@@ -777,7 +781,18 @@ fn run_folder(args: &Args) -> Result<(), String> {
         Some(k) => format!("the files' joint_limits.{k}_lower/{k}_upper"),
         None => "the robot's own joint limits (the chain's)".into(),
     };
-    let robot = format!("{}; re-checked at 0.005 rad", robot.label());
+    let robot = format!(
+        "{}; re-checked at 0.005 rad; planning check: {}",
+        robot.label(),
+        match opts.confirm_radius > 0.0 {
+            true => format!(
+                "the spheres, and states within {} rad of the goal that they reject checked by \
+                 parry on the exact geometry (--confirm; 0 for spheres only)",
+                opts.confirm_radius
+            ),
+            false => "the spheres only".to_owned(),
+        }
+    );
     let family_json: serde_json::Map<String, serde_json::Value> = rows
         .iter()
         .filter(|(f, _)| f != "all")
