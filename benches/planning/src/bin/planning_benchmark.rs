@@ -31,7 +31,10 @@
 //! `joint_limits.KEY_lower`/`KEY_upper` (`--limits vamp` for MBM; default the Panda's own),
 //! `--family NAME,..` and `--problems N` (first N per family) pick a subset, `--shortcuts N`
 //! sets the shortcut attempts of the simplification (default 20), `--range R` RRT-Connect's
-//! range (default 1 rad: on MBM a tenth of the cage's median time at a fifth of the extent).
+//! range (default 1 rad: on MBM a tenth of the cage's median time at a fifth of the extent),
+//! `--confirm R` the radius (rad) around the goal within which states the spheres reject are
+//! checked against the exact geometry (default 0.5; 0: spheres only; see
+//! `reach_bench_planning::mbm::PlanningChecker`).
 //!
 //! `--urdf FILE [--srdf FILE] [--package NAME=DIR]... --base LINK --tip LINK [--overshoot M]
 //! [--spheres N]` plans with a robot read from its description files instead of the built-in
@@ -167,6 +170,9 @@ fn parse_args() -> Result<Args, String> {
             }
             "--batch" => args.batch = true,
             "--range" => args.range = Some(value()?.parse().map_err(|e| format!("--range: {e}"))?),
+            "--confirm" => {
+                args.confirm = value()?.parse().map_err(|e| format!("--confirm: {e}"))?
+            }
             "--json" => args.json = true,
             "--per-query" => args.per_query = true,
             "--maps" => args.maps = Some(value()?.into()),
