@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 /// medians 1.74 / 2.37 / 1.70 / 2.58 / 16.9 / 24.1 ms.
 pub const DEFAULT_RANGE: f64 = 1.0;
 
-/// Radius (rad) around the goal of the exact confirmation by default ([`PlanningChecker`]).
+/// Radius (rad) around the start and goal of the exact confirmation by default ([`PlanningChecker`]).
 pub const DEFAULT_CONFIRM_RADIUS: f64 = 0.5;
 
 /// Resolution (rad) of the dense edge check of straight lines and simplified paths.
@@ -140,7 +140,7 @@ pub struct MbmOptions {
     pub shortcut_attempts: usize,
     /// RRT-Connect's range (`None`: its default, a fifth of the space's extent).
     pub range: Option<f64>,
-    /// States within this distance (rad) of the goal that the spheres reject get the exact
+    /// States within this distance (rad) of the start or goal that the spheres reject get the exact
     /// check ([`PlanningChecker`]); 0: spheres only.
     pub confirm_radius: f64,
 }
@@ -196,15 +196,16 @@ impl StateValidityChecker for Counting<'_> {
 }
 
 /// The planning check: the sphere model, and where it calls a state within `radius` (rad)
-/// of the goal in collision, the exact geometry. The spheres cover the robot with up to a
+/// of the start or the goal in collision, the exact geometry. The spheres cover the robot with up to a
 /// centimetre to spare, so goals that touch obstacles (MBM's grasps; VAMP's own spheres are
 /// not conservative) are in collision for them; the exact check accepts only states free
 /// of the exact geometry, so every state it accepts is free, and only the goal's
-/// neighbourhood pays for it.
+/// neighbourhoods pay for it.
 pub struct PlanningChecker {
     spheres: RobotChecker<SphereChecker>,
     exact: Option<RobotChecker<ParryChecker>>,
-    goal: Vec<f64>,
+    /// Start and goal, flat.
+    ends: Vec<f64>,
     radius: f64,
     q: Vec<f64>,
     /// States the exact check accepted after the spheres rejected them.
@@ -213,7 +214,7 @@ pub struct PlanningChecker {
 
 impl PlanningChecker {
     /// Spheres only (`exact` `None` or `radius` 0), or confirmed by `exact` within
-    /// `radius` of the goal.
+    /// `radius` of the start or goal.
     pub fn new(
         spheres: RobotChecker<SphereChecker>,
         exact: Option<RobotChecker<ParryChecker>>,
@@ -222,21 +223,27 @@ impl PlanningChecker {
         PlanningChecker {
             exact: exact.filter(|_| radius > 0.0),
             spheres,
-            goal: Vec::new(),
+            ends: Vec::new(),
             radius,
             q: Vec::new(),
             confirmed: 0,
         }
     }
 
-    /// The goal whose neighbourhood gets the exact check.
-    pub fn set_goal(&mut self, goal: &[f64]) {
-        self.goal.clear();
-        self.goal.extend_from_slice(goal);
+    /// The start and goal whose neighbourhoods get the exact check.
+    pub fn set_ends(&mut self, start: &[f64], goal: &[f64]) {
+        self.ends.clear();
+        self.ends.extend_from_slice(start);
+        self.ends.extend_from_slice(goal);
     }
 
     fn near(&self, q: &[f64]) -> bool {
-        self.exact.is_some() && q.len() == self.goal.len() && l2(q, &self.goal) <= self.radius
+        self.exact.is_some()
+            && !q.is_empty()
+            && self
+                .ends
+                .chunks_exact(q.len())
+                .any(|e| l2(q, e) <= self.radius)
     }
 
     fn state_free(&mut self, q: &[f64]) -> bool {
@@ -501,7 +508,7 @@ pub fn run(
         let mut planner = MbmPlanner::new(file.states_per_rad, opts.range)
             .map_err(|e| format!("{}: {e}", path.display()))?;
         for query in &file.queries {
-            p.checker.set_goal(&query.goal);
+            p.checker.set_ends(&query.start, &query.goal);
             for seed in 0..opts.seeds {
                 let (mut s, waypoints) =
                     solve_once(&mut planner, &mut p.checker, &p.space, query, seed, opts);
@@ -558,7 +565,7 @@ pub fn run_batch(
         for query in &file.queries {
             // One checker per problem: a problem's solves run one after another.
             let mut p = prepare(path, file, opts, robot)?;
-            p.checker.set_goal(&query.goal);
+            p.checker.set_ends(&query.start, &query.goal);
             let problem = Problem::new(p.space.clone(), query.start.clone(), query.goal.clone())
                 .map_err(|e| format!("{}: {e}", path.display()))?;
             problems.push(problem);
@@ -847,7 +854,7 @@ mod tests {
                 Some(robot.exact_checker(&file.scene).unwrap()),
                 0.5,
             );
-            planning.set_goal(goal);
+            planning.set_ends(&file.queries[0].start, goal);
             let mut spheres = robot.sphere_checker(&file.scene).unwrap();
             let mut exact = robot.exact_checker(&file.scene).unwrap();
             for i in 0..400 {
@@ -861,8 +868,8 @@ mod tests {
                 if ok {
                     assert!(exact.is_free(&q), "{name}: accepted a colliding state");
                 }
-                if l2(&q, goal) > 0.5 {
-                    assert_eq!(ok, spheres.is_free(&q), "{name}: far from the goal");
+                if l2(&q, goal) > 0.5 && l2(&q, &file.queries[0].start) > 0.5 {
+                    assert_eq!(ok, spheres.is_free(&q), "{name}: far from the ends");
                 }
                 rejected += usize::from(!ok);
                 // Edges from the goal: accepted only if their 16 states are exactly free.
