@@ -462,3 +462,33 @@ fn report_figures_recomputed() {
         );
     }
 }
+
+/// At a 1 cm overshoot the base's mesh has spheres centred on the one vertex they hold; the
+/// fitter still returns positive radii, so the sphere checker takes the fit.
+#[test]
+fn fitted_radii_are_positive() {
+    let mesh = read_obj(&fixtures().join("vamp_panda/meshes/collision/link0.obj"));
+    let shapes = [FitShape::Mesh {
+        vertices: &mesh.0,
+        triangles: &mesh.1,
+        pose: Isometry3::identity(),
+    }];
+    let fit = fit_spheres(
+        &shapes,
+        &SphereFitOptions {
+            target: SphereFitTarget::MaxOvershoot(0.01),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(!fit.spheres.is_empty());
+    for (c, r) in &fit.spheres {
+        assert!(*r > 0.0, "sphere at {c} has radius {r}");
+    }
+    for v in &mesh.0 {
+        assert!(
+            inside_any(v, &fit.spheres),
+            "vertex {v} outside the spheres"
+        );
+    }
+}

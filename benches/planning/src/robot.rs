@@ -10,8 +10,6 @@ use reach_collision::{
 use reach_kinematics::{Chain, robots};
 use std::path::{Path, PathBuf};
 
-/// Smallest radius of a fitted sphere (m).
-const MIN_RADIUS: f64 = 1e-4;
 
 /// Where a description-file robot comes from (`--urdf`, `--srdf`, `--package`, `--base`,
 /// `--tip`).
@@ -107,16 +105,8 @@ impl Robot {
             None => format!("{} m overshoot", d.overshoot),
         };
         let t0 = std::time::Instant::now();
-        let (mut fitted, _) = RobotSpheres::fit(model.geometry(), &fit)
+        let (fitted, _) = RobotSpheres::fit(model.geometry(), &fit)
             .map_err(|e| format!("--urdf {urdf}: sphere fit: {e}"))?;
-        // The fitter can cover a lone surface point with a sphere of radius 0 (three on
-        // the Panda's base), which the sphere checker rejects: a 0.1 mm sphere still
-        // contains that point.
-        for link in &mut fitted.links {
-            for (_, r) in &mut link.spheres {
-                *r = r.max(MIN_RADIUS);
-            }
-        }
         let fit_s = t0.elapsed().as_secs_f64();
         if std::env::var_os("MBM_DEBUG").is_some() {
             for l in &fitted.links {

@@ -302,6 +302,9 @@ impl Ord for Entry {
     }
 }
 
+/// The smallest radius the fitter returns (0.1 mm).
+pub(crate) const MIN_RADIUS: f64 = 1e-4;
+
 /// Each sphere, latest first, shrinks to the farthest point no other sphere holds; a
 /// sphere left with no such point goes. `sets[i]` holds the points sphere `i` holds (updated as it
 /// shrinks), so "held by no other sphere" is a few word operations.
@@ -330,6 +333,9 @@ fn shrink_sets(points: &[P], spheres: &mut Vec<(P, f64)>, sets: &mut Vec<Vec<u64
         }
         match r {
             Some(r) => {
+                // A centre on the only point it holds would give radius 0, which no checker
+                // takes; a larger sphere still holds everything it did.
+                let r = r.max(MIN_RADIUS);
                 spheres[i].1 = r;
                 // What the shrunk sphere still holds.
                 for (w, s) in sets[i].iter_mut().enumerate() {
@@ -377,7 +383,9 @@ pub(crate) fn recentre(solid: &Solid, points: &[P], spheres: &mut [(P, f64)]) ->
         if own.len() < 2 {
             continue;
         }
-        let ball = enclosing_ball(&own);
+        let (centre, radius) = enclosing_ball(&own);
+        // Coincident points (duplicated vertices) give radius 0.
+        let ball = (centre, radius.max(MIN_RADIUS));
         if ball.1 >= spheres[i].1 {
             continue;
         }
