@@ -34,6 +34,15 @@ pub const PANDA_UPPER: [f64; 7] = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.75
 pub const PANDA_VELOCITY: [f64; 7] = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61];
 /// Acceleration limits (rad/s^2).
 pub const PANDA_ACCELERATION: [f64; 7] = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
+/// Jerk limits (rad/s^3), Franka's published joint-space limits (libfranka checks them on
+/// every 1 ms command).
+///
+/// ```
+/// use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_JERK};
+/// // Every joint reaches its acceleration limit in 2 ms at its jerk limit.
+/// assert!(PANDA_JERK.iter().zip(PANDA_ACCELERATION).all(|(j, a)| (a / j - 0.002).abs() < 1e-12));
+/// ```
+pub const PANDA_JERK: [f64; 7] = [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0];
 /// Franka's neutral ("ready") configuration.
 pub const PANDA_NEUTRAL: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
 /// The seed report's reference configuration (its Figure 1 and its IK seed).

@@ -10,6 +10,10 @@
 
 use crate::trajectory::JointTrajectory;
 use nalgebra::Isometry3;
+use reach_kinematics::robots::{
+    PANDA_ACCELERATION, PANDA_JERK, PANDA_LOWER, PANDA_UPPER, PANDA_VELOCITY,
+};
+use thiserror::Error;
 
 /// Degrees of freedom of the arm (the Panda's seven joints).
 pub const ARM_DOF: usize = 7;
@@ -43,8 +47,221 @@ pub trait Arm {
     /// here (once) as an error.
     fn is_moving(&mut self) -> Result<bool, Self::Error>;
 
-    /// Stops any motion and holds the current position.
+    /// Stops any motion: the arm brakes within its limits (as the robot's own stop does)
+    /// and then holds; [`is_moving`](Self::is_moving) says when it has come to rest.
     fn stop(&mut self) -> Result<(), Self::Error>;
+
+    /// The reflex behind `error`, if the controller stopped the arm on one (a command past
+    /// a joint's limits); `None` for any other error, and by default.
+    fn reflex(error: &Self::Error) -> Option<Reflex> {
+        let _ = error;
+        None
+    }
+}
+
+/// The controller's period: one joint-position command every millisecond, as on a Franka.
+pub const COMMAND_PERIOD: f64 = 0.001;
+
+/// A command the controller refused, stopping the arm (Franka calls these reflexes): which
+/// joint, which quantity, its value and the limit. Velocity, acceleration and jerk are the
+/// finite differences of the commanded positions at [`COMMAND_PERIOD`], as libfranka
+/// computes them, so a trajectory that starts away from the arm's commanded state (a jump,
+/// or a start at rest while the arm moves) breaks them on its first command.
+///
+/// ```
+/// use reach_stacking::hardware::Reflex;
+/// let r = Reflex::JerkLimit { joint: 1, jerk: 9000.0, limit: 3750.0 };
+/// assert_eq!(r.joint(), 1);
+/// assert_eq!(r.to_string(), "joint 1: commanded jerk 9000.0 rad/s^3 past its limit 3750.0");
+/// ```
+#[derive(Clone, Copy, Debug, Error, PartialEq)]
+#[non_exhaustive]
+pub enum Reflex {
+    /// A commanded position beyond a joint limit.
+    #[error("joint {joint}: commanded position {position:.4} rad outside [{lower:.4}, {upper:.4}]")]
+    PositionLimit {
+        /// Joint index, 0 to 6.
+        joint: usize,
+        /// The commanded position (rad).
+        position: f64,
+        /// The joint's lower limit (rad).
+        lower: f64,
+        /// The joint's upper limit (rad).
+        upper: f64,
+    },
+    /// A commanded velocity above a joint's limit.
+    #[error("joint {joint}: commanded velocity {velocity:.4} rad/s past its limit {limit:.3}")]
+    VelocityLimit {
+        /// Joint index, 0 to 6.
+        joint: usize,
+        /// The commanded velocity (rad/s).
+        velocity: f64,
+        /// The limit (rad/s).
+        limit: f64,
+    },
+    /// A commanded acceleration above a joint's limit.
+    #[error(
+        "joint {joint}: commanded acceleration {acceleration:.2} rad/s^2 past its limit {limit:.1}"
+    )]
+    AccelerationLimit {
+        /// Joint index, 0 to 6.
+        joint: usize,
+        /// The commanded acceleration (rad/s^2).
+        acceleration: f64,
+        /// The limit (rad/s^2).
+        limit: f64,
+    },
+    /// A commanded jerk above a joint's limit.
+    #[error("joint {joint}: commanded jerk {jerk:.1} rad/s^3 past its limit {limit:.1}")]
+    JerkLimit {
+        /// Joint index, 0 to 6.
+        joint: usize,
+        /// The commanded jerk (rad/s^3).
+        jerk: f64,
+        /// The limit (rad/s^3).
+        limit: f64,
+    },
+}
+
+impl Reflex {
+    /// The joint the reflex is about.
+    ///
+    /// ```
+    /// let r = reach_stacking::hardware::Reflex::VelocityLimit { joint: 4, velocity: 3.0, limit: 2.61 };
+    /// assert_eq!(r.joint(), 4);
+    /// ```
+    pub fn joint(&self) -> usize {
+        match *self {
+            Reflex::PositionLimit { joint, .. }
+            | Reflex::VelocityLimit { joint, .. }
+            | Reflex::AccelerationLimit { joint, .. }
+            | Reflex::JerkLimit { joint, .. } => joint,
+        }
+    }
+}
+
+/// Relative slack on the velocity, acceleration and jerk limits: rounding in the finite
+/// differences (a jerk is a third difference over 1e-9 s^3), nothing more.
+const LIMIT_SLACK: f64 = 1e-6;
+/// Slack on the position limits (rad).
+const POSITION_SLACK: f64 = 1e-6;
+
+/// What a Franka controller checks on every command: the position within the joint limits,
+/// and the velocity, acceleration and jerk (finite differences of the commanded positions
+/// at [`COMMAND_PERIOD`]) within Franka's published limits. The simulated arm runs one; a
+/// strategy can run one over a trajectory before sending it ([`verify`](Self::verify)).
+///
+/// ```
+/// use reach_stacking::hardware::{CommandMonitor, Reflex};
+/// use reach_kinematics::robots::PANDA_NEUTRAL;
+/// let mut m = CommandMonitor::at_rest(PANDA_NEUTRAL);
+/// assert!(m.command(&PANDA_NEUTRAL).is_ok());   // holding still
+/// let mut q = PANDA_NEUTRAL;
+/// q[3] += 1e-4;                                  // a 0.1 mrad jump: 1e5 rad/s^3 of jerk
+/// assert!(matches!(m.command(&q), Err(Reflex::JerkLimit { joint: 3, .. })));
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct CommandMonitor {
+    position: [f64; ARM_DOF],
+    velocity: [f64; ARM_DOF],
+    acceleration: [f64; ARM_DOF],
+}
+
+impl CommandMonitor {
+    /// A controller whose last commands held the arm still at `q`.
+    pub fn at_rest(q: [f64; ARM_DOF]) -> Self {
+        CommandMonitor {
+            position: q,
+            velocity: [0.0; ARM_DOF],
+            acceleration: [0.0; ARM_DOF],
+        }
+    }
+
+    /// The last accepted command: position, and its finite-difference velocity and
+    /// acceleration.
+    pub fn state(&self) -> ([f64; ARM_DOF], [f64; ARM_DOF], [f64; ARM_DOF]) {
+        (self.position, self.velocity, self.acceleration)
+    }
+
+    /// Checks the next command (one period after the last); accepts it, or refuses it with
+    /// the first limit it breaks and keeps the last state.
+    ///
+    /// # Errors
+    /// The [`Reflex`] of the first joint and quantity past its limit (a NaN is past all).
+    pub fn command(&mut self, q: &[f64; ARM_DOF]) -> Result<(), Reflex> {
+        let p = COMMAND_PERIOD;
+        let mut v = [0.0; ARM_DOF];
+        let mut a = [0.0; ARM_DOF];
+        for j in 0..ARM_DOF {
+            let (lower, upper) = (PANDA_LOWER[j], PANDA_UPPER[j]);
+            if !(q[j] >= lower - POSITION_SLACK && q[j] <= upper + POSITION_SLACK) {
+                return Err(Reflex::PositionLimit {
+                    joint: j,
+                    position: q[j],
+                    lower,
+                    upper,
+                });
+            }
+            v[j] = (q[j] - self.position[j]) / p;
+            a[j] = (v[j] - self.velocity[j]) / p;
+            let jerk = (a[j] - self.acceleration[j]) / p;
+            // A NaN is past every limit.
+            let past = |x: f64, limit: f64| x.is_nan() || x.abs() > limit * (1.0 + LIMIT_SLACK);
+            if past(v[j], PANDA_VELOCITY[j]) {
+                return Err(Reflex::VelocityLimit {
+                    joint: j,
+                    velocity: v[j],
+                    limit: PANDA_VELOCITY[j],
+                });
+            }
+            if past(a[j], PANDA_ACCELERATION[j]) {
+                return Err(Reflex::AccelerationLimit {
+                    joint: j,
+                    acceleration: a[j],
+                    limit: PANDA_ACCELERATION[j],
+                });
+            }
+            if past(jerk, PANDA_JERK[j]) {
+                return Err(Reflex::JerkLimit {
+                    joint: j,
+                    jerk,
+                    limit: PANDA_JERK[j],
+                });
+            }
+        }
+        self.position = *q;
+        self.velocity = v;
+        self.acceleration = a;
+        Ok(())
+    }
+
+    /// Runs `trajectory` through a copy of this monitor as the controller would: a command
+    /// every period from the first (one period after the start) to three past the end, where
+    /// the arm holds the last position.
+    ///
+    /// # Errors
+    /// The first [`Reflex`] the controller would stop on.
+    ///
+    /// ```
+    /// use reach_stacking::hardware::CommandMonitor;
+    /// use reach_stacking::trajectory::WaypointTrajectory;
+    /// use reach_kinematics::robots::PANDA_NEUTRAL;
+    /// let mut goal = PANDA_NEUTRAL;
+    /// goal[0] += 0.3;
+    /// let quintic = WaypointTrajectory::timed(&[PANDA_NEUTRAL, goal], 1.0)?;
+    /// assert!(CommandMonitor::at_rest(PANDA_NEUTRAL).verify(&quintic).is_ok());
+    /// # Ok::<(), reach_stacking::trajectory::TrajectoryError>(())
+    /// ```
+    pub fn verify(&self, trajectory: &dyn JointTrajectory) -> Result<(), Reflex> {
+        let mut m = self.clone();
+        let n = (trajectory.duration() / COMMAND_PERIOD).ceil() as usize + 3;
+        let mut q = [0.0; ARM_DOF];
+        for k in 1..=n {
+            trajectory.position_into(k as f64 * COMMAND_PERIOD, &mut q);
+            m.command(&q)?;
+        }
+        Ok(())
+    }
 }
 
 /// Positions of the hand's two fingers (m, each from the hand's centre line, 0 to 0.04 on a

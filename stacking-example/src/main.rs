@@ -33,6 +33,10 @@ struct Cli {
     /// End the match at this simulated time (s; world.md's 180 by default, 0 for none).
     #[arg(long, global = true, default_value_t = reach_stacking::run::MATCH_SECONDS)]
     time_limit: f64,
+    /// Let simulated time stand still while the strategy computes (a match reproducible to
+    /// the bit); by default its computing is charged to the clock at the measured wall time.
+    #[arg(long, global = true)]
+    frozen_clock: bool,
     /// What plays the turntable's blocks after the static ones: ours (tracking and
     /// interception), seed (the seed's Algorithm 4), none (the static task alone).
     #[arg(long, global = true, value_enum, default_value_t = DynamicArg::Ours)]
@@ -159,6 +163,11 @@ fn main() -> anyhow::Result<()> {
         dynamic: cli.dynamic_strategy.into(),
         record_period: (cli.record.is_some() || cli.rerun.is_some())
             .then(|| 1.0 / cli.record_rate.max(1e-3)),
+        compute_time: if cli.frozen_clock {
+            reach_stacking::run::ComputeTime::Frozen
+        } else {
+            reach_stacking::run::ComputeTime::MEASURED
+        },
         ..RunOptions::default()
     };
     match cli.command {

@@ -16,14 +16,18 @@
 //! # Ok::<(), reach_stacking::run::RunError>(())
 //! ```
 
-use crate::hardware::BlockDetector;
+use crate::hardware::{
+    Arm, BlockDetector, Clock, Detection, Gripper, GripperState, JointState, Reflex, Robot,
+};
 use crate::scene::{SceneConfig, Team};
 use crate::sim::{BlockState, EnvContact, SimError, SimRobot, Simulation, Tower, World};
 use crate::spawn::BlockKind;
 use crate::strategy::{Layout, Phase, Player, PlayerOptions, TaskError, TaskLog};
+use crate::trajectory::JointTrajectory;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::Instant;
 use thiserror::Error;
 
@@ -83,6 +87,34 @@ pub struct RunOptions {
     pub settle: f64,
     /// Record the world's state every this many seconds (`None`: no record).
     pub record_period: Option<f64>,
+    /// How the strategy's computing is charged to the match's clock.
+    pub compute_time: ComputeTime,
+}
+
+/// How the strategy's computing (planning, perception, bookkeeping) is charged to the
+/// match's simulated clock. On a real robot the world moves on while the strategy thinks;
+/// the simulator stands still instead unless the time is charged.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ComputeTime {
+    /// Before every hardware call (a command, a reading, the time), the clock advances by
+    /// the wall time the strategy spent since its previous call returned, times `scale`: the
+    /// call takes effect as late as it would on the robot. Matches then depend on the
+    /// machine's speed and load, so they are not reproducible to the bit. What
+    /// `reach-stacking` plays and evaluates with.
+    Measured {
+        /// Factor on the measured time (1: this machine's speed).
+        scale: f64,
+    },
+    /// Simulated time stands still while the strategy computes: a seeded match is
+    /// reproducible to the bit, whatever the machine's load (the default, for tests).
+    #[default]
+    Frozen,
+}
+
+impl ComputeTime {
+    /// The measured time at this machine's speed.
+    pub const MEASURED: ComputeTime = ComputeTime::Measured { scale: 1.0 };
 }
 
 /// The length of a match (s), world.md's 2021 rules.
@@ -96,6 +128,7 @@ impl Default for RunOptions {
             dynamic: DynamicStrategy::Ours,
             settle: 0.5,
             record_period: None,
+            compute_time: ComputeTime::default(),
         }
     }
 }
@@ -134,6 +167,9 @@ pub struct RunSummary {
     pub max_plan_ms: f64,
     /// Robot contacts with tables, platforms or the turntable.
     pub env_collisions: usize,
+    /// Commands the arm's controller refused, stopping the arm (reflexes: a joint past its
+    /// position, velocity, acceleration or jerk limit).
+    pub reflex_errors: usize,
     /// Grasps closed on a turntable block.
     pub dynamic_grasp_attempts: usize,
     /// Of those, grasps that held the block through the lift by the strategy's own width
@@ -151,6 +187,9 @@ pub struct RunSummary {
     pub mean_dynamic_cycle_s: Option<f64>,
     /// Whether the match's time limit ended the strategy.
     pub time_up: bool,
+    /// Simulated time charged for the strategy's computing (s; 0 with
+    /// [`ComputeTime::Frozen`]).
+    pub compute_charged_s: f64,
 }
 
 /// One match in full.
@@ -237,7 +276,7 @@ pub fn run_match(
         let ee_from_camera = robot.detector.ee_from_camera();
         players.push((Player::new(layout, &ee_from_camera, player_options)?, robot));
     }
-    let outcomes: Vec<(TaskLog, Option<String>, bool)> = std::thread::scope(|s| {
+    let outcomes: Vec<(TaskLog, Option<String>, bool, f64)> = std::thread::scope(|s| {
         let handles: Vec<_> = players
             .into_iter()
             .map(|(player, robot)| s.spawn(move || play(player, robot, options)))
@@ -250,6 +289,7 @@ pub fn run_match(
                         TaskLog::default(),
                         Some("the strategy panicked".into()),
                         false,
+                        0.0,
                     )
                 })
             })
@@ -261,8 +301,8 @@ pub fn run_match(
     let mut reports: Vec<RunReport> = teams
         .iter()
         .zip(outcomes)
-        .map(|(team, (log, stopped, time_up))| {
-            judge(
+        .map(|(team, (log, stopped, time_up, charged))| {
+            let mut report = judge(
                 &world,
                 *team,
                 seed,
@@ -271,7 +311,9 @@ pub fn run_match(
                 stopped,
                 time_up,
                 wall,
-            )
+            );
+            report.summary.compute_charged_s = charged;
+            report
         })
         .collect();
     drop(world);
@@ -282,13 +324,15 @@ pub fn run_match(
 }
 
 /// One robot's strategy: the static task, then the dynamic one, then a wait for the tower
-/// to settle. Returns its log, why it stopped early (not for the time limit, which ends
-/// every match), and whether the time limit ended it.
+/// to settle, its computing charged to the clock as `options` say. Returns its log, why it
+/// stopped early (not for the time limit, which ends every match), whether the time limit
+/// ended it and the time charged for computing.
 fn play(
     mut player: Player,
-    mut robot: SimRobot,
+    robot: SimRobot,
     options: &RunOptions,
-) -> (TaskLog, Option<String>, bool) {
+) -> (TaskLog, Option<String>, bool, f64) {
+    let mut robot = metered(robot, options.compute_time);
     let mut result = player.run_static(&mut robot);
     if result.is_ok() {
         result = match options.dynamic {
@@ -303,8 +347,179 @@ fn play(
         .filter(|e| !is_time_limit(e))
         .map(|e| e.to_string());
     // The time limit, if it ended the match, ends this wait at once.
-    let _ = crate::hardware::Clock::wait(&mut robot.clock, options.settle);
-    (player.into_log(), stopped, time_up)
+    let _ = robot.clock.wait(options.settle);
+    let charged = robot.clock.charged();
+    (player.into_log(), stopped, time_up, charged)
+}
+
+/// The clock and what the strategy's computing has cost so far, shared by a robot's
+/// metered handles.
+#[derive(Debug)]
+struct Meter<C> {
+    clock: C,
+    mode: ComputeTime,
+    /// When the strategy last got control back from a hardware call.
+    last: Instant,
+    charged: f64,
+}
+
+impl<C: Clock> Meter<C> {
+    /// Lets the time the strategy computed since its last call pass.
+    fn charge(&mut self) -> Result<(), C::Error> {
+        let ComputeTime::Measured { scale } = self.mode else {
+            return Ok(());
+        };
+        let dt = self.last.elapsed().as_secs_f64() * scale;
+        if dt > 0.0 && dt.is_finite() {
+            self.charged += dt;
+            self.clock.wait(dt)?;
+        }
+        Ok(())
+    }
+}
+
+/// A hardware handle whose every call first charges the strategy's computing to the clock
+/// (see [`ComputeTime`]); the robot's four handles share one meter.
+#[derive(Debug)]
+pub struct Metered<T, C> {
+    inner: T,
+    meter: Arc<Mutex<Meter<C>>>,
+}
+
+impl<T, C: Clock> Metered<T, C> {
+    fn lock(&self) -> MutexGuard<'_, Meter<C>> {
+        self.meter.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Charges the computing since the last call, runs `f`, and restarts the meter when it
+    /// returns (time spent inside a call is the hardware's, not the strategy's).
+    fn call<R, E>(&mut self, f: impl FnOnce(&mut T) -> Result<R, E>) -> Result<R, E>
+    where
+        E: From<C::Error>,
+    {
+        self.lock().charge()?;
+        let out = f(&mut self.inner);
+        self.lock().last = Instant::now();
+        out
+    }
+
+    /// Simulated time charged so far (s).
+    pub fn charged(&self) -> f64 {
+        self.lock().charged
+    }
+}
+
+/// The metered clock: the meter holds the clock itself.
+type MeteredClock<C> = Metered<(), C>;
+
+/// A simulated robot's handles, metered.
+type MeteredRobot = Robot<
+    Metered<crate::sim::SimArm, crate::sim::SimClock>,
+    Metered<crate::sim::SimGripper, crate::sim::SimClock>,
+    Metered<crate::sim::SimDetector, crate::sim::SimClock>,
+    MeteredClock<crate::sim::SimClock>,
+>;
+
+/// `robot`'s handles, metered.
+fn metered(robot: SimRobot, mode: ComputeTime) -> MeteredRobot {
+    let meter = Arc::new(Mutex::new(Meter {
+        clock: robot.clock,
+        mode,
+        last: Instant::now(),
+        charged: 0.0,
+    }));
+    let wrap = |inner| Metered {
+        inner,
+        meter: meter.clone(),
+    };
+    Robot {
+        arm: wrap(robot.arm),
+        gripper: Metered {
+            inner: robot.gripper,
+            meter: meter.clone(),
+        },
+        detector: Metered {
+            inner: robot.detector,
+            meter: meter.clone(),
+        },
+        clock: Metered { inner: (), meter },
+    }
+}
+
+impl<A: Arm, C: Clock<Error = A::Error>> Arm for Metered<A, C> {
+    type Error = A::Error;
+
+    fn state(&mut self) -> Result<JointState, A::Error> {
+        self.call(|a| a.state())
+    }
+
+    fn execute(&mut self, trajectory: Box<dyn JointTrajectory>) -> Result<(), A::Error> {
+        self.call(|a| a.execute(trajectory))
+    }
+
+    fn start(&mut self, trajectory: Box<dyn JointTrajectory>) -> Result<(), A::Error> {
+        self.call(|a| a.start(trajectory))
+    }
+
+    fn is_moving(&mut self) -> Result<bool, A::Error> {
+        self.call(|a| a.is_moving())
+    }
+
+    fn stop(&mut self) -> Result<(), A::Error> {
+        self.call(|a| a.stop())
+    }
+
+    fn reflex(error: &A::Error) -> Option<Reflex> {
+        A::reflex(error)
+    }
+}
+
+impl<G: Gripper, C: Clock<Error = G::Error>> Gripper for Metered<G, C> {
+    type Error = G::Error;
+
+    fn state(&mut self) -> Result<GripperState, G::Error> {
+        self.call(|g| g.state())
+    }
+
+    fn open(&mut self, width: f64) -> Result<GripperState, G::Error> {
+        self.call(|g| g.open(width))
+    }
+
+    fn grasp(&mut self, width: f64, force: f64) -> Result<GripperState, G::Error> {
+        self.call(|g| g.grasp(width, force))
+    }
+}
+
+impl<D: BlockDetector, C: Clock<Error = D::Error>> BlockDetector for Metered<D, C> {
+    type Error = D::Error;
+
+    fn detections(&mut self) -> Result<Vec<Detection>, D::Error> {
+        self.call(|d| d.detections())
+    }
+
+    fn ee_from_camera(&self) -> nalgebra::Isometry3<f64> {
+        self.inner.ee_from_camera()
+    }
+}
+
+impl<C: Clock> Clock for MeteredClock<C> {
+    type Error = C::Error;
+
+    fn now(&self) -> f64 {
+        let mut meter = self.lock();
+        // A time limit reached here comes back from the next call that can fail.
+        let _ = meter.charge();
+        meter.last = Instant::now();
+        meter.clock.now()
+    }
+
+    fn wait(&mut self, seconds: f64) -> Result<(), C::Error> {
+        let mut meter = self.lock();
+        meter.charge()?;
+        let out = meter.clock.wait(seconds);
+        meter.last = Instant::now();
+        out
+    }
 }
 
 /// Whether a strategy stopped because the match's time was up.
@@ -368,6 +583,7 @@ fn judge(
             .then(|| errors.iter().sum::<f64>() / errors.len() as f64),
         max_plan_ms: log.max_plan_ms(),
         env_collisions: contacts.len(),
+        reflex_errors: world.reflex_errors(team).unwrap_or(0),
         dynamic_grasp_attempts: log.dynamic_grasp_attempts,
         dynamic_grasp_successes: log.dynamic_grasp_successes,
         judged_grasp_successes: judged,
@@ -376,6 +592,7 @@ fn judge(
             .then(|| cycles.iter().sum::<f64>() / cycles.len() as f64),
         dynamic_cycles_s: cycles,
         time_up,
+        compute_charged_s: 0.0,
     };
     RunReport {
         summary,
@@ -474,6 +691,8 @@ pub struct EvalSummary {
     pub runs_with_env_collisions: usize,
     /// Total env collisions.
     pub env_collisions: usize,
+    /// Reflexes of the arm's controller, all matches together.
+    pub reflex_errors: usize,
     /// Simulated seconds per wall second per thread, over all matches.
     pub sim_speed: f64,
     /// Each phase's share: sim time per match, per occurrence, and its longest planning.
@@ -525,6 +744,8 @@ pub struct RunFigures {
     pub score: f64,
     /// Env collisions.
     pub env_collisions: usize,
+    /// Reflexes of the arm's controller.
+    pub reflex_errors: usize,
 }
 
 /// One phase over many matches.
@@ -632,6 +853,7 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
         grasp_success_rate: successes as f64 / attempts.max(1) as f64,
         runs_with_env_collisions: ok.iter().filter(|r| r.summary.env_collisions > 0).count(),
         env_collisions: ok.iter().map(|r| r.summary.env_collisions).sum(),
+        reflex_errors: ok.iter().map(|r| r.summary.reflex_errors).sum(),
         sim_speed: sim / wall.max(1e-9),
         phases: phase_figures(&ok),
         failed_seeds: ok
@@ -661,6 +883,7 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
                     mean_dynamic_cycle_s: s.mean_dynamic_cycle_s,
                     score: s.score,
                     env_collisions: s.env_collisions,
+                    reflex_errors: s.reflex_errors,
                 }
             })
             .collect(),

@@ -20,7 +20,7 @@
 //! ```
 
 use crate::hardware::ARM_DOF;
-use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_VELOCITY};
+use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_JERK, PANDA_VELOCITY};
 use thiserror::Error;
 
 /// Joint positions as a function of time, from `t = 0` to [`duration`](Self::duration).
@@ -86,6 +86,8 @@ pub struct WaypointTrajectory {
 /// step in unit time.
 const QUINTIC_PEAK_VELOCITY: f64 = 1.875;
 const QUINTIC_PEAK_ACCELERATION: f64 = 5.773_502_691_896_258;
+/// Peak jerk of the same quintic (at its ends).
+const QUINTIC_PEAK_JERK: f64 = 60.0;
 
 impl WaypointTrajectory {
     /// The arm at `points[i]` at `times[i]`; times start at 0 and increase.
@@ -124,7 +126,7 @@ impl WaypointTrajectory {
     }
 
     /// Smooth motion through `points`, stopping at each, every segment as fast as the
-    /// Panda's velocity and acceleration limits scaled by `speed` (in (0, 1]) allow.
+    /// Panda's velocity, acceleration and jerk limits scaled by `speed` (in (0, 1]) allow.
     ///
     /// # Errors
     /// As [`new`](Self::new), and [`TrajectoryError::Speed`].
@@ -162,7 +164,8 @@ impl WaypointTrajectory {
     }
 }
 
-/// Shortest smooth-segment time within the scaled Panda limits (at least 10 ms).
+/// Shortest smooth-segment time within the scaled Panda limits (at least 10 ms). A quintic
+/// is continuous in acceleration, so its only jerk steps are at rest, bounded as well.
 fn segment_time(a: &[f64; ARM_DOF], b: &[f64; ARM_DOF], speed: f64) -> f64 {
     (0..ARM_DOF)
         .map(|j| {
@@ -170,7 +173,8 @@ fn segment_time(a: &[f64; ARM_DOF], b: &[f64; ARM_DOF], speed: f64) -> f64 {
             let by_velocity = QUINTIC_PEAK_VELOCITY * step / (PANDA_VELOCITY[j] * speed);
             let by_acceleration =
                 (QUINTIC_PEAK_ACCELERATION * step / (PANDA_ACCELERATION[j] * speed)).sqrt();
-            by_velocity.max(by_acceleration)
+            let by_jerk = (QUINTIC_PEAK_JERK * step / (PANDA_JERK[j] * speed)).cbrt();
+            by_velocity.max(by_acceleration).max(by_jerk)
         })
         .fold(0.01, f64::max)
 }
@@ -199,6 +203,111 @@ impl JointTrajectory for WaypointTrajectory {
         };
         for j in 0..ARM_DOF {
             q[j] = a[j] + (b[j] - a[j]) * s;
+        }
+    }
+}
+
+/// Joint positions sampled at a fixed period from `t = 0` (what a controller streams),
+/// joined linearly: exact at every multiple of the period.
+///
+/// ```
+/// use reach_stacking::trajectory::{JointTrajectory, SampledTrajectory};
+/// let t = SampledTrajectory::new(0.001, vec![[0.0; 7], [0.001; 7], [0.002; 7]])?;
+/// assert!((t.duration() - 0.002).abs() < 1e-15);
+/// let mut q = [0.0; 7];
+/// t.position_into(0.0015, &mut q);
+/// assert!((q[3] - 0.0015).abs() < 1e-15);
+/// # Ok::<(), reach_stacking::trajectory::TrajectoryError>(())
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledTrajectory {
+    period: f64,
+    samples: Vec<[f64; ARM_DOF]>,
+}
+
+impl SampledTrajectory {
+    /// Sample `k` at `k * period`.
+    ///
+    /// # Errors
+    /// [`TrajectoryError::Empty`] without samples, [`TrajectoryError::Times`] for a period
+    /// that is not finite and positive, [`TrajectoryError::NotFinite`] for a NaN sample.
+    pub fn new(period: f64, samples: Vec<[f64; ARM_DOF]>) -> Result<Self, TrajectoryError> {
+        if samples.is_empty() {
+            return Err(TrajectoryError::Empty);
+        }
+        if !(period.is_finite() && period > 0.0) {
+            return Err(TrajectoryError::Times { index: 1 });
+        }
+        if let Some(index) = samples
+            .iter()
+            .position(|p| p.iter().any(|v| !v.is_finite()))
+        {
+            return Err(TrajectoryError::NotFinite { index });
+        }
+        Ok(SampledTrajectory { period, samples })
+    }
+
+    /// The samples.
+    pub fn samples(&self) -> &[[f64; ARM_DOF]] {
+        &self.samples
+    }
+
+    /// The sampling period (s).
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+}
+
+impl JointTrajectory for SampledTrajectory {
+    fn duration(&self) -> f64 {
+        (self.samples.len() - 1) as f64 * self.period
+    }
+
+    fn position_into(&self, t: f64, q: &mut [f64; ARM_DOF]) {
+        let last = self.samples.len() - 1;
+        let x = if t.is_nan() { 0.0 } else { t / self.period };
+        let x = x.clamp(0.0, last as f64);
+        let k = (x.floor() as usize).min(last.saturating_sub(1));
+        let Some(b) = self.samples.get(k + 1) else {
+            *q = self.samples[last];
+            return;
+        };
+        let (a, f) = (&self.samples[k], x - k as f64);
+        for j in 0..ARM_DOF {
+            q[j] = a[j] + (b[j] - a[j]) * f;
+        }
+    }
+}
+
+/// The time-optimal, jerk-limited trajectories of `reach-planning` (blended through the
+/// waypoints): what the stacking strategy sends. Positions come from the path parameter
+/// and the blended path, without allocating.
+///
+/// ```
+/// use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_JERK, PANDA_NEUTRAL, PANDA_VELOCITY};
+/// use reach_planning::{JointLimits, Path, SmoothTrajectory, TimingOptions};
+/// use reach_stacking::hardware::CommandMonitor;
+/// use reach_stacking::trajectory::JointTrajectory;
+/// let mut goal = PANDA_NEUTRAL;
+/// goal[0] += 1.0;
+/// let limits = JointLimits::new(&PANDA_VELOCITY, &PANDA_ACCELERATION, Some(&PANDA_JERK))?;
+/// let path = Path::from_waypoints(&[PANDA_NEUTRAL, goal])?;
+/// let t = SmoothTrajectory::plan(&path, &limits, &TimingOptions::default(), &mut |_: &[f64]| true)?;
+/// let mut q = [0.0; 7];
+/// JointTrajectory::position_into(&t, t.duration(), &mut q);
+/// assert!((q[0] - goal[0]).abs() < 1e-12);
+/// assert!(CommandMonitor::at_rest(PANDA_NEUTRAL).verify(&t).is_ok()); // the arm takes it
+/// # Ok::<(), reach_planning::PlanError>(())
+/// ```
+impl JointTrajectory for reach_planning::SmoothTrajectory {
+    fn duration(&self) -> f64 {
+        reach_planning::SmoothTrajectory::duration(self)
+    }
+
+    fn position_into(&self, t: f64, q: &mut [f64; ARM_DOF]) {
+        let s = self.path_parameter(t);
+        if self.dof() == ARM_DOF {
+            self.path().position_into(s, q);
         }
     }
 }

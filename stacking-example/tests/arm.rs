@@ -70,14 +70,20 @@ fn a_started_trajectory_runs_while_the_strategy_waits() {
     let start = robot.arm.state().unwrap().position;
     let mut goal = start;
     goal[0] += 0.5;
+    // A quintic: continuous acceleration, as the controller requires.
     let traj =
-        WaypointTrajectory::new(vec![0.0, 1.0], vec![start, goal], Interpolation::Linear).unwrap();
+        WaypointTrajectory::new(vec![0.0, 1.0], vec![start, goal], Interpolation::Smooth).unwrap();
     robot.arm.start(Box::new(traj)).unwrap();
     robot.clock.wait(0.5).unwrap();
     assert!(robot.arm.is_moving().unwrap());
     let mid = robot.arm.state().unwrap();
     assert!((mid.position[0] - (start[0] + 0.25)).abs() < 1e-9);
-    assert!((mid.velocity[0] - 0.5).abs() < 1e-6);
+    // The quintic's peak, 1.875 x 0.5 rad/s, less the backward difference's lag.
+    assert!(
+        (mid.velocity[0] - 0.9375).abs() < 1e-3,
+        "{}",
+        mid.velocity[0]
+    );
     // The hand closes while the arm keeps moving.
     robot.gripper.grasp(0.05, 20.0).unwrap();
     robot.clock.wait(1.0).unwrap();

@@ -152,6 +152,11 @@ fn print_summary(scene: &SceneConfig, report: &RunReport) {
         ),
         ("longest planning", format!("{:.3} ms", s.max_plan_ms)),
         ("env collisions", s.env_collisions.to_string()),
+        ("reflex errors", s.reflex_errors.to_string()),
+        (
+            "computing charged to the clock",
+            format!("{:.3} s", s.compute_charged_s),
+        ),
     ];
     println!();
     for (what, value) in rows {
@@ -229,6 +234,7 @@ pub(crate) fn print_eval(
         "{:<40} {} in {} matches",
         "env collisions", e.env_collisions, e.runs_with_env_collisions
     );
+    println!("{:<40} {}", "reflex errors", e.reflex_errors);
     println!("{:<40} {:.0}", "mean score", e.mean_score);
     println!(
         "{:<40} {} ({SEED_DYNAMIC})",

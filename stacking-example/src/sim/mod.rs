@@ -38,8 +38,9 @@ mod shared;
 mod truth;
 mod world;
 
+/// The simulated controller's reflexes are the hardware's ([`crate::hardware::Reflex`]).
+pub use crate::hardware::Reflex as ArmFault;
 pub use judge::{GraspContacts, HOLD_MIN_S, JudgedHold};
-pub use panda::ArmFault;
 pub use shared::{SimArm, SimClock, SimDetector, SimGripper, SimRobot, Simulation, WorldGuard};
 pub use truth::{BlockState, EnvContact, RobotState, Support, Tower, TowerBlock};
 pub use world::{Observer, PartKind, World};
@@ -86,7 +87,7 @@ pub enum SimError {
         arm: f64,
     },
     /// The controller stopped the arm.
-    #[error("the arm stopped: {0:?}")]
+    #[error("the arm stopped on a reflex: {0}")]
     Reflex(ArmFault),
     /// A bad argument (a width out of range, a negative wait, a NaN).
     #[error("bad {what}: {value}")]

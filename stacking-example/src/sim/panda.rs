@@ -4,37 +4,26 @@
 //! force-limited position motors squeeze whatever is between them. Nothing is ever attached
 //! to a block: a grasp holds by contact and friction alone.
 
-use crate::hardware::{ARM_DOF, GripperState, JointState};
+use crate::hardware::{ARM_DOF, COMMAND_PERIOD, CommandMonitor, GripperState, JointState, Reflex};
 use crate::scene::{GripperConfig, SceneConfig, Team};
 use crate::sim::geometry::{self, LinkShapes};
 use crate::sim::{SimError, convert, groups, tag};
-use crate::trajectory::JointTrajectory;
+use crate::trajectory::{JointTrajectory, SampledTrajectory};
 use nalgebra::{Isometry3, IsometryMatrix3, Translation3, Vector3};
 use rapier3d_f64::prelude::*;
-use reach_kinematics::robots::{PANDA_LOWER, PANDA_UPPER, PANDA_VELOCITY};
+use reach_kinematics::robots::{PANDA_ACCELERATION, PANDA_JERK, PANDA_VELOCITY};
 use reach_kinematics::{Chain, ChainData, Link};
+use reach_planning::{JointLimits, MotionState, OnlineStatus, OnlineTrajectory};
 
 /// Length of a grasp's slow final approach, per finger (m).
 const SLOW_ZONE: f64 = 0.005;
-
-/// Why the simulated controller stopped the arm (Franka calls these reflexes).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ArmFault {
-    /// A commanded position beyond a joint limit.
-    PositionLimit {
-        /// Joint index, 0 to 6.
-        joint: usize,
-        /// The commanded position (rad).
-        position: f64,
-    },
-    /// A commanded velocity above a joint's limit.
-    VelocityLimit {
-        /// Joint index, 0 to 6.
-        joint: usize,
-        /// The commanded velocity (rad/s).
-        velocity: f64,
-    },
-}
+/// Commands past a trajectory's end, holding its last position, before it counts as done:
+/// enough for the controller's jerk check to see the arm come to rest.
+const HOLD_COMMANDS: f64 = 3.0;
+/// The longest braking of [`SimPanda::stop`] (commands).
+const MAX_BRAKE_COMMANDS: usize = 5_000;
+/// Fraction of the limits a braking stop uses.
+const BRAKE_SCALE: f64 = 0.95;
 
 /// A trajectory being followed, and when it started.
 #[derive(Debug)]
@@ -87,11 +76,12 @@ pub(crate) struct SimPanda {
     pub(crate) fingers: [Finger; 2],
     gripper: GripperConfig,
     start_tolerance: f64,
-    velocity_tolerance: f64,
-    q: [f64; ARM_DOF],
-    qd: [f64; ARM_DOF],
+    /// The controller's checks, and the last accepted command.
+    monitor: CommandMonitor,
     motion: Option<Motion>,
-    fault: Option<ArmFault>,
+    fault: Option<Reflex>,
+    /// Reflexes so far.
+    reflexes: usize,
     control: FingerControl,
     finger_offsets: [f64; 2],
     finger_rates: [f64; 2],
@@ -132,11 +122,10 @@ impl SimPanda {
             fingers,
             gripper: g.clone(),
             start_tolerance: scene.arm.start_tolerance,
-            velocity_tolerance: scene.arm.velocity_tolerance,
-            q,
-            qd: [0.0; ARM_DOF],
+            monitor: CommandMonitor::at_rest(q),
             motion: None,
             fault: None,
+            reflexes: 0,
             control: FingerControl {
                 set_points: [travel; 2],
                 goal: travel,
@@ -156,10 +145,13 @@ impl SimPanda {
 
     /// Commanded (and, the links being kinematic, actual) joint state.
     pub(crate) fn joint_state(&self) -> JointState {
-        JointState {
-            position: self.q,
-            velocity: self.qd,
-        }
+        let (position, velocity, _) = self.monitor.state();
+        JointState { position, velocity }
+    }
+
+    /// How many times the controller has stopped the arm on a reflex.
+    pub(crate) fn reflex_count(&self) -> usize {
+        self.reflexes
     }
 
     /// Whether a trajectory is being followed.
@@ -168,7 +160,7 @@ impl SimPanda {
     }
 
     /// The fault that stopped the arm, if any, clearing it.
-    pub(crate) fn take_fault(&mut self) -> Option<ArmFault> {
+    pub(crate) fn take_fault(&mut self) -> Option<Reflex> {
         self.fault.take()
     }
 
@@ -188,12 +180,13 @@ impl SimPanda {
         let mut q0 = [0.0; ARM_DOF];
         trajectory.position_into(0.0, &mut q0);
         // A NaN start is as far off as any.
-        let off = |j: usize| (q0[j] - self.q[j]).abs();
+        let (q, _, _) = self.monitor.state();
+        let off = |j: usize| (q0[j] - q[j]).abs();
         if let Some(j) = (0..ARM_DOF).find(|&j| off(j).is_nan() || off(j) > self.start_tolerance) {
             return Err(SimError::TrajectoryStart {
                 joint: j,
                 trajectory: q0[j],
-                arm: self.q[j],
+                arm: q[j],
             });
         }
         self.fault = None;
@@ -204,59 +197,67 @@ impl SimPanda {
         Ok(())
     }
 
-    /// Stops where the arm is.
-    pub(crate) fn stop(&mut self) {
+    /// Stops: a moving arm brakes (jerk-limited, at 95 % of the limits, each joint on
+    /// its own, as the robot's own stop does) from its commanded state at `now`, then
+    /// holds.
+    pub(crate) fn stop(&mut self, now: f64) {
         self.motion = None;
-        self.qd = [0.0; ARM_DOF];
+        let (q, v, a) = self.monitor.state();
+        if v.iter().chain(&a).all(|x| *x == 0.0) {
+            return;
+        }
+        match brake(q, v, a) {
+            Some(trajectory) => {
+                self.motion = Some(Motion {
+                    trajectory: Box::new(trajectory),
+                    start: now,
+                });
+            }
+            // No braking found: the arm halts where it is (as after a reflex).
+            None => self.monitor = CommandMonitor::at_rest(q),
+        }
     }
 
-    /// Advances the arm's set point to `t_next` and places the links there for the coming
-    /// step; a commanded limit violation stops the arm instead (a reflex).
+    /// Sends the controller its commands up to `t_next` (one per millisecond; `dt`, the
+    /// physics step, is a whole number of them) and places the links at the last for the
+    /// coming step. A command past a limit stops the arm where it is instead (a reflex).
     pub(crate) fn command_arm(&mut self, t_next: f64, dt: f64, bodies: &mut RigidBodySet) {
-        let Some(motion) = &self.motion else {
-            self.qd = [0.0; ARM_DOF];
-            return;
-        };
-        let elapsed = t_next - motion.start;
-        let mut q = [0.0; ARM_DOF];
-        motion.trajectory.position_into(elapsed, &mut q);
-        let finished = elapsed >= motion.trajectory.duration();
-        if let Some(fault) = self.check_limits(&q, dt) {
-            self.fault = Some(fault);
-            self.stop();
-            return;
-        }
-        for ((qd, new), old) in self.qd.iter_mut().zip(q).zip(self.q) {
-            *qd = (new - old) / dt;
-        }
-        self.q = q;
-        if finished {
-            self.motion = None;
+        let n = ((dt / COMMAND_PERIOD).round() as usize).max(1);
+        for k in 0..n {
+            let t = t_next - dt * (n - 1 - k) as f64 / n as f64;
+            self.command_once(t);
         }
         self.place_links(bodies);
     }
 
-    fn check_limits(&self, q: &[f64; ARM_DOF], dt: f64) -> Option<ArmFault> {
-        const SLACK: f64 = 1e-6;
-        for j in 0..ARM_DOF {
-            if !(q[j] >= PANDA_LOWER[j] - SLACK && q[j] <= PANDA_UPPER[j] + SLACK) {
-                return Some(ArmFault::PositionLimit {
-                    joint: j,
-                    position: q[j],
-                });
-            }
-            let velocity = (q[j] - self.q[j]) / dt;
-            if velocity.abs() > PANDA_VELOCITY[j] * (1.0 + self.velocity_tolerance) {
-                return Some(ArmFault::VelocityLimit { joint: j, velocity });
+    /// One command: the trajectory's position at `t` (or the arm's, holding), checked.
+    fn command_once(&mut self, t: f64) {
+        let (mut q, _, _) = self.monitor.state();
+        let mut finished = false;
+        if let Some(motion) = &self.motion {
+            let elapsed = t - motion.start;
+            motion.trajectory.position_into(elapsed, &mut q);
+            let end = motion.trajectory.duration() + HOLD_COMMANDS * COMMAND_PERIOD;
+            finished = elapsed >= end - 1e-9;
+        }
+        match self.monitor.command(&q) {
+            Ok(()) if finished => self.motion = None,
+            Ok(()) => {}
+            Err(reflex) => {
+                self.fault = Some(reflex);
+                self.reflexes += 1;
+                self.motion = None;
+                let (here, _, _) = self.monitor.state();
+                self.monitor = CommandMonitor::at_rest(here);
             }
         }
-        None
     }
 
     /// Sets every link's next kinematic pose from forward kinematics at the set point.
     fn place_links(&mut self, bodies: &mut RigidBodySet) {
         // The set point passed the limit check, so it is finite and the right length.
-        if self.chain.update_frames(&self.q, &mut self.data).is_err() {
+        let (q, _, _) = self.monitor.state();
+        if self.chain.update_frames(&q, &mut self.data).is_err() {
             return;
         }
         for link in &self.links {
@@ -423,6 +424,43 @@ impl SimPanda {
     pub(crate) fn finger_colliders(&self) -> [ColliderHandle; 2] {
         [self.fingers[0].collider, self.fingers[1].collider]
     }
+}
+
+/// A jerk-limited stop from the commanded state `(q, v, a)` (finite differences): 1 kHz
+/// samples from `q` to rest, or `None` if the online step fails.
+fn brake(q: [f64; ARM_DOF], v: [f64; ARM_DOF], a: [f64; ARM_DOF]) -> Option<SampledTrajectory> {
+    let scaled = |l: &[f64; ARM_DOF]| l.map(|x| x * BRAKE_SCALE);
+    let (vmax, amax, jmax) = (
+        scaled(&PANDA_VELOCITY),
+        scaled(&PANDA_ACCELERATION),
+        scaled(&PANDA_JERK),
+    );
+    let limits = JointLimits::new(&vmax, &amax, Some(&jmax)).ok()?;
+    let mut online = OnlineTrajectory::new(&limits, COMMAND_PERIOD)
+        .ok()?
+        .unsynchronized();
+    // The backward difference lags the velocity by half a period of acceleration.
+    let mut state = MotionState::at_rest(&q);
+    for j in 0..ARM_DOF {
+        state.velocity[j] = (v[j] + 0.5 * a[j] * COMMAND_PERIOD).clamp(-vmax[j], vmax[j]);
+        state.acceleration[j] = a[j].clamp(-amax[j], amax[j]);
+    }
+    // Rest about where a braking at the acceleration limit would end.
+    let target_q: Vec<f64> = (0..ARM_DOF)
+        .map(|j| q[j] + state.velocity[j] * state.velocity[j].abs() / (2.0 * amax[j]))
+        .collect();
+    let target = MotionState::at_rest(&target_q);
+    let mut next = MotionState::new(ARM_DOF);
+    let mut samples = vec![q];
+    for _ in 0..MAX_BRAKE_COMMANDS {
+        let status = online.step(&state, &target, &mut next).ok()?;
+        samples.push(std::array::from_fn(|j| next.position[j]));
+        std::mem::swap(&mut state, &mut next);
+        if status == OnlineStatus::Reached {
+            return SampledTrajectory::new(COMMAND_PERIOD, samples).ok();
+        }
+    }
+    None
 }
 
 /// `next` with its quaternion on the same side as `current`'s. A rotation has two

@@ -1,7 +1,8 @@
 //! A world shared by the hardware handles of one or two robots, advanced in lockstep.
 //!
 //! Each robot's handles form one agent. Simulated time stands still while any agent is
-//! computing (planning costs no simulated time; it is measured apart); when every agent is
+//! computing (a match charges the computing to the clock through its metered handles, see
+//! [`crate::run::ComputeTime`]); when every agent is
 //! waiting (in [`Clock::wait`], [`Arm::execute`] or a gripper call), the world steps until
 //! the first of them has what it waits for. Commands therefore take effect at well-defined
 //! simulated times whatever the threads do, and a seeded match is deterministic.
@@ -387,13 +388,17 @@ impl Arm for SimArm {
     }
 
     fn stop(&mut self) -> Result<(), SimError> {
-        self.link
-            .lock()?
-            .world
-            .robot_mut(self.link.team)?
-            .panda
-            .stop();
+        let mut inner = self.link.lock()?;
+        let now = inner.world.time();
+        inner.world.robot_mut(self.link.team)?.panda.stop(now);
         Ok(())
+    }
+
+    fn reflex(error: &SimError) -> Option<crate::hardware::Reflex> {
+        match error {
+            SimError::Reflex(r) => Some(*r),
+            _ => None,
+        }
     }
 }
 

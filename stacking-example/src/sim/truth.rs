@@ -369,6 +369,15 @@ impl World {
         Ok(self.robot(team)?.contacts.events())
     }
 
+    /// How many times `team`'s arm controller refused a command and stopped the arm (a
+    /// reflex: a joint past its position, velocity, acceleration or jerk limit).
+    ///
+    /// # Errors
+    /// [`SimError::NoRobot`] if the team has no robot.
+    pub fn reflex_errors(&self, team: Team) -> Result<usize, SimError> {
+        Ok(self.robot(team)?.panda.reflex_count())
+    }
+
     /// The turntable's angle from its start, in (-pi, pi] (rad).
     pub fn turntable_angle(&self) -> f64 {
         let Some(body) = self.physics.bodies.get(self.turntable) else {

@@ -243,7 +243,7 @@ impl Player {
         robot: &mut Robot<A, G, D, C>,
         q_watch: &[f64; ARM_DOF],
     ) -> Result<(), TaskError> {
-        robot.arm.stop().map_err(device("arm"))?;
+        Self::halt(robot)?;
         self.motion.detach_block()?;
         self.set_obstacles(&[])?;
         let here = Self::joints(&mut robot.arm)?;
@@ -434,6 +434,19 @@ impl Player {
         self.watch(robot, tracker, step, Phase::Wait)
     }
 
+    /// Stops the arm (it brakes within its limits) and waits until it is at rest, so the
+    /// next move starts from rest as the controller requires.
+    fn halt<A: Arm, G, D, C: Clock>(robot: &mut Robot<A, G, D, C>) -> Result<(), TaskError> {
+        robot.arm.stop().map_err(device("arm"))?;
+        for _ in 0..500 {
+            if !robot.arm.is_moving().map_err(device("arm"))? {
+                return Ok(());
+            }
+            robot.clock.wait(0.002).map_err(device("clock"))?;
+        }
+        Err(TaskError::StillMoving)
+    }
+
     /// A planned joint-space move to `goal`, taking turntable frames on the way.
     fn move_watching<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
         &mut self,
@@ -461,7 +474,10 @@ impl Player {
         while robot.clock.now() < end - 1e-9 {
             self.turntable_frame(robot, tracker, kind)?;
             let left = end - robot.clock.now();
-            robot.clock.wait(left.min(dt)).map_err(device("clock"))?;
+            robot
+                .clock
+                .wait(left.clamp(0.0, dt))
+                .map_err(device("clock"))?;
         }
         for _ in 0..100 {
             if !robot.arm.is_moving().map_err(device("arm"))? {
@@ -689,6 +705,8 @@ impl Player {
             format!("{descent:.2} s down, moving with the block"),
         );
         let width = self.close_on(robot, id)?;
+        // Done moving with the block: brake (the lift starts from rest).
+        Self::halt(robot)?;
         let now = robot.clock.now();
         let q = Self::joints(&mut robot.arm)?;
         let tool = self.motion.tool_pose(&q)?;
@@ -723,7 +741,7 @@ impl Player {
         robot: &mut Robot<A, G, D, C>,
         tracker: &mut TurntableTracker,
         target: &Intercept,
-    ) -> Result<Option<(crate::trajectory::WaypointTrajectory, f64)>, TaskError> {
+    ) -> Result<Option<(crate::trajectory::SampledTrajectory, f64)>, TaskError> {
         let id = target.block;
         let mut phase = self.begin(&robot.clock);
         let now = robot.clock.now();

@@ -7,11 +7,11 @@
 //! plus boxes for the blocks the camera saw and the tower the strategy built. All of it is
 //! planned from the arm's measured joints; nothing here touches the hardware.
 
-use crate::hardware::ARM_DOF;
+use crate::hardware::{ARM_DOF, COMMAND_PERIOD, CommandMonitor};
 use crate::strategy::TaskError;
 use crate::strategy::log::{MoveKind, MoveRecord, ObstacleRecord, Phase, pose_array};
 use crate::strategy::perception::{tool_yaw, wrap_angle};
-use crate::trajectory::{Interpolation, WaypointTrajectory};
+use crate::trajectory::{JointTrajectory, SampledTrajectory};
 use nalgebra::{Isometry3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -22,10 +22,14 @@ use reach_ik::{
     VelocityIk, VelocityMethod, VelocityTarget, cartesian_path, pose_error,
 };
 use reach_kinematics::robots::{
-    self, PANDA_ACCELERATION, PANDA_FINGER_TRAVEL, PANDA_LOWER, PANDA_UPPER, PANDA_VELOCITY,
+    self, PANDA_ACCELERATION, PANDA_FINGER_TRAVEL, PANDA_JERK, PANDA_LOWER, PANDA_UPPER,
+    PANDA_VELOCITY,
 };
 use reach_kinematics::{Chain, ChainData};
-use reach_planning::{Hybrid, JointSpace, Path, Planner, Problem, Termination, Trajectory};
+use reach_planning::{
+    Hybrid, JointLimits, JointSpace, Path, Planner, Problem, SmoothTrajectory,
+    StateValidityChecker, Termination, TimingOptions, Trajectory,
+};
 use std::f64::consts::FRAC_PI_4;
 use std::sync::Arc;
 use std::time::Instant;
@@ -45,6 +49,17 @@ const FOLLOW_TOLERANCE: f64 = 1e-4;
 
 /// Padding of the narrow model's spheres (m).
 const NARROW_PADDING: f64 = 0.001;
+/// Factor on the limits of each retiming after a trajectory failed the controller's
+/// checks (never seen so far: the timing verifies its own samples).
+const RETIME_FACTOR: f64 = 0.8;
+/// Retimings before a move is given up.
+const RETIMES: usize = 3;
+/// Fraction of the Panda's acceleration and jerk limits a followed path's smoothing aims at.
+const FOLLOW_LIMIT_SHARE: f64 = 0.5;
+/// Shortest smoothing window of a followed path (s): its waypoints' spacing.
+const FOLLOW_MIN_WINDOW: f64 = 0.01;
+/// Samples between the collision checks of a smoothed followed path.
+const FOLLOW_CHECK_EVERY: usize = 10;
 
 /// Speeds, margins and budgets of the motions.
 #[derive(Clone, Debug, PartialEq)]
@@ -331,29 +346,37 @@ impl Motion {
     }
 
     /// How long the straight joint-space move from `from` to `to` takes at the scaled
-    /// limits (s): the time the planner's straight line would take.
+    /// limits (s): the velocity-and-acceleration trapezoid, plus the jerk limits' cost on a
+    /// straight segment (`a / j`, the largest over the joints: 2 ms on a Panda), which is
+    /// what [`plan_joint`](Self::plan_joint) takes on a straight line.
     pub fn travel_time(&self, from: &[f64; ARM_DOF], to: &[f64; ARM_DOF]) -> f64 {
         let (v, a) = self.limits();
+        let jerk_cost = (0..ARM_DOF)
+            .map(|j| a[j] / PANDA_JERK[j])
+            .fold(0.0, f64::max);
         Path::from_waypoints(&[*from, *to])
             .and_then(|path| Trajectory::new(&path, &v, &a))
-            .map_or(f64::INFINITY, |t| t.duration())
+            .map_or(f64::INFINITY, |t| t.duration() + jerk_cost)
     }
 
-    /// A timed path keeping the tool on `target(t)` for `t` in `[0, duration]`, from `q0`:
-    /// velocity IK (the seed's Eq. 17, through `reach-ik`) at 100 Hz, each waypoint a few
-    /// Newton steps of the tool's pose error, the null space pulling the arm towards `q0`'s
-    /// posture. Every edge is collision checked.
+    /// A timed path keeping the tool on `target(t)` for `t` in `[0, duration]`, from `q0`
+    /// at rest: velocity IK (the seed's Eq. 17, through `reach-ik`) at 100 Hz, each waypoint
+    /// a few Newton steps of the tool's pose error, the null space pulling the arm towards
+    /// `q0`'s posture; then smoothed for the controller (see [`smooth_follow`]: it starts
+    /// and ends at rest, within the acceleration and jerk limits, a few milliseconds behind
+    /// the waypoints). Every edge of both is collision checked.
     ///
     /// # Errors
     /// [`TaskError::Unreachable`] if a waypoint leaves the joint limits, a step would be
     /// faster than the (scaled) joint velocity limits or the tool falls behind its target,
+    /// or the smoothed path fails the controller's checks,
     /// [`TaskError::Blocked`] if an edge collides.
     pub fn follow(
         &mut self,
         q0: &[f64; ARM_DOF],
         target: &dyn Fn(f64) -> Isometry3<f64>,
         duration: f64,
-    ) -> Result<WaypointTrajectory, TaskError> {
+    ) -> Result<SampledTrajectory, TaskError> {
         let clock = Instant::now();
         let steps = (duration / FOLLOW_DT).ceil().max(1.0) as usize;
         let mut posture = ReferenceConfiguration::new(&self.chain, q0, 0.05)?;
@@ -401,8 +424,22 @@ impl Motion {
             times.push(t);
             points.push(q);
         }
-        let trajectory = WaypointTrajectory::new(times, points, Interpolation::Linear)?;
-        self.remember(MoveKind::Follow, &trajectory, clock);
+        let trajectory = smooth_follow(&times, &points)?;
+        let samples = trajectory.samples();
+        let mut k = 0;
+        while k + 1 < samples.len() {
+            let next = (k + FOLLOW_CHECK_EVERY).min(samples.len() - 1);
+            if !self.line_is_free(&samples[k], &samples[next]) {
+                return Err(TaskError::Blocked { what: "followed" });
+            }
+            k = next;
+        }
+        if CommandMonitor::at_rest(*q0).verify(&trajectory).is_err() {
+            return Err(TaskError::Unreachable {
+                what: "followed path within the joint velocity, acceleration and jerk limits",
+            });
+        }
+        self.remember(MoveKind::Follow, trajectory.duration(), points, clock);
         Ok(trajectory)
     }
 
@@ -514,7 +551,9 @@ impl Motion {
     }
 
     /// A collision-free joint-space move from `from` to `to` (straight where the line is
-    /// free, the hybrid planner's detour where it is not), timed at the scaled limits.
+    /// free, the hybrid planner's detour where it is not), timed at the scaled limits:
+    /// time-optimal along the path, blended through its waypoints (each blend checked at
+    /// the planning resolution) and jerk-limited, checked as the arm's controller will.
     ///
     /// # Errors
     /// [`TaskError::Plan`] if the planner finds no path (or an end is in collision).
@@ -522,7 +561,7 @@ impl Motion {
         &mut self,
         from: &[f64; ARM_DOF],
         to: &[f64; ARM_DOF],
-    ) -> Result<Trajectory, TaskError> {
+    ) -> Result<SmoothTrajectory, TaskError> {
         let clock = Instant::now();
         let problem = Problem::new(self.space.clone(), from.to_vec(), to.to_vec())?;
         let mut stop = Termination::iterations(self.options.plan_iterations);
@@ -535,7 +574,7 @@ impl Motion {
             .planner
             .solve(&problem, checker, &mut self.rng, &mut stop)?;
         let (v, a) = self.limits();
-        let trajectory = Trajectory::new(&path, &v, &a)?;
+        let trajectory = self.time_path(&path, from, &v, &a, "joint move")?;
         let waypoints = path
             .waypoints()
             .filter_map(|w| <[f64; ARM_DOF]>::try_from(w).ok())
@@ -545,20 +584,53 @@ impl Motion {
         Ok(trajectory)
     }
 
+    /// Times `path` (starting at `from`, at rest) at velocity and acceleration limits `v`
+    /// and `a` and the Panda's jerk limits, blends checked by the active model; retimed
+    /// slower if the controller's checks would refuse it.
+    fn time_path(
+        &mut self,
+        path: &Path,
+        from: &[f64; ARM_DOF],
+        v: &[f64; ARM_DOF],
+        a: &[f64; ARM_DOF],
+        what: &'static str,
+    ) -> Result<SmoothTrajectory, TaskError> {
+        let options = TimingOptions {
+            resolution: CHECK_STEP,
+            ..TimingOptions::default()
+        };
+        let monitor = CommandMonitor::at_rest(*from);
+        let mut scale = 1.0;
+        for _ in 0..=RETIMES {
+            let limits = JointLimits::new(
+                &v.map(|x| x * scale),
+                &a.map(|x| x * scale),
+                Some(&PANDA_JERK.map(|x| x * scale)),
+            )?;
+            let checker: &mut dyn StateValidityChecker = self.active();
+            let trajectory = SmoothTrajectory::plan(path, &limits, &options, checker)?;
+            if monitor.verify(&trajectory).is_ok() {
+                return Ok(trajectory);
+            }
+            scale *= RETIME_FACTOR;
+        }
+        Err(TaskError::Unreachable { what })
+    }
+
     /// The last motion planned (its query and answer), taken out for the log.
     pub(crate) fn take_plan(&mut self) -> Option<PlannedMove> {
         self.last_plan.take()
     }
 
     /// Keeps a timed waypoint motion as the last plan.
-    fn remember(&mut self, kind: MoveKind, trajectory: &WaypointTrajectory, clock: Instant) {
-        use crate::trajectory::JointTrajectory;
-        let plan = self.planned(
-            kind,
-            trajectory.duration(),
-            trajectory.points().to_vec(),
-            clock,
-        );
+    fn remember(
+        &mut self,
+        kind: MoveKind,
+        duration: f64,
+        waypoints: Vec<[f64; ARM_DOF]>,
+        clock: Instant,
+    ) {
+        let plan = self.planned(kind, duration, waypoints, clock);
         self.last_plan = Some(plan);
     }
 
@@ -608,8 +680,10 @@ impl Motion {
     }
 
     /// The tool along a straight line from its pose at `from` to `target` (IK step by
-    /// step, a joint jump is an error), every step checked, timed with a trapezoid in tool
-    /// distance under `speed` and the scaled joint limits.
+    /// step, a joint jump is an error), every step checked, timed as
+    /// [`plan_joint`](Self::plan_joint)'s moves are (blended, jerk-limited) under the scaled
+    /// joint limits, each joint's velocity and acceleration limit lowered so that the
+    /// tool keeps about within `speed`.
     ///
     /// # Errors
     /// [`TaskError::Ik`] if a step has no solution or the arm would jump,
@@ -620,7 +694,7 @@ impl Motion {
         target: &Isometry3<f64>,
         speed: LineSpeed,
         what: &'static str,
-    ) -> Result<WaypointTrajectory, TaskError> {
+    ) -> Result<SmoothTrajectory, TaskError> {
         let clock = Instant::now();
         let start = self.tool_pose(from)?;
         let length = (target.translation.vector - start.translation.vector).norm();
@@ -639,79 +713,122 @@ impl Motion {
             }
         }
         let (v, a) = self.limits();
-        let trajectory = time_line(&points, length, speed, &v, &a)?;
-        self.remember(MoveKind::Line, &trajectory, clock);
+        let (v, a) = line_limits(&points, length, speed, &v, &a);
+        let path = Path::from_waypoints(&points)?;
+        let trajectory = self.time_path(&path, from, &v, &a, what)?;
+        self.remember(MoveKind::Line, trajectory.duration(), points, clock);
         Ok(trajectory)
     }
 }
 
-/// Times waypoints evenly spaced along a tool line of `length` (m): one trapezoid in the
-/// line parameter, under the tool's speed and acceleration and each joint's velocity and
-/// acceleration limit (the joints' rates along the line taken from the waypoints).
-fn time_line(
+/// The joint limits that keep a tool line of `length` (m) through `points` (evenly spaced
+/// along it) within the tool's `speed`: each joint's limit lowered to the tool's limit
+/// times its largest rate along the line, `|dq_j / ds|` (s from 0 to 1), so the joint that
+/// moves fastest where it moves fastest takes the tool at `speed`.
+fn line_limits(
     points: &[[f64; ARM_DOF]],
     length: f64,
     speed: LineSpeed,
     vmax: &[f64; ARM_DOF],
     amax: &[f64; ARM_DOF],
-) -> Result<WaypointTrajectory, crate::trajectory::TrajectoryError> {
+) -> ([f64; ARM_DOF], [f64; ARM_DOF]) {
     let n = points.len().saturating_sub(1);
-    if n == 0 || length <= 0.0 {
-        return WaypointTrajectory::new(vec![0.0], points.to_vec(), Interpolation::Linear);
-    }
-    // Largest |dq_j / ds| over the line, s in [0, 1].
     let mut rate = [0.0f64; ARM_DOF];
     for pair in points.windows(2) {
         for j in 0..ARM_DOF {
             rate[j] = rate[j].max((pair[1][j] - pair[0][j]).abs() * n as f64);
         }
     }
-    let bound = |limit: &[f64; ARM_DOF], tool: f64| {
-        (0..ARM_DOF)
-            .filter(|&j| rate[j] > 0.0)
-            .map(|j| limit[j] / rate[j])
-            .fold(tool / length, f64::min)
+    let lowered = |limit: &[f64; ARM_DOF], tool: f64| {
+        std::array::from_fn(|j| {
+            let by_tool = tool / length * rate[j];
+            if length > 0.0 && by_tool > 0.0 {
+                limit[j].min(by_tool)
+            } else {
+                limit[j]
+            }
+        })
     };
-    let profile = Trapezoid::new(bound(vmax, speed.speed), bound(amax, speed.acceleration));
-    let times = (0..=n)
-        .map(|k| profile.time_at(k as f64 / n as f64))
-        .collect::<Vec<_>>();
-    WaypointTrajectory::new(times, points.to_vec(), Interpolation::Linear)
+    (
+        lowered(vmax, speed.speed),
+        lowered(amax, speed.acceleration),
+    )
 }
 
-/// The fastest trapezoid of `s` from 0 to 1 with `|ds/dt| <= v`, `|d2s/dt2| <= a`.
-#[derive(Clone, Copy, Debug)]
-struct Trapezoid {
-    v: f64,
-    a: f64,
-    /// Length of each ramp in s.
-    ramp: f64,
-    duration: f64,
+/// Smooths a followed path (`points` at `times`, from rest at the first) for the
+/// controller: positions at every command period along the waypoints' lines, held at the
+/// first before and at the last after, then twice averaged over a causal window `w`. The
+/// averages keep the arm on the waypoints' path (to `a w^2` where it curves), make it
+/// continuous in acceleration with a jerk of at most the largest change of velocity over
+/// `w^2`, and lag it by `w`; `w` (10 ms or more) is the shortest that keeps the start from
+/// rest, the end at rest and every corner within half the acceleration and jerk limits.
+///
+/// # Errors
+/// [`TaskError::Trajectory`] for empty or non-finite input.
+pub fn smooth_follow(
+    times: &[f64],
+    points: &[[f64; ARM_DOF]],
+) -> Result<SampledTrajectory, TaskError> {
+    let (Some(&first), Some(&last), Some(&end)) = (points.first(), points.last(), times.last())
+    else {
+        return Ok(SampledTrajectory::new(COMMAND_PERIOD, vec![])?);
+    };
+    // The largest change of velocity at a waypoint, at rest before and after.
+    let mut jump = [0.0f64; ARM_DOF];
+    let mut before = [0.0; ARM_DOF];
+    for i in 0..points.len() {
+        let after: [f64; ARM_DOF] = match (points.get(i + 1), times.get(i + 1)) {
+            (Some(b), Some(tb)) => {
+                std::array::from_fn(|j| (b[j] - points[i][j]) / (tb - times[i]).max(1e-9))
+            }
+            _ => [0.0; ARM_DOF],
+        };
+        for j in 0..ARM_DOF {
+            jump[j] = jump[j].max((after[j] - before[j]).abs());
+        }
+        before = after;
+    }
+    let w = (0..ARM_DOF)
+        .map(|j| {
+            let by_acceleration = jump[j] / (FOLLOW_LIMIT_SHARE * PANDA_ACCELERATION[j]);
+            let by_jerk = (jump[j] / (FOLLOW_LIMIT_SHARE * PANDA_JERK[j])).sqrt();
+            by_acceleration.max(by_jerk)
+        })
+        .fold(FOLLOW_MIN_WINDOW, f64::max);
+    let m = (w / COMMAND_PERIOD).ceil() as usize;
+    let n = (end / COMMAND_PERIOD).ceil() as usize + 2 * m;
+    let raw: Vec<[f64; ARM_DOF]> = (0..=n)
+        .map(|k| {
+            let t = k as f64 * COMMAND_PERIOD;
+            let seg = times.partition_point(|&s| s <= t).saturating_sub(1);
+            match (points.get(seg + 1), times.get(seg + 1)) {
+                (Some(b), Some(&tb)) => {
+                    let (a, ta) = (&points[seg], times[seg]);
+                    let f = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
+                    std::array::from_fn(|j| a[j] + (b[j] - a[j]) * f)
+                }
+                _ => last,
+            }
+        })
+        .collect();
+    let once = causal_average(&raw, first, m);
+    let twice = causal_average(&once, first, m);
+    Ok(SampledTrajectory::new(COMMAND_PERIOD, twice)?)
 }
 
-impl Trapezoid {
-    fn new(v: f64, a: f64) -> Self {
-        // A unit distance too short to reach v is a triangle with the peak it can reach.
-        let v = v.min(a.sqrt());
-        let ramp = 0.5 * v * v / a;
-        Trapezoid {
-            v,
-            a,
-            ramp,
-            duration: 2.0 * v / a + (1.0 - 2.0 * ramp) / v,
+/// The mean of each sample with the `m - 1` before it (`rest` before the first).
+fn causal_average(x: &[[f64; ARM_DOF]], rest: [f64; ARM_DOF], m: usize) -> Vec<[f64; ARM_DOF]> {
+    let m = m.max(1);
+    let mut sum = rest.map(|r| r * m as f64);
+    let mut out = Vec::with_capacity(x.len());
+    for (k, q) in x.iter().enumerate() {
+        let gone = if k >= m { x[k - m] } else { rest };
+        for j in 0..ARM_DOF {
+            sum[j] += q[j] - gone[j];
         }
+        out.push(sum.map(|s| s / m as f64));
     }
-
-    /// The time at which the profile reaches `s`; 0 at 0, strictly increasing.
-    fn time_at(&self, s: f64) -> f64 {
-        if s <= self.ramp {
-            (2.0 * s / self.a).sqrt()
-        } else if s <= 1.0 - self.ramp {
-            self.v / self.a + (s - self.ramp) / self.v
-        } else {
-            self.duration - (2.0 * (1.0 - s).max(0.0) / self.a).sqrt()
-        }
-    }
+    out
 }
 
 /// How far each joint moves from `a` to `b`, at most (rad).
@@ -739,52 +856,56 @@ pub fn above(p: &Vector3<f64>, dz: f64) -> Vector3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trajectory::JointTrajectory;
 
     #[test]
-    fn a_trapezoid_starts_at_zero_and_ends_at_its_duration() {
-        for (v, a) in [(0.5, 4.0), (10.0, 1.0), (0.1, 100.0)] {
-            let t = Trapezoid::new(v, a);
-            assert_eq!(t.time_at(0.0), 0.0);
-            assert!((t.time_at(1.0) - t.duration).abs() < 1e-12);
-            let mut last = 0.0;
-            for k in 1..=100 {
-                let now = t.time_at(k as f64 / 100.0);
-                assert!(now > last);
-                // No stretch of s faster than the peak.
-                assert!(0.01 / (now - last) <= t.v * (1.0 + 1e-9));
-                last = now;
-            }
+    fn a_smoothed_follow_starts_and_ends_at_rest_within_the_limits() {
+        // The tool moving off at 0.3 rad/s on joint 7 at once (the turntable), for 0.5 s.
+        let q0 = robots::PANDA_NEUTRAL;
+        let times: Vec<f64> = (0..=50).map(|k| k as f64 * 0.01).collect();
+        let points: Vec<[f64; 7]> = times
+            .iter()
+            .map(|t| {
+                let mut q = q0;
+                q[6] += 0.3 * t;
+                q[1] += 0.05 * t * t;
+                q
+            })
+            .collect();
+        let t = smooth_follow(&times, &points).unwrap();
+        assert!(CommandMonitor::at_rest(q0).verify(&t).is_ok());
+        let s = t.samples();
+        assert_eq!(s[0], q0);
+        let end = s[s.len() - 1];
+        for j in 0..7 {
+            assert!((end[j] - points[50][j]).abs() < 1e-9);
         }
+        // The start's 0.3 rad/s step at half joint 7's 20 rad/s^2 sets the window: 30 ms,
+        // the lag of the two averages on the way (15 ms each).
+        let mut q = [0.0; 7];
+        t.position_into(0.3, &mut q);
+        let lag = points[30][6] - q[6];
+        assert!((lag - 0.3 * 0.03).abs() < 0.3 * 0.002, "lag {lag}");
     }
 
     #[test]
-    fn a_timed_line_respects_the_joint_velocity_limits() {
+    fn line_limits_lower_only_the_joints_a_line_moves() {
         let a = robots::PANDA_NEUTRAL;
         let mut b = a;
         b[1] += 0.4;
-        b[3] += 0.3;
         let points: Vec<[f64; 7]> = (0..=20)
             .map(|k| {
                 let s = k as f64 / 20.0;
                 std::array::from_fn(|j| a[j] + s * (b[j] - a[j]))
             })
             .collect();
-        let fast = LineSpeed {
-            speed: 50.0,
-            acceleration: 500.0,
+        let slow = LineSpeed {
+            speed: 0.05,
+            acceleration: 0.5,
         };
-        let t = time_line(&points, 0.1, fast, &PANDA_VELOCITY, &PANDA_ACCELERATION).unwrap();
-        let (mut q0, mut q1) = ([0.0; 7], [0.0; 7]);
-        let dt = 0.002;
-        let mut time = 0.0;
-        while time < t.duration() {
-            t.position_into(time, &mut q0);
-            t.position_into(time + dt, &mut q1);
-            for j in 0..7 {
-                assert!((q1[j] - q0[j]).abs() / dt <= PANDA_VELOCITY[j] * 1.0001);
-            }
-            time += dt;
-        }
+        let (v, acc) = line_limits(&points, 0.1, slow, &PANDA_VELOCITY, &PANDA_ACCELERATION);
+        // Joint 2 turns 0.4 rad over the 0.1 m line: at 0.05 m/s, 0.2 rad/s.
+        assert!((v[1] - 0.2).abs() < 1e-9);
+        assert!((acc[1] - 2.0).abs() < 1e-9);
+        assert_eq!(v[0], PANDA_VELOCITY[0]);
     }
 }

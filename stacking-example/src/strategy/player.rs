@@ -12,7 +12,7 @@ use crate::strategy::vision::{FrameMerge, Sighting, Vision};
 use crate::strategy::{DynamicOptions, Layout, TaskError, device};
 use crate::trajectory::JointTrajectory;
 use nalgebra::{Isometry3, Vector3};
-use reach_planning::Trajectory;
+use reach_planning::SmoothTrajectory;
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
 
@@ -201,7 +201,7 @@ pub(crate) const RETREAT_HEIGHTS: [f64; 3] = [1.0, 0.75, 0.6];
 /// the tool and the block's centre go at the place.
 #[derive(Debug)]
 pub(crate) struct Transfer {
-    trajectory: Trajectory,
+    trajectory: SmoothTrajectory,
     look: Isometry3<f64>,
     place: Isometry3<f64>,
     centre: Vector3<f64>,

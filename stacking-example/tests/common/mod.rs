@@ -27,7 +27,7 @@ pub fn ik(
         let dp = target.translation.vector - tool.translation.vector;
         let dr = (target.rotation * tool.rotation.inverse()).scaled_axis();
         let e = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
-        if dp.norm() < 1e-7 && dr.norm() < 1e-7 {
+        if dp.norm() < 1e-10 && dr.norm() < 1e-10 {
             break;
         }
         chain.jacobian_into(&q, data, &mut j).unwrap();
@@ -47,7 +47,8 @@ pub fn ik(
 }
 
 /// A straight line of the tool from `from` to `to` (rotation slerped), along a quintic time
-/// law whose peak speed is `speed` (m/s), sampled every 10 ms through IK from `seed`.
+/// law whose peak speed is `speed` (m/s), sampled every millisecond (the controller's
+/// period, so the arm's finite differences see the smooth law) through IK from `seed`.
 pub fn line(
     chain: &Chain,
     from: &Isometry3<f64>,
@@ -59,8 +60,8 @@ pub fn line(
     let length = (to.translation.vector - from.translation.vector)
         .norm()
         .max(0.02);
-    let duration = 1.875 * length / speed;
-    let steps = (duration / 0.01).ceil() as usize;
+    let steps = (1.875 * length / speed / 0.001).ceil() as usize;
+    let duration = steps as f64 * 0.001;
     let (mut times, mut points) = (Vec::new(), Vec::new());
     let mut q = seed;
     for k in 0..=steps {
