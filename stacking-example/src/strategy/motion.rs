@@ -680,10 +680,10 @@ impl Motion {
     }
 
     /// The tool along a straight line from its pose at `from` to `target` (IK step by
-    /// step, a joint jump is an error), every step checked, timed as
-    /// [`plan_joint`](Self::plan_joint)'s moves are (blended, jerk-limited) under the scaled
-    /// joint limits, each joint's velocity and acceleration limit lowered so that the
-    /// tool keeps about within `speed`.
+    /// step, a joint jump is an error), every step checked; the joints follow a natural
+    /// cubic spline through the steps (continuous in acceleration), timed by a time-optimal
+    /// jerk-limited profile of the line parameter under `speed` and the scaled joint
+    /// limits, sampled at the controller's period and checked as the controller will.
     ///
     /// # Errors
     /// [`TaskError::Ik`] if a step has no solution or the arm would jump,
@@ -694,7 +694,7 @@ impl Motion {
         target: &Isometry3<f64>,
         speed: LineSpeed,
         what: &'static str,
-    ) -> Result<SmoothTrajectory, TaskError> {
+    ) -> Result<SampledTrajectory, TaskError> {
         let clock = Instant::now();
         let start = self.tool_pose(from)?;
         let length = (target.translation.vector - start.translation.vector).norm();
@@ -713,46 +713,144 @@ impl Motion {
             }
         }
         let (v, a) = self.limits();
-        let (v, a) = line_limits(&points, length, speed, &v, &a);
-        let path = Path::from_waypoints(&points)?;
-        let trajectory = self.time_path(&path, from, &v, &a, what)?;
-        self.remember(MoveKind::Line, trajectory.duration(), points, clock);
-        Ok(trajectory)
+        let spline = Spline::through(&points);
+        let monitor = CommandMonitor::at_rest(*from);
+        let mut scale = 1.0;
+        for _ in 0..=RETIMES {
+            let trajectory = time_line(&points, &spline, length, speed, &v, &a, scale)?;
+            let samples = trajectory.samples();
+            let mut free = true;
+            let mut k = 0;
+            while free && k + 1 < samples.len() {
+                let next = (k + FOLLOW_CHECK_EVERY).min(samples.len() - 1);
+                free = self.line_is_free(&samples[k], &samples[next]);
+                k = next;
+            }
+            if !free {
+                return Err(TaskError::Blocked { what });
+            }
+            if monitor.verify(&trajectory).is_ok() {
+                self.remember(MoveKind::Line, trajectory.duration(), points, clock);
+                return Ok(trajectory);
+            }
+            scale *= RETIME_FACTOR;
+        }
+        Err(TaskError::Unreachable { what })
     }
 }
 
-/// The joint limits that keep a tool line of `length` (m) through `points` (evenly spaced
-/// along it) within the tool's `speed`: each joint's limit lowered to the tool's limit
-/// times its largest rate along the line, `|dq_j / ds|` (s from 0 to 1), so the joint that
-/// moves fastest where it moves fastest takes the tool at `speed`.
-fn line_limits(
+/// A natural cubic spline of the joints through `n + 1` points at `s = k / n`: continuous
+/// in its second derivative, zero at the ends.
+#[derive(Clone, Debug)]
+struct Spline {
+    points: Vec<[f64; ARM_DOF]>,
+    /// Second derivatives at the points.
+    m: Vec<[f64; ARM_DOF]>,
+}
+
+impl Spline {
+    fn through(points: &[[f64; ARM_DOF]]) -> Spline {
+        let n = points.len().saturating_sub(1);
+        let mut m = vec![[0.0; ARM_DOF]; points.len()];
+        if n >= 2 {
+            // M[k-1] + 4 M[k] + M[k+1] = 6 n^2 (y[k+1] - 2 y[k] + y[k-1]), M[0] = M[n] = 0:
+            // the Thomas algorithm over the inner points.
+            let h2 = 6.0 * (n * n) as f64;
+            let mut c = vec![0.0; n];
+            let mut d = vec![[0.0; ARM_DOF]; n];
+            for k in 1..n {
+                let denominator = 4.0 - if k > 1 { c[k - 1] } else { 0.0 };
+                c[k] = 1.0 / denominator;
+                for j in 0..ARM_DOF {
+                    let rhs = h2 * (points[k + 1][j] - 2.0 * points[k][j] + points[k - 1][j]);
+                    let before = if k > 1 { d[k - 1][j] } else { 0.0 };
+                    d[k][j] = (rhs - before) / denominator;
+                }
+            }
+            for k in (1..n).rev() {
+                for j in 0..ARM_DOF {
+                    m[k][j] = d[k][j] - c[k] * m[k + 1][j];
+                }
+            }
+        }
+        Spline {
+            points: points.to_vec(),
+            m,
+        }
+    }
+
+    /// The joints at `s` in [0, 1].
+    fn at(&self, s: f64) -> [f64; ARM_DOF] {
+        let n = self.points.len().saturating_sub(1);
+        if n == 0 {
+            return self.points.first().copied().unwrap_or([0.0; ARM_DOF]);
+        }
+        let h = 1.0 / n as f64;
+        let x = (s.clamp(0.0, 1.0) * n as f64).min(n as f64);
+        let k = (x.floor() as usize).min(n - 1);
+        let u = (x - k as f64) * h;
+        let (y0, y1, m0, m1) = (
+            &self.points[k],
+            &self.points[k + 1],
+            &self.m[k],
+            &self.m[k + 1],
+        );
+        std::array::from_fn(|j| {
+            let b = (y1[j] - y0[j]) / h - h * (2.0 * m0[j] + m1[j]) / 6.0;
+            y0[j] + b * u + 0.5 * m0[j] * u * u + (m1[j] - m0[j]) / (6.0 * h) * u * u * u
+        })
+    }
+}
+
+/// Times a tool line of `length` (m) through `points` (evenly spaced along it, joined by
+/// `spline`): the time-optimal jerk-limited profile of the line parameter `s` from 0 to 1
+/// under the tool's speed and acceleration and each joint's velocity, acceleration and jerk
+/// limits (the joints' rates along the line taken from the points), all scaled by `scale`;
+/// sampled at the controller's period.
+fn time_line(
     points: &[[f64; ARM_DOF]],
+    spline: &Spline,
     length: f64,
     speed: LineSpeed,
     vmax: &[f64; ARM_DOF],
     amax: &[f64; ARM_DOF],
-) -> ([f64; ARM_DOF], [f64; ARM_DOF]) {
+    scale: f64,
+) -> Result<SampledTrajectory, TaskError> {
     let n = points.len().saturating_sub(1);
+    if n == 0 || length <= 0.0 {
+        return Ok(SampledTrajectory::new(COMMAND_PERIOD, points.to_vec())?);
+    }
+    // Largest |dq_j / ds| over the line.
     let mut rate = [0.0f64; ARM_DOF];
     for pair in points.windows(2) {
         for j in 0..ARM_DOF {
             rate[j] = rate[j].max((pair[1][j] - pair[0][j]).abs() * n as f64);
         }
     }
-    let lowered = |limit: &[f64; ARM_DOF], tool: f64| {
-        std::array::from_fn(|j| {
-            let by_tool = tool / length * rate[j];
-            if length > 0.0 && by_tool > 0.0 {
-                limit[j].min(by_tool)
-            } else {
-                limit[j]
-            }
-        })
+    let bound = |limit: &[f64; ARM_DOF], tool: f64| {
+        (0..ARM_DOF)
+            .filter(|&j| rate[j] > 0.0)
+            .map(|j| limit[j] / rate[j])
+            .fold(tool, f64::min)
+            * scale
     };
-    (
-        lowered(vmax, speed.speed),
-        lowered(amax, speed.acceleration),
-    )
+    let v = bound(vmax, speed.speed / length);
+    let a = bound(amax, speed.acceleration / length);
+    // The jerk at half the joints' limits: the spline's curvature adds to it.
+    let j = bound(&PANDA_JERK.map(|x| 0.5 * x), f64::INFINITY);
+    let limits = JointLimits::new(&[v], &[a], Some(&[j]))?;
+    let unit = Path::from_waypoints(&[[0.0], [1.0]])?;
+    let profile = SmoothTrajectory::plan(
+        &unit,
+        &limits,
+        &TimingOptions::default(),
+        &mut |_: &[f64]| true,
+    )?;
+    let steps = (profile.duration() / COMMAND_PERIOD).ceil() as usize;
+    let samples = (0..=steps)
+        .map(|k| spline.at(profile.path_parameter(k as f64 * COMMAND_PERIOD)))
+        .collect();
+    Ok(SampledTrajectory::new(COMMAND_PERIOD, samples)?)
 }
 
 /// Smooths a followed path (`points` at `times`, from rest at the first) for the
@@ -888,24 +986,52 @@ mod tests {
     }
 
     #[test]
-    fn line_limits_lower_only_the_joints_a_line_moves() {
+    fn the_line_spline_passes_its_points_continuous_in_acceleration() {
         let a = robots::PANDA_NEUTRAL;
-        let mut b = a;
-        b[1] += 0.4;
-        let points: Vec<[f64; 7]> = (0..=20)
+        let points: Vec<[f64; 7]> = (0..=10)
             .map(|k| {
-                let s = k as f64 / 20.0;
-                std::array::from_fn(|j| a[j] + s * (b[j] - a[j]))
+                let s = k as f64 / 10.0;
+                std::array::from_fn(|j| a[j] + 0.4 * s + 0.1 * (j as f64) * s * s * s)
             })
             .collect();
-        let slow = LineSpeed {
-            speed: 0.05,
-            acceleration: 0.5,
+        let spline = Spline::through(&points);
+        for (k, p) in points.iter().enumerate() {
+            let q = spline.at(k as f64 / 10.0);
+            for j in 0..7 {
+                assert!((q[j] - p[j]).abs() < 1e-12);
+            }
+        }
+        // Second differences either side of a knot agree (no acceleration step).
+        let h = 1e-4;
+        let second = |s: f64| {
+            let (a, b, c) = (spline.at(s - h), spline.at(s), spline.at(s + h));
+            (a[6] - 2.0 * b[6] + c[6]) / (h * h)
         };
-        let (v, acc) = line_limits(&points, 0.1, slow, &PANDA_VELOCITY, &PANDA_ACCELERATION);
-        // Joint 2 turns 0.4 rad over the 0.1 m line: at 0.05 m/s, 0.2 rad/s.
-        assert!((v[1] - 0.2).abs() < 1e-9);
-        assert!((acc[1] - 2.0).abs() < 1e-9);
-        assert_eq!(v[0], PANDA_VELOCITY[0]);
+        assert!((second(0.5 - 2.0 * h) - second(0.5 + 2.0 * h)).abs() < 1e-2);
+        // A timed line runs within the controller's limits once retimed as plan_line does
+        // (the spline's curvature adds to the joints' acceleration), tool speed kept.
+        let slow = LineSpeed {
+            speed: 0.1,
+            acceleration: 1.0,
+        };
+        let monitor = CommandMonitor::at_rest(points[0]);
+        let t = (0..=RETIMES)
+            .map(|k| RETIME_FACTOR.powi(k as i32))
+            .map(|scale| {
+                time_line(
+                    &points,
+                    &spline,
+                    0.1,
+                    slow,
+                    &PANDA_VELOCITY,
+                    &PANDA_ACCELERATION,
+                    scale,
+                )
+                .unwrap()
+            })
+            .find(|t| monitor.verify(t).is_ok())
+            .expect("a timing the controller takes");
+        // 0.1 m at 0.1 m/s and 1 m/s^2: at least the trapezoid's 1.1 s.
+        assert!(t.duration() >= 1.1 - 1e-9, "{}", t.duration());
     }
 }

@@ -22,9 +22,9 @@ use crate::strategy::sequencing::{
 };
 use crate::strategy::vision::{FrameMerge, Sighting};
 use crate::strategy::{Player, TaskError, device};
+use crate::trajectory::SampledTrajectory;
 use nalgebra::Isometry3;
 use reach_collision::GripperCircles;
-use reach_planning::SmoothTrajectory;
 use std::f64::consts::FRAC_PI_2;
 
 /// A pre-grasp and a grasp further apart than this (rad, any joint) are on different IK
@@ -36,7 +36,7 @@ const BRANCH_JUMP: f64 = 0.8;
 struct Choice {
     candidate: GraspCandidate,
     estimate: BlockEstimate,
-    descent: SmoothTrajectory,
+    descent: SampledTrajectory,
     /// The descent's query and answer, for the log.
     descent_plan: Option<crate::strategy::motion::PlannedMove>,
 }
