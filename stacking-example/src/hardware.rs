@@ -157,7 +157,7 @@ const POSITION_SLACK: f64 = 1e-6;
 /// let mut m = CommandMonitor::at_rest(PANDA_NEUTRAL);
 /// assert!(m.command(&PANDA_NEUTRAL).is_ok());   // holding still
 /// let mut q = PANDA_NEUTRAL;
-/// q[3] += 1e-4;                                  // a 0.1 mrad jump: 1e5 rad/s^3 of jerk
+/// q[3] += 1e-5; // a 10 urad jump: 10 rad/s^2 (12.5 allowed), 1e4 rad/s^3 (6250 allowed)
 /// assert!(matches!(m.command(&q), Err(Reflex::JerkLimit { joint: 3, .. })));
 /// ```
 #[derive(Clone, Debug, PartialEq)]
