@@ -5,13 +5,13 @@
 //! ```
 //! use reach_stacking::figures::{markdown_table, replace_block};
 //! let eval = serde_json::json!({
-//!     "runs": 100, "static_success_rate": 1.0, "env_collisions": 0,
+//!     "runs": 100, "static_success_rate": 1.0, "env_collisions": 0, "reflex_errors": 0,
 //!     "judged_dynamic_grasp_success_rate": 0.97, "dynamic_grasp_success_rate": 0.98,
 //!     "mean_dynamic_stacked": 4.0, "four_dynamic_rate": 1.0,
 //!     "mean_dynamic_cycle_s": 9.9, "mean_static_phase_s": 13.6, "mean_score": 2844.0,
 //! });
 //! let table = markdown_table(&[("default scene".into(), "eval --runs 100".into(), eval)]);
-//! assert!(table.contains("| default scene | `eval --runs 100` | 100 | 100.0 % | 0 | 97.0 % | 98.0 % | 4.00 |"));
+//! assert!(table.contains("| default scene | `eval --runs 100` | 100 | 100.0 % | 0 | 0 | 97.0 % | 98.0 % | 4.00 |"));
 //! let doc = "intro\n<!-- figures:begin -->\nold\n<!-- figures:end -->\nrest\n";
 //! let new = replace_block(doc, "NEW\n").unwrap();
 //! assert_eq!(new, "intro\n<!-- figures:begin -->\nNEW\n<!-- figures:end -->\nrest\n");
@@ -25,10 +25,11 @@ pub const BEGIN: &str = "<!-- figures:begin -->";
 pub const END: &str = "<!-- figures:end -->";
 
 /// The columns: heading, the eval JSON field, and how to print it.
-const COLUMNS: [(&str, &str, Format); 10] = [
+const COLUMNS: [(&str, &str, Format); 11] = [
     ("matches", "runs", Format::Count),
     ("4/4 static", "static_success_rate", Format::Percent),
     ("env collisions", "env_collisions", Format::Count),
+    ("reflex errors", "reflex_errors", Format::Count),
     (
         "dynamic grasps held (judged)",
         "judged_dynamic_grasp_success_rate",
