@@ -80,6 +80,7 @@ impl Drawn {
             match self.placement {
                 StaticPlacement::Grid => "static grid".to_string(),
                 StaticPlacement::Random => "static random".to_string(),
+                StaticPlacement::Listed => "static listed".to_string(),
             },
         ]
     }

@@ -222,6 +222,10 @@ pub struct BlockConfig {
     pub static_placement: StaticPlacement,
     /// The least distance between two static blocks' centres of a random placement (m).
     pub static_min_center_distance: f64,
+    /// The static blocks of a `"listed"` placement, the same for both teams: each
+    /// `[dx, dy, yaw_deg]`, the centre's offset from the platform's centre (m, world
+    /// axes, the red team's mirrored in y) and the yaw of an upright block (degrees).
+    pub static_listed: Vec<[f64; 3]>,
     /// Pitch of the static grid.
     pub static_pitch: f64,
     /// Uniform jitter of each static block in x and y (+- this).
@@ -249,6 +253,9 @@ pub enum StaticPlacement {
     /// Uniformly at random on the platform, any yaw, centres at least
     /// `static_min_center_distance` apart and footprints apart.
     Random,
+    /// Where `static_listed` says, upright (a layout made by hand: a tight cluster, a
+    /// block at the edge).
+    Listed,
 }
 
 /// The simulated arm's controller.
@@ -555,6 +562,7 @@ impl Default for BlockConfig {
             static_per_team: 4,
             static_placement: StaticPlacement::Grid,
             static_min_center_distance: 0.08,
+            static_listed: Vec::new(),
             static_pitch: 0.127,
             static_jitter: 0.0125,
             dynamic_count: 8,
@@ -773,6 +781,9 @@ impl SceneConfig {
             room.max(0.0),
         )?;
         non_negative("blocks.static_jitter", b.static_jitter)?;
+        if b.static_placement == StaticPlacement::Listed {
+            self.validate_listed()?;
+        }
         range("blocks.dynamic_count", b.dynamic_count as f64, 0.0, 64.0)?;
         non_negative("blocks.dynamic_radius", b.dynamic_radius)?;
         non_negative(
@@ -780,6 +791,26 @@ impl SceneConfig {
             b.dynamic_angle_jitter_deg,
         )?;
         all_non_negative("blocks.dynamic_jitter", &b.dynamic_jitter)
+    }
+
+    /// A listed placement: four blocks at most, each wholly on the platform (whatever its
+    /// yaw, as a random one), finite.
+    fn validate_listed(&self) -> Result<(), SceneError> {
+        let b = &self.blocks;
+        range(
+            "blocks.static_listed (blocks)",
+            b.static_listed.len() as f64,
+            0.0,
+            4.0,
+        )?;
+        let reach = |side: f64| 0.5 * side - std::f64::consts::FRAC_1_SQRT_2 * b.size;
+        let (rx, ry) = (reach(self.platform.size[0]), reach(self.platform.size[1]));
+        for [dx, dy, yaw] in &b.static_listed {
+            range("blocks.static_listed (dx)", *dx, -rx, rx)?;
+            range("blocks.static_listed (dy)", *dy, -ry, ry)?;
+            finite("blocks.static_listed (yaw_deg)", *yaw)?;
+        }
+        Ok(())
     }
 
     fn validate_robot(&self) -> Result<(), SceneError> {

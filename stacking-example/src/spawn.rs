@@ -61,6 +61,7 @@ pub fn spawn_blocks(scene: &SceneConfig, seed: u64) -> Vec<BlockSpawn> {
                 .map(|p| (p, orientation(scene, &mut rng)))
                 .collect::<Vec<_>>(),
             StaticPlacement::Random => random_placement(scene, team, &mut rng),
+            StaticPlacement::Listed => listed_placement(scene, team),
         };
         for (position, rotation) in placed {
             let pose = Isometry3::from_parts(Translation3::from(position), rotation);
@@ -97,6 +98,22 @@ fn static_positions(scene: &SceneConfig, team: Team, rng: &mut ChaCha8Rng) -> Ve
             let jx = symmetric(rng, b.static_jitter);
             let jy = symmetric(rng, b.static_jitter);
             Vector3::new(cx + dx + jx, cy + dy + jy, b.spawn_z)
+        })
+        .collect()
+}
+
+/// The team's static blocks where the scene lists them, upright (red's mirrored in y).
+fn listed_placement(scene: &SceneConfig, team: Team) -> Vec<(Vector3<f64>, UnitQuaternion<f64>)> {
+    let b = &scene.blocks;
+    let [cx, cy] = scene.team(team).static_platform;
+    let mirror = if team == Team::Blue { 1.0 } else { -1.0 };
+    b.static_listed
+        .iter()
+        .take(b.static_per_team)
+        .map(|[dx, dy, yaw]| {
+            let p = Vector3::new(cx + dx, cy + mirror * dy, b.spawn_z);
+            let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), mirror * yaw.to_radians());
+            (p, r)
         })
         .collect()
 }

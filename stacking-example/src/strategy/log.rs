@@ -50,6 +50,8 @@ pub enum Phase {
     Wait,
     /// Down around a moving block and along with it while the fingers close.
     Follow,
+    /// A push of a static block with the closed gripper, to make room for the fingers.
+    Nudge,
 }
 
 impl Phase {
@@ -73,6 +75,7 @@ impl Phase {
             Phase::Watch => "watch",
             Phase::Wait => "wait",
             Phase::Follow => "follow",
+            Phase::Nudge => "nudge",
         }
     }
 }

@@ -30,6 +30,7 @@ mod dynamic_task;
 pub mod layout;
 pub mod log;
 pub mod motion;
+pub mod nudge;
 pub mod perception;
 mod player;
 mod seed_dynamic;

@@ -188,6 +188,10 @@ pub struct Player {
     pub(crate) vision: Vision,
     /// Whether the turntable's blocks are being played (for the counters).
     pub(crate) dynamic: bool,
+    /// Obstacles left out of the check for the next lift only (the neighbours beside a
+    /// block taken from between them: a straight vertical lift cannot meet them, while the
+    /// held block's padded box may overlap their margins).
+    pub(crate) lift_ignores: Vec<String>,
     pub(crate) log: TaskLog,
 }
 
@@ -253,6 +257,7 @@ impl Player {
             tower_ids: Vec::new(),
             vision,
             dynamic: false,
+            lift_ignores: Vec::new(),
             log: TaskLog::default(),
         })
     }
@@ -432,6 +437,10 @@ impl Player {
             grasp.rotation,
         );
         self.hold(held, self.options.vertical_trim)?;
+        let ignored = std::mem::take(&mut self.lift_ignores);
+        for name in &ignored {
+            self.motion.set_enabled(name, false)?;
+        }
         if let Err(e) = self.line_to(robot, Phase::Lift, block, &lifted, self.options.line) {
             if e.device_error().is_some() {
                 return Err(e);
@@ -441,6 +450,9 @@ impl Player {
             let q = self.motion.solve_near(&lifted, &here).ok_or(e)?;
             self.event(&robot.clock, "lift as a joint move".into());
             self.move_to(robot, Phase::Lift, block, &q, None)?;
+        }
+        for name in &ignored {
+            self.motion.set_enabled(name, true)?;
         }
         // Clear of the neighbours: the fully open model again (the fingers closed on the
         // block are well inside it).

@@ -48,6 +48,9 @@ pub struct GraspCandidate {
     /// Whether the checks are those of the fingers opened only a little wider than the
     /// block (the grasp between close neighbours); `false`: opened fully.
     pub narrow: bool,
+    /// Height of the tool above the block's centre at the grasp (m): a higher grasp keeps
+    /// the hand above the neighbours' tops (the fingers hold the block's upper half).
+    pub height: f64,
 }
 
 impl GraspCandidate {
@@ -65,7 +68,7 @@ impl GraspCandidate {
 /// let c = |block, hits, cost: f64| GraspCandidate {
 ///     block, yaw: 0.0, q_pregrasp: [0.0; 7], q_grasp: [0.0; 7],
 ///     circle_hits: hits, clear_3d: true, cost: if hits == 0 { cost } else { -cost },
-///     narrow: false,
+///     narrow: false, height: 0.003,
 /// };
 /// let mut all = vec![c(0, 2, 0.1), c(1, 0, 0.9), c(2, 0, 0.4), c(3, 1, 0.2)];
 /// rank(&mut all);
@@ -74,10 +77,12 @@ impl GraspCandidate {
 pub fn rank(candidates: &mut [GraspCandidate]) {
     candidates.sort_by(|a, b| {
         // Free grasps first, fully open fingers before narrow ones (more room for the
-        // perception's error), then the seed's order.
+        // perception's error), deep grasps before high ones (more finger on the block),
+        // then the seed's order.
         let key = |c: &GraspCandidate| (!c.collision_free(), c.narrow, c.circle_hits, !c.clear_3d);
         key(a)
             .cmp(&key(b))
+            .then(a.height.total_cmp(&b.height))
             .then(a.cost.abs().total_cmp(&b.cost.abs()))
     });
 }
@@ -137,6 +142,7 @@ mod tests {
             clear_3d: true,
             cost: if hits == 0 { distance } else { -distance },
             narrow: false,
+            height: 0.003,
         };
         // Literally the seed's cost would pick block 0 (cost -0.1).
         let mut all = vec![candidate(0, 3, 0.1), candidate(1, 0, 1.5)];

@@ -24,12 +24,23 @@ use crate::strategy::vision::{FrameMerge, Sighting};
 use crate::strategy::{Player, TaskError, device};
 use crate::trajectory::WaypointTrajectory;
 use nalgebra::Isometry3;
-use reach_collision::GripperCircles;
+use reach_collision::{BlockCircle, GripperCircles};
 use std::f64::consts::FRAC_PI_2;
 
 /// A pre-grasp and a grasp further apart than this (rad, any joint) are on different IK
 /// branches: the straight descent between them would not be straight.
 const BRANCH_JUMP: f64 = 0.8;
+
+/// Gap between two blocks' sides within which the held one's padded box may overlap the
+/// other's margins (m): the model's padding, the block margin and the sphere cover's
+/// bulge, with room to spare.
+const BESIDE: f64 = 0.02;
+
+/// How much higher than the options' `grasp_offset` a grasp may take the block (m), tried
+/// deepest first: the hand's underside sits about a block's half height above the tool, so
+/// at the usual depth it skims the neighbours' tops; 12 mm higher it clears them while the
+/// fingers still hold the block's upper 2 cm.
+const GRASP_RAISES: [f64; 3] = [0.0, 0.006, 0.012];
 
 /// The grasp the sequencing chose, with its descent planned.
 #[derive(Debug)]
@@ -39,6 +50,8 @@ struct Choice {
     descent: WaypointTrajectory,
     /// The descent's query and answer, for the log.
     descent_plan: Option<crate::strategy::motion::PlannedMove>,
+    /// The obstacles of the blocks close beside it, which its straight lift cannot meet.
+    beside: Vec<String>,
 }
 
 impl Player {
@@ -57,6 +70,7 @@ impl Player {
         let ee_from_camera = robot.detector.ee_from_camera();
         let q_search = self.search_pose(&ee_from_camera)?;
         let mut books = Books::default();
+        let mut nudges = 0;
         loop {
             let open = Some(self.options.open_width);
             self.move_to(robot, Phase::Search, None, &q_search, open)?;
@@ -65,6 +79,14 @@ impl Player {
             books.seen(&blocks);
             let skip = books.tried_out(self.options.max_attempts);
             let Some(choice) = self.sequence(robot, &blocks, &skip)? else {
+                // No grasp fits: make room with a push, look again.
+                if !blocks.is_empty()
+                    && nudges < crate::strategy::nudge::MAX_NUDGES
+                    && self.nudge(robot, &blocks)?
+                {
+                    nudges += 1;
+                    continue;
+                }
                 break;
             };
             let id = choice.candidate.block;
@@ -258,7 +280,7 @@ impl Player {
             self.motion.set_enabled(&name, false)?;
             // A narrow grasp keeps the narrow model until the block is lifted clear.
             self.motion.set_narrow_fingers(candidate.narrow);
-            let grasp = self.grasp_pose(estimate, candidate.yaw);
+            let grasp = self.grasp_pose(estimate, candidate.yaw, candidate.height);
             let line = self.options.line;
             match self
                 .motion
@@ -270,6 +292,7 @@ impl Player {
                         estimate: *estimate,
                         descent,
                         descent_plan: self.motion.take_plan(),
+                        beside: self.beside(estimate, blocks),
                     };
                     return Ok(Some((choice, candidates.len(), free)));
                 }
@@ -282,10 +305,23 @@ impl Player {
         Ok(None)
     }
 
-    /// The tool at a block for a grasp at `yaw`.
-    fn grasp_pose(&self, block: &BlockEstimate, yaw: f64) -> Isometry3<f64> {
+    /// The obstacle names of the blocks whose sides may come within the collision model's
+    /// margins of `block`'s: centres closer than a block's diagonal and [`BESIDE`].
+    fn beside(&self, block: &BlockEstimate, blocks: &[BlockEstimate]) -> Vec<String> {
+        let reach = std::f64::consts::SQRT_2 * self.layout.block_size + BESIDE;
+        let centre = block.pose.translation.vector.xy();
+        blocks
+            .iter()
+            .filter(|b| b.id != block.id)
+            .filter(|b| (b.pose.translation.vector.xy() - centre).norm() < reach)
+            .map(|b| block_name(b.id))
+            .collect()
+    }
+
+    /// The tool `height` above a block's centre for a grasp at `yaw`.
+    fn grasp_pose(&self, block: &BlockEstimate, yaw: f64, height: f64) -> Isometry3<f64> {
         let centre = block.pose.translation.vector;
-        top_down(&above(&centre, self.options.grasp_offset), yaw)
+        top_down(&above(&centre, height), yaw)
     }
 
     /// Every block's four grasps: IK of the grasp and the pre-grasp above it, the seed's
@@ -314,29 +350,49 @@ impl Player {
             self.motion.set_enabled(&name, false)?;
             let neighbours = neighbour_circles(&footprints, self.layout.block_size, block.id);
             for yaw in grasp_yaws(&block.pose.rotation) {
-                let open = self.candidate(q_now, block, yaw, &gripper, &neighbours, false);
-                if let Some(c) = open.filter(GraspCandidate::collision_free) {
-                    out.push(c);
-                    continue;
-                }
-                // The fingers fully open hit a neighbour: opened only a little wider than
-                // the block (its margins for the perception's error), they may fit.
-                self.motion.set_narrow_fingers(true);
-                let narrow = self.candidate(q_now, block, yaw, &narrow_gripper, &neighbours, true);
-                self.motion.set_narrow_fingers(false);
-                // The better of the two by the ranking's own order: free by both checks,
-                // then clear in 3-D (the descent is planned and checked again).
-                let free = |c: &Option<GraspCandidate>, f: fn(&GraspCandidate) -> bool| {
-                    c.as_ref().is_some_and(f)
-                };
-                let pick_narrow = free(&narrow, GraspCandidate::collision_free)
-                    || (!free(&open, |c| c.clear_3d) && free(&narrow, |c| c.clear_3d));
-                out.extend(if pick_narrow { narrow } else { open });
+                let grips = (&gripper, &narrow_gripper, &neighbours[..]);
+                out.extend(self.best_at_yaw(q_now, block, yaw, grips));
             }
             self.motion.set_enabled(&name, true)?;
         }
         rank(&mut out);
         Ok(out)
+    }
+
+    /// The best grasp of `block` at `yaw`: the deepest of [`GRASP_RAISES`] whose fingers,
+    /// fully open or else narrow, are free by both checks; if none is, the deepest clear in
+    /// 3-D, else the deepest.
+    fn best_at_yaw(
+        &mut self,
+        q_now: &[f64; ARM_DOF],
+        block: &BlockEstimate,
+        yaw: f64,
+        (open, narrow, neighbours): (&GripperCircles, &GripperCircles, &[BlockCircle]),
+    ) -> Option<GraspCandidate> {
+        let mut fallback: Option<GraspCandidate> = None;
+        for raise in GRASP_RAISES {
+            let height = self.options.grasp_offset + raise;
+            let wide = self.candidate(q_now, block, (yaw, height), open, neighbours, false);
+            if let Some(c) = wide.filter(GraspCandidate::collision_free) {
+                return Some(c);
+            }
+            // The fingers fully open hit a neighbour: opened only a little wider than the
+            // block (its margins for the perception's error), they may fit.
+            self.motion.set_narrow_fingers(true);
+            let slim = self.candidate(q_now, block, (yaw, height), narrow, neighbours, true);
+            self.motion.set_narrow_fingers(false);
+            if let Some(c) = slim.filter(GraspCandidate::collision_free) {
+                return Some(c);
+            }
+            // Neither is free by both: the deepest clear in 3-D (its descent is planned and
+            // checked again; the seed's circles are coarse), else the deepest at all.
+            let clear = |c: &GraspCandidate| c.clear_3d;
+            let here = wide.filter(clear).or(slim.filter(clear)).or(wide).or(slim);
+            if fallback.is_none_or(|f| !f.clear_3d && here.is_some_and(|h| h.clear_3d)) {
+                fallback = here.or(fallback);
+            }
+        }
+        fallback
     }
 
     /// One grasp of `block` at `yaw` with the model's fingers as they are set: IK of the
@@ -346,12 +402,12 @@ impl Player {
         &mut self,
         q_now: &[f64; ARM_DOF],
         block: &BlockEstimate,
-        yaw: f64,
+        (yaw, height): (f64, f64),
         gripper: &GripperCircles,
-        neighbours: &[reach_collision::BlockCircle],
+        neighbours: &[BlockCircle],
         narrow: bool,
     ) -> Option<GraspCandidate> {
-        let grasp = self.grasp_pose(block, yaw);
+        let grasp = self.grasp_pose(block, yaw, height);
         let pre = top_down(
             &above(&grasp.translation.vector, self.options.approach_height),
             yaw,
@@ -375,6 +431,7 @@ impl Player {
             clear_3d,
             cost: sequencing_cost(q_now, &q_grasp, hits == 0 && clear_3d),
             narrow,
+            height,
         })
     }
 
@@ -422,6 +479,7 @@ impl Player {
         let q = Self::joints(&mut robot.arm)?;
         let tool = self.motion.tool_pose(&q)?;
         if self.grasp_holds(width) {
+            self.lift_ignores = choice.beside;
             return Ok(Some(Held::new(id, &tool, &estimate.pose)));
         }
         robot.gripper.open(opening).map_err(device("gripper"))?;
