@@ -106,3 +106,26 @@ fn bad_files_are_typed_errors() {
         Err(SimError::NoRobot { team: Team::Blue })
     ));
 }
+
+#[test]
+fn a_listed_placement_spawns_the_blocks_where_listed_and_stays_on_the_platform() {
+    use reach_stacking::spawn::{BlockKind, spawn_blocks};
+    let text = "[blocks]\nstatic_placement = \"listed\"\nstatic_listed = [[-0.03, 0.02, 10.0], [0.04, -0.05, 0.0]]\n";
+    let scene = SceneConfig::from_toml_str(text).unwrap();
+    let [cx, cy] = scene.blue.static_platform;
+    let blue: Vec<_> = spawn_blocks(&scene, 7)
+        .into_iter()
+        .filter(|b| b.kind == BlockKind::Static(Team::Blue))
+        .collect();
+    assert_eq!(blue.len(), 2);
+    let p = blue[0].pose.translation.vector;
+    assert!((p.x - (cx - 0.03)).abs() < 1e-12 && (p.y - (cy + 0.02)).abs() < 1e-12);
+    let (_, _, yaw) = blue[0].pose.rotation.euler_angles();
+    assert!((yaw - 10f64.to_radians()).abs() < 1e-12);
+    // The same for every seed: nothing drawn.
+    assert_eq!(spawn_blocks(&scene, 8)[1].pose, blue[1].pose);
+    // A block whose corner could hang over the edge is refused, by name.
+    let off = "[blocks]\nstatic_placement = \"listed\"\nstatic_listed = [[0.1, 0.0, 0.0]]\n";
+    let err = SceneConfig::from_toml_str(off).unwrap_err();
+    assert!(err.to_string().contains("static_listed"), "{err}");
+}
