@@ -15,7 +15,7 @@ use crate::strategy::log::Phase;
 use crate::strategy::motion::{BlockObstacle, LineSpeed, above};
 use crate::strategy::perception::{BlockEstimate, face_yaw, top_down, wrap_angle};
 use crate::strategy::player::{block_name, block_obstacle};
-use crate::trajectory::WaypointTrajectory;
+use crate::trajectory::SampledTrajectory;
 use nalgebra::{Isometry3, Vector2, Vector3};
 use reach_collision::panda::{FINGER_BASE, FINGER_LENGTH, FINGER_THICKNESS};
 use reach_kinematics::robots::PANDA_TCP_OFFSET;
@@ -341,8 +341,8 @@ const PUSH_SPEED: LineSpeed = LineSpeed {
 struct PushPlan {
     nudge: Nudge,
     q_above: [f64; ARM_DOF],
-    descent: WaypointTrajectory,
-    push: WaypointTrajectory,
+    descent: SampledTrajectory,
+    push: SampledTrajectory,
 }
 
 impl Player {
@@ -429,7 +429,7 @@ impl Player {
         robot: &mut Robot<A, G, D, C>,
         kind: Phase,
         block: Option<usize>,
-        trajectory: WaypointTrajectory,
+        trajectory: SampledTrajectory,
     ) -> Result<(), TaskError> {
         use crate::trajectory::JointTrajectory;
         let phase = self.begin(&robot.clock);
@@ -495,7 +495,7 @@ impl Player {
         else {
             return Ok(None);
         };
-        let Some(q_start) = descent.points().last().copied() else {
+        let Some(q_start) = descent.samples().last().copied() else {
             return Ok(None);
         };
         let names: Vec<String> = std::iter::once(nudge.block)
