@@ -10,7 +10,6 @@ use reach_collision::{
 use reach_kinematics::{Chain, robots};
 use std::path::{Path, PathBuf};
 
-
 /// Where a description-file robot comes from (`--urdf`, `--srdf`, `--package`, `--base`,
 /// `--tip`).
 #[derive(Debug, Clone, Default)]

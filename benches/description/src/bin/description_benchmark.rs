@@ -24,8 +24,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reach_bench_planning::{QueryFile, median, set_ignored, sphere_checker};
 use reach_collision::{
-    FitShape, LinkSphereReport, PackageMap, RobotChecker, RobotGeometry, RobotModel, RobotSpheres, Scene,
-    Shape, SphereChecker, SphereFitOptions, SphereFitTarget, SphereOptions, measure_spheres,
+    FitShape, LinkSphereReport, PackageMap, RobotChecker, RobotGeometry, RobotModel, RobotSpheres,
+    Scene, Shape, SphereChecker, SphereFitOptions, SphereFitTarget, SphereOptions, measure_spheres,
 };
 use reach_kinematics::Chain;
 use reach_planning::{
@@ -483,7 +483,8 @@ fn main() -> Result<(), String> {
         target: SphereFitTarget::TotalSpheres(80),
         ..Default::default()
     };
-    let (ours, reports) = RobotSpheres::fit(model.geometry(), &options).map_err(|e| e.to_string())?;
+    let (ours, reports) =
+        RobotSpheres::fit(model.geometry(), &options).map_err(|e| e.to_string())?;
     let sphere_gen_ms = start.elapsed().as_secs_f64() * 1e3;
     let sphere_gen_cpu_ms = thread_cpu_s()
         .zip(cpu_start)
