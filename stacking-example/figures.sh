@@ -20,7 +20,7 @@ row() {
     name=$1; key=$2; shift 2
     cargo run --release -q -p reach-stacking -- eval --runs "$runs" "$@" --json > "$out/$key.json"
     rows="$rows${rows:+
-}$name|eval --runs $runs $*|$out/$key.json"
+}$name|eval --runs $runs${*:+ $*}|$out/$key.json"
 }
 row "default scene" default
 row "real camera (noise, z bias, dropouts, viewpoint bias, occlusion)" real_camera --real-camera
