@@ -24,8 +24,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reach_bench_planning::{QueryFile, median, set_ignored, sphere_checker};
 use reach_collision::{
-    FitShape, LinkSphereReport, PackageMap, RobotChecker, RobotGeometry, RobotModel, RobotSpheres,
-    Scene, Shape, SphereChecker, SphereFitOptions, SphereFitTarget, SphereOptions, measure_spheres,
+    FitShape, LinkSphereReport, PackageMap, ParryChecker, ParryOptions, RobotChecker,
+    RobotGeometry, RobotModel, RobotSpheres, Scene, Shape, SphereChecker, SphereFitOptions,
+    SphereFitTarget, SphereOptions, measure_spheres,
 };
 use reach_kinematics::Chain;
 use reach_planning::{
@@ -305,7 +306,11 @@ struct Tightness {
     ours_accepts_of_vamp: usize,
     ours_accepts_exact_collides: usize,
     vamp_accepts_exact_collides: usize,
+    /// The reference check (parry triangle meshes, built here), per configuration.
     exact_ns: Vec<f64>,
+    /// reach's own exact check: `RobotChecker<ParryChecker>` on the same bodies with
+    /// `ParryOptions::default()` (convex hulls of the meshes), FK included.
+    reach_exact_ns: Vec<f64>,
     sphere_ns: Vec<f64>,
     /// Per scene file, the mean time of the sphere check over its configurations checked
     /// back to back (as a planner calls it), 20 rounds.
@@ -358,6 +363,13 @@ fn tightness(
         };
         let (mut our_checker, mut vamp_checker) =
             (with(ours, &world_only)?, with(vamp, &vamp_bodies)?);
+        let mut reach_exact = RobotChecker::<ParryChecker>::new(
+            chain.clone(),
+            world_only.clone(),
+            scene.clone(),
+            ParryOptions::default(),
+        )
+        .map_err(|e| e.to_string())?;
         let mut checked = Vec::new();
         for _ in 0..per_file.min(configs - t.configs) {
             let q = random_q(chain, &mut rng);
@@ -365,6 +377,12 @@ fn tightness(
             let start = Instant::now();
             let hit = exact.collides(chain, bodies, &obstacles, &q, &mut data);
             t.exact_ns.push(start.elapsed().as_nanos() as f64);
+            let start = Instant::now();
+            let reach_hit = !reach_exact.is_free(&q);
+            t.reach_exact_ns.push(start.elapsed().as_nanos() as f64);
+            // Hulls contain their meshes: they may collide where the meshes do not, never
+            // the other way round.
+            assert!(reach_hit || !hit, "hulls free where the meshes collide");
             let start = Instant::now();
             let ours_free = our_checker.is_free(&q);
             t.sphere_ns.push(start.elapsed().as_nanos() as f64);
@@ -548,7 +566,8 @@ fn main() -> Result<(), String> {
             "spheres": ours.sphere_count(),
             "vertex_misses": reports.iter().map(|r| r.vertex_misses).sum::<usize>(),
             "max_overshoot_m": reports.iter().map(|r| r.max_overshoot).fold(0.0, f64::max),
-            "exact_check_us": median(&t.exact_ns) / 1e3,
+            "exact_check_us": median(&t.reach_exact_ns) / 1e3,
+            "reference_trimesh_check_us": median(&t.exact_ns) / 1e3,
             "sphere_check_ns": median(&t.sphere_ns),
             "sphere_check_loop_ns": median(&t.sphere_loop_ns),
             "links": reports.iter().map(|r| json!({"link": r.link, "spheres": r.count, "max_overshoot_m": r.max_overshoot, "volume_ratio": r.volume_ratio})).collect::<Vec<_>>(),
