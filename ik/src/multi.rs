@@ -485,9 +485,12 @@ impl PoseGoal {
         let mut per_yaw = Vec::new();
         let dof = reference.len();
         let yaws = options.yaw_samples.max(1);
-        // Each turn gets its share of the solutions, so all turns are represented.
+        // Each turn gets its share of the solutions, so all turns are represented, and of
+        // the numeric attempts, so turns the closed form cannot reach (a solver's numeric
+        // fallback) cost one call's restarts in all rather than one call's each.
         let share = SolveAllOptions {
             max_solutions: options.solve.max_solutions.div_ceil(yaws),
+            attempts: options.solve.attempts.div_ceil(yaws),
             ..options.solve
         };
         for k in 0..yaws {

@@ -33,6 +33,8 @@ const ONLINE_STEPS: usize = 400;
 struct Row {
     duration: f64,
     toppra: f64,
+    /// TOPP-RA's compute time on the path, from the shared file (ms).
+    toppra_ms: f64,
     trapezoid: f64,
     compute_ms: f64,
     compute_median_ms: f64,
@@ -185,6 +187,7 @@ fn run_path(
     Row {
         duration: traj.duration(),
         toppra: p["toppra_spline_s"].as_f64().expect("toppra_spline_s"),
+        toppra_ms: p["toppra_ms"].as_f64().unwrap_or(f64::NAN),
         trapezoid: trapezoid.duration(),
         compute_ms: times.iter().copied().fold(f64::INFINITY, f64::min),
         compute_median_ms: median(&mut times),
@@ -273,6 +276,7 @@ fn report(
         "max_deviation_rad": rows.iter().map(|r| r.deviation).fold(0.0, f64::max),
         "max_corner_cut_rad": rows.iter().map(|r| r.corner_cut).fold(0.0, f64::max),
         "mean_toppra_s": mean(&|r| r.toppra),
+        "median_toppra_compute_ms": median(&mut rows.iter().map(|r| r.toppra_ms).collect::<Vec<_>>()),
         "mean_trapezoid_s": mean(&|r| r.trapezoid),
     });
     if json_out {
