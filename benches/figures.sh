@@ -27,8 +27,8 @@ load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 cargo build --release -q --manifest-path "$manifest" --bins
 bin=$target/release
 # Criterion: the groups the table reads (target/criterion/GROUP/FUNCTION/new/estimates.json).
-cargo bench -q --manifest-path "$manifest" -p reach-bench-kinematics -- panda_fk panda_jacobian >/dev/null
-cargo bench -q --manifest-path "$manifest" -p reach-bench-collision -- panda_collision >/dev/null
+cargo bench -q --manifest-path "$manifest" -p reach-bench-kinematics --bench panda_kinematics >/dev/null
+cargo bench -q --manifest-path "$manifest" -p reach-bench-collision --bench panda_collision >/dev/null
 
 "$bin/ik_benchmark" --json >"$out/ik.json"
 "$bin/planning_benchmark" --json >"$out/planning.json"

@@ -709,6 +709,8 @@ pub struct EvalSummary {
     pub judged_dynamic_grasp_success_rate: f64,
     /// Grasps the judge saw hold over grasps closed, static and dynamic.
     pub judged_grasp_success_rate: f64,
+    /// Turntable grasps closed, all matches together (0: the dynamic rates mean nothing).
+    pub dynamic_grasp_attempts: usize,
     /// Mean dynamic blocks in the tower (ground truth).
     pub mean_dynamic_stacked: f64,
     /// Mean cycle per dynamic block placed (s), over every cycle of every match.
@@ -864,6 +866,7 @@ pub fn summarize(reports: &[Result<RunReport, RunError>], static_blocks: usize) 
         dynamic_grasp_success_rate: dyn_successes as f64 / dyn_attempts.max(1) as f64,
         judged_dynamic_grasp_success_rate: judged_dyn as f64 / dyn_attempts.max(1) as f64,
         judged_grasp_success_rate: judged as f64 / attempts.max(1) as f64,
+        dynamic_grasp_attempts: dyn_attempts,
         mean_dynamic_stacked: all(|s| s.dynamic_stacked as f64).iter().sum::<f64>() / n,
         mean_dynamic_cycle_s: Spread::of(&cycles).mean,
         dynamic_stacked: Spread::of(&all(|s| s.dynamic_stacked as f64)),

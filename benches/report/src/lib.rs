@@ -327,7 +327,7 @@ fn kinematics_rows(inputs: &Inputs) -> Result<Vec<Row>> {
 fn ik_rows(ik: &Json) -> Result<Vec<Row>> {
     let targets = ik.num("targets")?;
     let label = format!(
-        "`ik_benchmark`: IK, {targets} random Panda targets, {} m / {} rad, {} ms budget",
+        "`ik_benchmark`: IK, {targets} random Panda targets, {:e} m / {:e} rad, {} ms budget",
         ik.num("tolerance_m")?,
         ik.num("tolerance_rad")?,
         ik.num("budget_ms")?
@@ -483,11 +483,10 @@ fn mbm_row(mbm: &Json) -> Result<Row> {
     );
     Ok(Row::new(
         &format!(
-            "`planning_benchmark --queries mbm/queries --limits vamp --batch --seeds {}`: MotionBenchMaker's {} Panda problems, RRT-Connect; robot: {}; padding {} m; limits: {}",
+            "`planning_benchmark --queries mbm/queries --limits vamp --batch --seeds {}`: MotionBenchMaker's {} Panda problems, RRT-Connect; robot: {}; limits: {}",
             mbm.num("seeds")?,
             mbm.num("queries")?,
             robot_text(mbm)?,
-            mbm.num("padding_m")?,
             mbm.text("limits").unwrap_or_else(|_| "the robot's".into()),
         ),
         &mbm_figures(mbm)?,

@@ -4,6 +4,7 @@
 pub(crate) mod demo;
 pub(crate) mod faults;
 
+use reach_stacking::figures::SEED_STATIC_S;
 use reach_stacking::run::{EvalSummary, RunError, RunReport, Spread};
 use reach_stacking::scene::SceneConfig;
 
@@ -25,9 +26,6 @@ pub(crate) fn match_json(report: &RunReport) -> serde_json::Result<String> {
         }
     }
 }
-
-/// The seed report's static phase in simulation (s), for comparison.
-const SEED_STATIC_S: f64 = 167.7;
 
 /// A match: for each team one line per phase, then what the ground truth says.
 pub(crate) fn print_run(scene: &SceneConfig, report: &RunReport) {
