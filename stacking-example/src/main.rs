@@ -281,18 +281,19 @@ fn eval_randomized(
     cli::print_eval(scene, &summary.all, &reports, wall.elapsed().as_secs_f64());
     println!();
     println!(
-        "{:<28} {:>5} {:>11} {:>10} {:>15} {:>5}",
-        "bin", "runs", "4/4 static", "dynamic", "dyn held judged", "env"
+        "{:<28} {:>5} {:>11} {:>10} {:>15} {:>5} {:>6}",
+        "bin", "runs", "4/4 static", "dynamic", "dyn held judged", "env", "reflex"
     );
     for b in &summary.bins {
         println!(
-            "{:<28} {:>5} {:>10.1}% {:>10.2} {:>14.1}% {:>5}",
+            "{:<28} {:>5} {:>10.1}% {:>10.2} {:>14.1}% {:>5} {:>6}",
             b.bin,
             b.runs,
             100.0 * b.static_success_rate,
             b.mean_dynamic_stacked,
             100.0 * b.judged_dynamic_grasp_success_rate,
-            b.env_collisions
+            b.env_collisions,
+            b.reflex_errors
         );
     }
     Ok(())

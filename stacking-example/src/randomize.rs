@@ -159,6 +159,8 @@ pub struct BinSummary {
     pub judged_dynamic_grasp_success_rate: f64,
     /// Env collisions in its matches.
     pub env_collisions: usize,
+    /// Reflexes of the arm's controller in its matches.
+    pub reflex_errors: usize,
 }
 
 /// Each match's report, or why it could not be set up.
@@ -223,6 +225,7 @@ pub fn summarize_randomized(
                     / n,
                 judged_dynamic_grasp_success_rate: judged as f64 / attempts.max(1) as f64,
                 env_collisions: runs.iter().map(|r| r.env_collisions).sum(),
+                reflex_errors: runs.iter().map(|r| r.reflex_errors).sum(),
             }
         })
         .collect();
