@@ -49,6 +49,9 @@ const FOLLOW_TOLERANCE: f64 = 1e-4;
 
 /// Padding of the narrow model's spheres (m).
 const NARROW_PADDING: f64 = 0.001;
+/// How far the closed model's cover spheres may reach beyond its shapes (m): a push slides
+/// the closed fingers past a neighbour a centimetre away.
+const CLOSED_OVERSHOOT: f64 = 0.002;
 /// Factor on the limits of each retiming after a trajectory failed the controller's
 /// checks (never seen so far: the timing verifies its own samples).
 const RETIME_FACTOR: f64 = 0.8;
@@ -127,6 +130,12 @@ pub struct Motion {
     narrow: RobotChecker<SphereChecker>,
     /// Whether checks and plans use `narrow`.
     narrow_on: bool,
+    /// The robot with its fingers closed, finely covered, while a push with the closed
+    /// gripper is planned and run ([`Motion::set_closed_fingers`]); checks and plans use it
+    /// while it is there.
+    closed: Option<RobotChecker<SphereChecker>>,
+    /// The camera on the hand, for rebuilding `narrow`'s fingers.
+    ee_from_camera: Isometry3<f64>,
     fixed: Scene,
     planner: Hybrid,
     rng: ChaCha8Rng,
@@ -228,6 +237,8 @@ impl Motion {
             checker,
             narrow,
             narrow_on: false,
+            closed: None,
+            ee_from_camera: *ee_from_camera,
             fixed,
             planner: Hybrid::default(),
             rng: ChaCha8Rng::seed_from_u64(options.seed),
@@ -247,6 +258,44 @@ impl Motion {
         self.narrow_on = on;
     }
 
+    /// Checks and plans with the fingers closed (`true`: a push with the closed gripper,
+    /// its fingers side by side a pad of twice their thickness) or as before (`false`).
+    /// The closed model is built from the current obstacles (those left out stay out) with
+    /// a finer sphere cover than the others (reaching 2 mm past the shapes), since a push slides
+    /// the pad past a neighbour millimetres away.
+    ///
+    /// # Errors
+    /// [`TaskError::Collision`] if the model cannot be built.
+    pub fn set_closed_fingers(&mut self, on: bool) -> Result<(), TaskError> {
+        if !on {
+            self.closed = None;
+            return Ok(());
+        }
+        let geometry = panda::geometry(&PandaGeometryOptions {
+            finger_width: 0.0,
+            ee_from_camera: Some(self.ee_from_camera),
+        })?;
+        let options = SphereOptions {
+            padding: self.options.padding.min(NARROW_PADDING),
+            overshoot: CLOSED_OVERSHOOT,
+            ..Default::default()
+        };
+        let scene = self.checker.scene().clone();
+        let mut closed =
+            RobotChecker::<SphereChecker>::new((*self.chain).clone(), geometry, scene, options)?;
+        let names: Vec<String> = closed
+            .scene()
+            .objects()
+            .iter()
+            .map(|o| o.name.clone())
+            .collect();
+        for name in names {
+            closed.set_object_enabled(&name, self.checker.object_enabled(&name)?)?;
+        }
+        self.closed = Some(closed);
+        Ok(())
+    }
+
     /// Whether checks and plans use the narrow fingers.
     pub fn narrow_fingers(&self) -> bool {
         self.narrow_on
@@ -254,7 +303,9 @@ impl Motion {
 
     /// The collision model in use.
     fn active(&mut self) -> &mut RobotChecker<SphereChecker> {
-        if self.narrow_on {
+        if let Some(closed) = self.closed.as_mut() {
+            closed
+        } else if self.narrow_on {
             &mut self.narrow
         } else {
             &mut self.checker
@@ -474,6 +525,9 @@ impl Motion {
             scene.add(&b.name, Primitive::new(Shape::cuboid([h; 3])?, b.pose))?;
         }
         self.narrow.set_scene(scene.clone())?;
+        if let Some(closed) = self.closed.as_mut() {
+            closed.set_scene(scene.clone())?;
+        }
         self.checker.set_scene(scene)?;
         Ok(())
     }
@@ -485,6 +539,9 @@ impl Motion {
     /// [`TaskError::Collision`] if there is no such obstacle.
     pub fn set_enabled(&mut self, name: &str, enabled: bool) -> Result<(), TaskError> {
         self.narrow.set_object_enabled(name, enabled)?;
+        if let Some(closed) = self.closed.as_mut() {
+            closed.set_object_enabled(name, enabled)?;
+        }
         Ok(self.checker.set_object_enabled(name, enabled)?)
     }
 
@@ -565,7 +622,9 @@ impl Motion {
         let clock = Instant::now();
         let problem = Problem::new(self.space.clone(), from.to_vec(), to.to_vec())?;
         let mut stop = Termination::iterations(self.options.plan_iterations);
-        let checker = if self.narrow_on {
+        let checker = if let Some(closed) = self.closed.as_mut() {
+            closed
+        } else if self.narrow_on {
             &mut self.narrow
         } else {
             &mut self.checker

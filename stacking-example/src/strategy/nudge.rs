@@ -419,7 +419,7 @@ impl Player {
         for n in std::iter::once(&name).chain(along.as_ref()) {
             self.motion.set_enabled(n, true)?;
         }
-        self.motion.set_narrow_fingers(false);
+        self.motion.set_closed_fingers(false)?;
         Ok(true)
     }
 
@@ -440,9 +440,9 @@ impl Player {
     }
 
     /// The first of `pushes` (at most [`PUSH_TRIES`]) whose motions are clear with the
-    /// narrow fingers: the joints above the pad's start, the straight descent to it among
-    /// every block, the straight push with the pushed block left out. Leaves the narrow
-    /// model on (and every block in) if one is found.
+    /// closed fingers: the joints above the pad's start, the straight descent to it among
+    /// every block, the straight push with the pushed block left out. Leaves the
+    /// closed model on (and every block in) if one is found.
     fn plan_push(
         &mut self,
         blocks: &[BlockEstimate],
@@ -453,7 +453,7 @@ impl Player {
             .map(|b| block_obstacle(b.id, &b.pose))
             .collect();
         self.set_obstacles(&obstacles)?;
-        self.motion.set_narrow_fingers(true);
+        self.motion.set_closed_fingers(true)?;
         let tip = FINGER_BASE + FINGER_LENGTH - PANDA_TCP_OFFSET;
         for nudge in pushes.iter().take(PUSH_TRIES) {
             let yaw = nudge.direction.y.atan2(nudge.direction.x);
@@ -466,7 +466,7 @@ impl Player {
                 }
             }
         }
-        self.motion.set_narrow_fingers(false);
+        self.motion.set_closed_fingers(false)?;
         Ok(None)
     }
 
