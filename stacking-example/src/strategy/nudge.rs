@@ -409,18 +409,43 @@ impl Player {
             self.motion.set_enabled(n, false)?;
         }
         self.run_planned(robot, Phase::Nudge, block, plan.push)?;
+        self.retreat_from_push(robot, block)?;
+        for n in std::iter::once(&name).chain(along.as_ref()) {
+            self.motion.set_enabled(n, true)?;
+        }
+        self.motion.set_closed_fingers(false)?;
+        Ok(true)
+    }
+
+    /// Takes the closed fingers up from the push's end: straight up at the usual speed,
+    /// else slowly (a line near the arm's limits may only time slowly), else the
+    /// planner's move to the joints above.
+    ///
+    /// # Errors
+    /// [`TaskError`] when a device fails or no motion up plans.
+    fn retreat_from_push<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        block: Option<usize>,
+    ) -> Result<(), TaskError> {
         let q = Self::joints(&mut robot.arm)?;
         let tool = self.motion.tool_pose(&q)?;
         let up = Isometry3::from_parts(
             above(&tool.translation.vector, self.options.approach_height).into(),
             tool.rotation,
         );
-        self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
-        for n in std::iter::once(&name).chain(along.as_ref()) {
-            self.motion.set_enabled(n, true)?;
+        for speed in [self.options.line, PUSH_SPEED] {
+            let planned = self.motion.plan_line(&q, &up, speed, "retreat");
+            if let Ok(trajectory) = planned {
+                self.log_move(&robot.clock, Phase::Retreat, block);
+                return self.run_planned(robot, Phase::Retreat, block, trajectory);
+            }
         }
-        self.motion.set_closed_fingers(false)?;
-        Ok(true)
+        let q_up = self
+            .motion
+            .solve_top_down(&up)
+            .ok_or(TaskError::Unreachable { what: "retreat" })?;
+        self.move_to(robot, Phase::Retreat, block, &q_up, None)
     }
 
     /// Runs a planned trajectory as a logged phase.

@@ -249,7 +249,8 @@ impl Player {
                     ""
                 }
             ),
-            None => "no grasp left".to_string(),
+            None if blocks.is_empty() => "no block on the platform".to_string(),
+            None => format!("no grasp free among {} blocks", blocks.len()),
         };
         let block = choice.as_ref().map(|(c, ..)| c.candidate.block);
         self.end(&robot.clock, phase, Phase::Sequence, block, note);
