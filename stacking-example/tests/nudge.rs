@@ -1,6 +1,7 @@
 //! Crowded past any grasp: the four static blocks in a tight 2 x 2 cluster, 5 mm between
-//! faces (in the platform's middle, in its corner, turned 30 degrees), so no finger fits
-//! between two of them. The strategy pushes blocks apart with the closed gripper first.
+//! faces (in the platform's middle, in its corner, turned 30 degrees), or in two rows
+//! shifted half a block like bricks, 3 to 4 mm apart, so no finger fits between two of
+//! them. The strategy pushes blocks apart with the closed gripper first.
 //! Judged from the simulator's ground truth: a push is run, no block leaves the platform
 //! or tips while pushed, none falls off it later, all four end on the tower, no link
 //! touches the environment and the arm's controller never refuses a command.
@@ -108,11 +109,15 @@ fn a_tight_cluster_is_pushed_apart_and_stacked() {
     let middle = scene(include_str!("../scenes/crowded_cluster.toml"));
     let corner = scene(include_str!("../scenes/crowded_cluster_corner.toml"));
     let turned = scene(include_str!("../scenes/crowded_cluster_turned.toml"));
+    let brick = scene(include_str!("../scenes/crowded_brick.toml"));
+    let narrow = scene(include_str!("../scenes/crowded_brick_narrow.toml"));
     let cases = [
         ("middle", &middle, 0),
         ("middle", &middle, 1),
         ("corner", &corner, 2),
         ("turned", &turned, 3),
+        ("brick", &brick, 4),
+        ("narrow brick", &narrow, 5),
     ];
     std::thread::scope(|s| {
         for (name, scene, seed) in cases {
