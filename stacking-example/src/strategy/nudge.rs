@@ -25,12 +25,18 @@ use std::f64::consts::{FRAC_PI_2, PI};
 pub const PAD_DEPTH: f64 = 0.02;
 /// The closed fingers' extent across the push (m): both fingers side by side.
 pub const PAD_WIDTH: f64 = 0.04;
-/// Least gap between the pushed block's sweep and a neighbour it slides past (m).
+/// Least gap between the pushed block's sweep and a block not beside its way (m).
 pub const SLIDE_PAST: f64 = 0.002;
 /// Push lengths tried (m), shortest first.
 pub const PUSH_LENGTHS: [f64; 4] = [0.02, 0.03, 0.045, 0.06];
-/// How far off square to the push a block pushed along may be turned (rad).
-pub const SQUARE_TO_PUSH: f64 = 0.1;
+/// How far off square to the push a block pushed along may be turned (rad); a pushed block
+/// may be turned twice as far (its face meets the pad's corner first and turns square).
+pub const SQUARE_TO_PUSH: f64 = 0.15;
+/// How far two blocks' estimates may reach into each other and still count as touching
+/// (m): the perception's error.
+pub const OVERLAP: f64 = 0.003;
+/// Face normals closer than this are one push direction (rad).
+const SAME_DIRECTION: f64 = 0.02;
 
 /// A block as the planner sees it from above.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -187,11 +193,19 @@ impl NudgeGeometry {
         })
     }
 
+    /// Half the extent of block `b` along a line at `yaw` (m): half its side when square
+    /// to it, up to half its diagonal.
+    fn half_extent(&self, b: &Footprint, yaw: f64) -> f64 {
+        let turn = (b.yaw - yaw).rem_euclid(FRAC_PI_2);
+        0.5 * self.block_size * (turn.cos() + turn.sin())
+    }
+
     /// The push of block `b` along `direction` by `length` (and of the block right in
-    /// front of it, in line and square to the push, by what is left after their gap), if
-    /// the pad's start keeps the margin from every other block, the blocks' sweeps
+    /// front of it, in line and near square to the push, by what is left after their gap),
+    /// if the pad's start keeps the margin from every other block, the blocks' sweeps
     /// [`SLIDE_PAST`], and their ends stay the margin inside the platform; with the best
-    /// clearance of the layout after it.
+    /// clearance of the layout after it. A block turned to the push is swept as the
+    /// rectangle around it.
     fn push(
         &self,
         b: &Footprint,
@@ -200,14 +214,13 @@ impl NudgeGeometry {
         blocks: &[Footprint],
     ) -> Option<Nudge> {
         let yaw = direction.y.atan2(direction.x);
-        let back = 0.5 * self.block_size + self.standoff + 0.5 * PAD_DEPTH;
+        let back = self.half_extent(b, yaw) + self.standoff + 0.5 * PAD_DEPTH;
         let pad_start = b.centre - direction * back;
         let pad = rectangle(pad_start, yaw, 0.5 * PAD_DEPTH, 0.5 * PAD_WIDTH);
         let mut moved = vec![(*b, length)];
         if let Some((front, gap)) = self.in_front(b, direction, length, blocks) {
             moved.push((*front, length - gap));
         }
-        let h = 0.5 * self.block_size;
         let mut after: Vec<Footprint> = blocks.to_vec();
         for (m, travel) in &moved {
             let end = m.centre + direction * *travel;
@@ -225,9 +238,13 @@ impl NudgeGeometry {
                 return None;
             }
             for (m, travel) in &moved {
-                // The sweep: the square at every point of its way (square to the push).
-                let mid = m.centre + direction * (0.5 * travel);
-                let sweep = rectangle(mid, yaw, h + 0.5 * travel, h);
+                // A neighbour beside the way (the estimates reaching into each other by
+                // no more than the perception's error) is slid past; any other must keep
+                // clear of the sweep.
+                if self.across_gap(m, o, direction) >= -OVERLAP {
+                    continue;
+                }
+                let sweep = self.sweep(m, direction, *travel);
                 let end = self.square(m.centre + direction * *travel, m.yaw);
                 if separation(&sweep, &sq) < SLIDE_PAST || separation(&end, &sq) < SLIDE_PAST {
                     return None;
@@ -244,10 +261,31 @@ impl NudgeGeometry {
         })
     }
 
+    /// The gap between blocks `m` and `o` across a push along `direction` (m): negative,
+    /// one is partly in front of the other.
+    fn across_gap(&self, m: &Footprint, o: &Footprint, direction: Vector2<f64>) -> f64 {
+        let yaw = direction.y.atan2(direction.x) + FRAC_PI_2;
+        let across = Vector2::new(yaw.cos(), yaw.sin());
+        (o.centre - m.centre).dot(&across).abs()
+            - self.half_extent(m, yaw)
+            - self.half_extent(o, yaw)
+    }
+
+    /// The rectangle block `m` sweeps moving `travel` along `direction`: around the block
+    /// at every point of its way, square to the push.
+    fn sweep(&self, m: &Footprint, direction: Vector2<f64>, travel: f64) -> [Vector2<f64>; 4] {
+        let yaw = direction.y.atan2(direction.x);
+        let along = self.half_extent(m, yaw);
+        let across = self.half_extent(m, yaw + FRAC_PI_2);
+        let mid = m.centre + direction * (0.5 * travel);
+        rectangle(mid, yaw, along + 0.5 * travel, across)
+    }
+
     /// The block `b`'s sweep along `direction` by `length` would meet, with the gap between
-    /// their faces, if it is in line (its centre within a quarter block of `b`'s line) and
-    /// square to the push (within [`SQUARE_TO_PUSH`]); `None` if none is met or the one met
-    /// is not so (the push is then refused by the sweep check).
+    /// them along the push, if it is in line (its centre within a quarter block of `b`'s
+    /// line) and near square to the push (within [`SQUARE_TO_PUSH`]); `None` if none is met
+    /// or the one met is not so (the push is then refused by the sweep check). Blocks the
+    /// estimates put a few millimetres into each other (the perception's error) touch.
     fn in_front<'a>(
         &self,
         b: &Footprint,
@@ -257,24 +295,22 @@ impl NudgeGeometry {
     ) -> Option<(&'a Footprint, f64)> {
         let across = Vector2::new(-direction.y, direction.x);
         let yaw = direction.y.atan2(direction.x);
-        let h = 0.5 * self.block_size;
-        let sweep = rectangle(
-            b.centre + direction * (0.5 * length),
-            yaw,
-            h + 0.5 * length,
-            h,
-        );
+        let sweep = self.sweep(b, direction, length);
         blocks
             .iter()
             .filter(|o| o.id != b.id)
             .filter(|o| separation(&sweep, &self.square(o.centre, o.yaw)) < SLIDE_PAST)
-            .filter(|o| (o.centre - b.centre).dot(&across).abs() < 0.5 * h)
+            .filter(|o| (o.centre - b.centre).dot(&across).abs() < 0.25 * self.block_size)
             .filter(|o| {
                 let turn = (o.yaw - yaw).rem_euclid(FRAC_PI_2);
                 turn.min(FRAC_PI_2 - turn) < SQUARE_TO_PUSH
             })
-            .map(|o| (o, (o.centre - b.centre).dot(&direction) - self.block_size))
-            .filter(|(_, gap)| *gap >= 0.0 && *gap < length)
+            .map(|o| {
+                let reach = self.half_extent(b, yaw) + self.half_extent(o, yaw);
+                (o, (o.centre - b.centre).dot(&direction) - reach)
+            })
+            .filter(|(_, gap)| *gap >= -OVERLAP && *gap < length)
+            .map(|(o, gap)| (o, gap.max(0.0)))
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
@@ -300,9 +336,7 @@ impl NudgeGeometry {
     pub fn pushes(&self, blocks: &[Footprint]) -> Vec<Nudge> {
         let mut out = Vec::new();
         for b in blocks {
-            for k in 0..4 {
-                let yaw = b.yaw + k as f64 * FRAC_PI_2;
-                let direction = Vector2::new(yaw.cos(), yaw.sin());
+            for direction in self.directions(b, blocks) {
                 for length in PUSH_LENGTHS {
                     out.extend(self.push(b, direction, length, blocks));
                 }
@@ -314,6 +348,38 @@ impl NudgeGeometry {
                 .then(a.length.total_cmp(&b.length))
         });
         out
+    }
+
+    /// The directions block `b` may be pushed in: its four face normals, and those of the
+    /// blocks near it (a block whose estimate is turned a little from its neighbours' is
+    /// pushed square to them, the pad turning it as it goes), each once.
+    fn directions(&self, b: &Footprint, blocks: &[Footprint]) -> Vec<Vector2<f64>> {
+        let near = 2.0 * self.block_size;
+        let mut yaws: Vec<f64> = Vec::new();
+        let own = std::iter::once(b);
+        let others = blocks
+            .iter()
+            .filter(|o| o.id != b.id && (o.centre - b.centre).norm() < near);
+        for f in own.chain(others) {
+            let base = f.yaw.rem_euclid(FRAC_PI_2);
+            let fresh = yaws.iter().all(|y| {
+                let d = (y - base).rem_euclid(FRAC_PI_2);
+                d.min(FRAC_PI_2 - d) > SAME_DIRECTION
+            });
+            if fresh && (f.id == b.id || self.turn_to(b, base) < SQUARE_TO_PUSH * 2.0) {
+                yaws.push(base);
+            }
+        }
+        yaws.iter()
+            .flat_map(|y| (0..4).map(move |k| y + k as f64 * FRAC_PI_2))
+            .map(|y| Vector2::new(y.cos(), y.sin()))
+            .collect()
+    }
+
+    /// How far block `b` is turned from being square to a line at `yaw` (rad).
+    fn turn_to(&self, b: &Footprint, yaw: f64) -> f64 {
+        let turn = (b.yaw - yaw).rem_euclid(FRAC_PI_2);
+        turn.min(FRAC_PI_2 - turn)
     }
 }
 
@@ -330,7 +396,7 @@ const PUSH_MARGIN: f64 = 0.006;
 /// Gap between the pad and the face at the push's start (m).
 const PUSH_STANDOFF: f64 = 0.014;
 /// Planned pushes tried in the 3-D model before giving up.
-const PUSH_TRIES: usize = 16;
+const PUSH_TRIES: usize = 64;
 /// The push's tool speed: slow, so the block slides along without jumping.
 const PUSH_SPEED: LineSpeed = LineSpeed {
     speed: 0.04,
@@ -605,5 +671,68 @@ mod tests {
                 .iter()
                 .any(|p| p.along.is_none() && p.direction.y.abs() > 0.5)
         );
+    }
+
+    #[test]
+    fn a_cluster_seen_through_a_noisy_camera_still_has_pushes() {
+        // The cluster in the platform's +x +y corner as the real camera's estimates put it:
+        // 1-2 mm closer than the true 5 mm gaps, block 1 turned 9 degrees from its
+        // neighbours (the true blocks are within 3 degrees).
+        let g = geometry();
+        let c = g.platform_centre;
+        let at = |id, x: f64, y: f64, deg: f64| Footprint {
+            id,
+            centre: c + Vector2::new(x, y),
+            yaw: deg.to_radians(),
+        };
+        let blocks = [
+            at(0, 0.0146, 0.0180, 90.0),
+            at(1, 0.0691, 0.0173, 80.8),
+            at(2, 0.0137, 0.0715, 1.4),
+            at(3, 0.0724, 0.0735, 89.8),
+        ];
+        assert!(g.best_clearance(&blocks) < 0.0);
+        let pushes = g.pushes(&blocks);
+        let best = pushes.first().copied().expect("a push");
+        assert!(best.clearance > 0.015, "{best:?}");
+        for p in &pushes {
+            // The pushed block ends on the platform.
+            let b = blocks[p.block];
+            assert!(
+                g.on_platform(b.centre + p.direction * p.length, b.yaw),
+                "{p:?}"
+            );
+        }
+        // Block 1 is pushed square to block 0 (along -x), not along its own turned face.
+        assert!(
+            pushes
+                .iter()
+                .any(|p| p.block == 1 && p.along == Some(0) && p.direction.x < -0.999),
+            "{pushes:?}"
+        );
+    }
+
+    #[test]
+    fn a_neighbour_beside_the_way_is_slid_past_but_one_in_front_is_not() {
+        let g = geometry();
+        let c = g.platform_centre;
+        let at = |id, x: f64, y: f64| Footprint {
+            id,
+            centre: c + Vector2::new(x, y),
+            yaw: 0.0,
+        };
+        let pushed = at(0, 0.0, 0.0);
+        // Beside it in y, the estimates 2 mm into each other: still slid past along x.
+        let beside = at(1, 0.0, 0.0508 - 0.002);
+        let plus_x = Vector2::new(1.0, 0.0);
+        assert!(g.push(&pushed, plus_x, 0.03, &[pushed, beside]).is_some());
+        // Half a block into the way in front, 1 cm ahead: refused (not in line to push it
+        // along, not beside the way).
+        let ahead = at(1, 0.0508 + 0.01, 0.025);
+        assert!(g.push(&pushed, plus_x, 0.03, &[pushed, ahead]).is_none());
+        // In line 1 cm ahead: pushed along by what is left after the gap.
+        let in_line = at(1, 0.0508 + 0.01, 0.0);
+        let n = g.push(&pushed, plus_x, 0.03, &[pushed, in_line]).unwrap();
+        assert_eq!(n.along, Some(1));
     }
 }
