@@ -1,12 +1,16 @@
 //! Separating blocks that no grasp fits between: a planned push with the closed gripper.
 //!
 //! Seen from above, every block is a square and the closed fingers a pad of
-//! [`PAD_DEPTH`] by [`PAD_WIDTH`]. A nudge pushes one block along one of its face normals by
-//! a few centimetres with the pad's broad side on the face. A push counts only if the
-//! pad's start and the block's whole sweep keep [`NudgeGeometry::margin`] from every other
-//! block and the block ends that far inside the platform's edge; of those, the one whose
-//! layout afterwards leaves the widest finger clearance for some grasp wins (the arm's
-//! own 3-D check of the motion is the caller's).
+//! [`PAD_DEPTH`] by [`PAD_WIDTH`]. A nudge pushes one block by a few centimetres along one
+//! of its face normals or a near neighbour's, the pad's broad side on the face, and with
+//! it the block in line in front of it, if any. A push counts only if the pad's start keeps
+//! [`NudgeGeometry::margin`] from every other block, the blocks' sweeps keep
+//! [`SLIDE_PAST`] from every block not beside their way, and the moved blocks end the
+//! margin inside the platform's edge; of those, the one whose layout afterwards leaves the
+//! widest finger clearance for some grasp wins. The arm's own 3-D check of the motions,
+//! with the fingers closed ([`Motion::set_closed_fingers`]), is the caller's.
+//!
+//! [`Motion::set_closed_fingers`]: crate::strategy::motion::Motion::set_closed_fingers
 
 use crate::hardware::{ARM_DOF, Arm, BlockDetector, Clock, Gripper, Robot};
 use crate::strategy::Player;
