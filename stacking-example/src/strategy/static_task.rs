@@ -42,6 +42,9 @@ const BESIDE: f64 = 0.02;
 /// fingers still hold the block's upper 2 cm.
 const GRASP_RAISES: [f64; 3] = [0.0, 0.006, 0.012];
 
+/// Detections more the static task makes when neither a grasp nor a push is clear.
+const RELOOKS: usize = 2;
+
 /// The grasp the sequencing chose, with its descent planned.
 #[derive(Debug)]
 struct Choice {
@@ -70,7 +73,7 @@ impl Player {
         let ee_from_camera = robot.detector.ee_from_camera();
         let q_search = self.search_pose(&ee_from_camera)?;
         let mut books = Books::default();
-        let mut nudges = 0;
+        let (mut nudges, mut relooks) = (0, 0);
         loop {
             let open = Some(self.options.open_width);
             self.move_to(robot, Phase::Search, None, &q_search, open)?;
@@ -79,13 +82,17 @@ impl Player {
             books.seen(&blocks);
             let skip = books.tried_out(self.options.max_attempts);
             let Some(choice) = self.sequence(robot, &blocks, &skip)? else {
-                // No grasp fits: make room with a push, look again.
-                if !blocks.is_empty()
-                    && nudges < crate::strategy::nudge::MAX_NUDGES
-                    && self.nudge(robot, &blocks)?
-                {
-                    nudges += 1;
-                    continue;
+                // No grasp fits: make room with a push, look again. With no push clear
+                // either, look again anyway (the frames merge into sharper estimates).
+                if !blocks.is_empty() && nudges < crate::strategy::nudge::MAX_NUDGES {
+                    if self.nudge(robot, &blocks)? {
+                        nudges += 1;
+                        continue;
+                    }
+                    if relooks < RELOOKS {
+                        relooks += 1;
+                        continue;
+                    }
                 }
                 break;
             };
