@@ -1015,6 +1015,40 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_closed_fingers_pass_a_block_the_open_ones_hit() {
+        let camera = panda::sim_ee_from_camera();
+        let base = Isometry3::identity();
+        let options = MotionOptions::default();
+        let mut motion = Motion::new(&base, Scene::new(), &camera, 0.0508, options).unwrap();
+        let tool = crate::strategy::perception::top_down(&Vector3::new(0.5, 0.0, 0.3), 0.0);
+        let q = motion.solve_top_down(&tool).unwrap();
+        // The fingers spread along world y (the tool's y at yaw 0). A block 7 cm to the
+        // side, its top 8 mm above the tool point (under the hand): its inner face 4.2 cm
+        // from the centre line, inside the open fingers' 6 cm, outside the closed ones' 2.
+        let block = |name: &str, y: f64| BlockObstacle {
+            name: name.to_string(),
+            pose: Isometry3::translation(0.5, y, 0.3 - 0.02),
+        };
+        motion.set_blocks(&[block("beside", 0.07)]).unwrap();
+        assert!(!motion.is_free(&q));
+        motion.set_closed_fingers(true).unwrap();
+        assert!(motion.is_free(&q));
+        // The closed model follows the obstacles set while it is on ...
+        motion.set_blocks(&[block("under", 0.0)]).unwrap();
+        assert!(!motion.is_free(&q));
+        motion.set_enabled("under", false).unwrap();
+        assert!(motion.is_free(&q));
+        // ... and keeps those left out when it is built.
+        motion.set_closed_fingers(false).unwrap();
+        motion.set_closed_fingers(true).unwrap();
+        assert!(motion.is_free(&q));
+        // Off again, the open fingers are back.
+        motion.set_closed_fingers(false).unwrap();
+        motion.set_blocks(&[block("beside", 0.07)]).unwrap();
+        assert!(!motion.is_free(&q));
+    }
+
+    #[test]
     fn a_smoothed_follow_starts_and_ends_at_rest_within_the_limits() {
         // The tool moving off at 0.3 rad/s on joint 7 at once (the turntable), for 0.5 s.
         let q0 = robots::PANDA_NEUTRAL;
