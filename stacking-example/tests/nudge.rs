@@ -1,10 +1,11 @@
 //! Crowded past any grasp: the four static blocks in a tight 2 x 2 cluster, 5 mm between
 //! faces (in the platform's middle, in its corner, turned 30 degrees), or in two rows
 //! shifted half a block like bricks, 3 to 4 mm apart, so no finger fits between two of
-//! them. The strategy pushes blocks apart with the closed gripper first.
-//! Judged from the simulator's ground truth: a push is run, no block leaves the platform
-//! or tips while pushed, none falls off it later, all four end on the tower, no link
-//! touches the environment and the arm's controller never refuses a command.
+//! them; two of the layouts seen through the real camera too. The strategy pushes blocks
+//! apart with the closed gripper first. Judged from the simulator's ground truth: a push is
+//! run, no block leaves the platform or tips while pushed, none falls off it later, all
+//! four end on the tower, no link touches the environment and the arm's controller never
+//! refuses a command.
 
 use reach_stacking::record::Frame;
 use reach_stacking::run::{DynamicStrategy, RunOptions, RunReport, run_match};
@@ -111,6 +112,15 @@ fn a_tight_cluster_is_pushed_apart_and_stacked() {
     let turned = scene(include_str!("../scenes/crowded_cluster_turned.toml"));
     let brick = scene(include_str!("../scenes/crowded_brick.toml"));
     let narrow = scene(include_str!("../scenes/crowded_brick_narrow.toml"));
+    // Through world.md's real camera (noise, z bias, dropouts, the mount's calibration
+    // error, occlusion) the estimates of blocks 5 mm apart reach into each other and are
+    // turned by several degrees: the pushes must be planned all the same.
+    let real = |mut scene: SceneConfig| {
+        scene.use_real_camera();
+        scene
+    };
+    let corner_real = real(corner.clone());
+    let narrow_real = real(narrow.clone());
     let cases = [
         ("middle", &middle, 0),
         ("middle", &middle, 1),
@@ -118,6 +128,8 @@ fn a_tight_cluster_is_pushed_apart_and_stacked() {
         ("turned", &turned, 3),
         ("brick", &brick, 4),
         ("narrow brick", &narrow, 5),
+        ("corner, real camera", &corner_real, 1),
+        ("narrow brick, real camera", &narrow_real, 2),
     ];
     std::thread::scope(|s| {
         for (name, scene, seed) in cases {
