@@ -6,8 +6,8 @@
 #
 #   stacking-example/figures.sh [RUNS] [FILE.md ...]     (RUNS: matches per row, default 100)
 #
-# Run from the repository's root. About 4 s of one core per full match: 100 runs x 7 rows
-# take some 25 minutes on two cores.
+# Run from the repository's root. About 4 s of one core per full match: 100 runs x 8 rows
+# take some 28 minutes on two cores.
 set -eu
 runs=${1:-100}
 [ $# -gt 0 ] && shift
@@ -28,6 +28,7 @@ row "priors all wrong (centre 5 cm off, rate reversed and doubled)" prior_all_wr
 row "prior rate reversed" prior_reversed --scene stacking-example/scenes/prior_rate_reversed.toml
 row "crowded, random, 8 cm apart (static task)" crowded_8 --scene stacking-example/scenes/crowded_8cm.toml --dynamic-strategy none
 row "crowded, random, 7 cm apart (static task)" crowded_7 --scene stacking-example/scenes/crowded_7cm.toml --dynamic-strategy none
+row "crowded, 2 x 2 cluster 5 mm apart, needs a push (static task)" crowded_cluster --scene stacking-example/scenes/crowded_cluster.toml --dynamic-strategy none
 row "randomised scenes" randomized --randomize
 stamp="$(date -u '+%Y-%m-%d %H:%M UTC') on $(uname -n) ($(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'))"
 for f in $files; do
