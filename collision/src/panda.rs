@@ -219,10 +219,17 @@ pub const MBM_FINGER_OFFSET: f64 = 0.065;
 /// The Panda as MotionBenchMaker (and VAMP's benchmark) models it: arm and hand, no camera,
 /// each finger joint fixed 6.5 cm from the centre line, in the frames of
 /// [`reach_kinematics::robots::panda`] (MBM's scenes are in `panda_link0`). The arm links
-/// carry [`geometry`]'s capsules (Franka's self-collision capsules); the hand is the box
-/// around Franka's hand collision mesh (x +-0.0316, y +-0.104, z -0.026 to 0.066 m) and each
-/// finger the box around Franka's finger mesh (0.021 x 0.0264 x 0.0538 m from the finger
-/// joint outwards), so the hand and fingers cover those meshes.
+/// carry [`geometry`]'s capsules (Franka's self-collision capsules), two of them cut back
+/// to where MBM's meshes end: link 5's offset capsule ends 0.205 m below its frame (Franka's
+/// 0.225; the mesh's offset part ends at 0.2008) and link 7's capsule 0.09 m below its frame
+/// (Franka's 0.10; link 6's mesh reaches 0.082 along that axis, link 7's own starts 0.052
+/// above the frame). The hand is the box around Franka's hand collision mesh between
+/// y = +-0.09 (x +-0.0317, z -0.026 to 0.066 m) and, beyond, to y = +-0.104, the narrower
+/// box around the mesh's ends (x +-0.0239, z -0.0172 to 0.066 m); each finger is the box
+/// around Franka's finger mesh (0.021 x 0.0264 x 0.0538 m from the finger joint outwards).
+/// Every vertex of those meshes lies in these shapes; the cuts free three MBM goals
+/// (`table_under_pick` 037, 073, 091) that the meshes leave free and Franka's capsules or
+/// the hand's bounding box did not.
 ///
 /// A model built from the description files with generated spheres (`--urdf` in the
 /// planning benchmark) is the other way to get this robot; this one needs no files.
@@ -236,7 +243,15 @@ pub const MBM_FINGER_OFFSET: f64 = 0.065;
 /// ```
 pub fn mbm_geometry() -> Result<RobotGeometry, CollisionError> {
     let mut geometry = RobotGeometry::new();
-    let hand = Primitive::at(Shape::cuboid([0.0316, 0.104, 0.046])?, [0.0, 0.0, 0.02]);
+    let hand = Primitive::at(Shape::cuboid([0.0317, 0.09, 0.046])?, [0.0, 0.0, 0.02]);
+    // The mesh's ends (|y| > 0.09) are narrower and do not reach its bottom.
+    let end = |side: f64| -> Result<Primitive, CollisionError> {
+        let (z0, z1) = (-0.0172, 0.066);
+        Ok(Primitive::at(
+            Shape::cuboid([0.0239, 0.007, 0.5 * (z1 - z0)])?,
+            [0.0, side * 0.097, 0.5 * (z0 + z1)],
+        ))
+    };
     let finger = |side: f64| -> Result<Primitive, CollisionError> {
         let half = [0.0105, 0.0132, 0.0269];
         let y = side * (MBM_FINGER_OFFSET + half[1]);
@@ -246,11 +261,27 @@ pub fn mbm_geometry() -> Result<RobotGeometry, CollisionError> {
         ))
     };
     let hand_bodies = [
-        Body::new("panda_hand", "panda_hand", vec![hand]),
+        Body::new(
+            "panda_hand",
+            "panda_hand",
+            vec![hand, end(1.0)?, end(-1.0)?],
+        ),
         Body::new("panda_leftfinger", "panda_hand", vec![finger(1.0)?]),
         Body::new("panda_rightfinger", "panda_hand", vec![finger(-1.0)?]),
     ];
-    for body in arm_bodies()?.into_iter().chain(hand_bodies) {
+    let mut arm = arm_bodies()?;
+    for body in &mut arm {
+        match body.name.as_str() {
+            "panda_link5" => {
+                body.primitives[1] = capsule([0.0, 0.08, -0.18], [0.0, 0.08, -0.06], 0.025)?
+            }
+            "panda_link7" => {
+                body.primitives[0] = capsule([0.0, 0.0, -0.05], [0.0, 0.0, 0.08], 0.04)?
+            }
+            _ => {}
+        }
+    }
+    for body in arm.into_iter().chain(hand_bodies) {
         geometry.add_body(body)?;
     }
     geometry.set_world_check("panda_link0", false)?;

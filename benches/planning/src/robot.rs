@@ -64,8 +64,9 @@ impl Robot {
         };
         let count = robot.sphere_count()?;
         robot.label = format!(
-            "built-in MBM Panda (reach_collision::panda::mbm_geometry: Franka's capsules and finger \
-             boxes, fingers 6.5 cm apart, no camera), sphere model of {count} spheres ({overshoot} m \
+            "built-in MBM Panda (reach_collision::panda::mbm_geometry: Franka's capsules, two cut \
+             to MBM's meshes, boxes around the hand's and fingers' meshes, fingers 6.5 cm apart, \
+             no camera), sphere model of {count} spheres ({overshoot} m \
              overshoot), padding {padding} m; re-check: parry on the same primitives unpadded"
         );
         Ok(robot)
