@@ -302,3 +302,32 @@ fn cloud_round_trips_and_moves_with_the_scene() {
     let (lo, _) = moved.cloud(0).unwrap().aabb();
     assert!((moved.objects()[0].primitive.pose.translation.vector.z - (lo.z + 0.11)).abs() < 1e-12);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Many small balls about the hand (more than a cluster tests directly, so the model
+    /// falls back to body-by-body tree queries): the sphere model stays conservative, and
+    /// its eight f32 lanes agree with its one-at-a-time answer.
+    #[test]
+    fn crowded_scenes_stay_conservative(
+        q in config(),
+        spots in prop::collection::vec(prop::array::uniform3(-0.35..0.35f64), 1..80),
+        radius in 0.005..0.03f64,
+    ) {
+        let at = hand_centre(&q);
+        let mut scene = Scene::new();
+        for (i, s) in spots.iter().enumerate() {
+            let c = [at.x + s[0], at.y + s[1], at.z + s[2]];
+            scene.add(&format!("b{i}"), Primitive::at(Shape::sphere(radius).unwrap(), c)).unwrap();
+        }
+        let g = panda::geometry(&Default::default()).unwrap();
+        let (mut spheres, mut parry) = checkers(g, scene);
+        let free = spheres.is_free(&q);
+        if !parry.is_free(&q) {
+            prop_assert!(!free);
+        }
+        let lanes = spheres.backend_mut().first_collision(&q.repeat(3));
+        prop_assert_eq!(lanes.is_none(), free);
+    }
+}

@@ -41,6 +41,10 @@ struct PairBlock {
 /// Frames per cluster.
 const CLUSTER_FRAMES: usize = 3;
 
+/// Obstacles a cluster's bodies test directly; a cluster near more goes body by body
+/// through the tree.
+const CANDIDATES: usize = 32;
+
 /// The spheres covering one primitive, and the ball around them.
 #[derive(Clone, Debug)]
 pub(super) struct Group {
@@ -222,8 +226,9 @@ impl Model {
         q.poses.cluster_ready[c] = true;
     }
 
-    /// Tests the bodies of cluster `c` against the world if any enabled obstacle's box
-    /// meets the cluster's; true when the query may stop.
+    /// Tests the bodies of cluster `c` against the enabled obstacles whose boxes meet the
+    /// cluster's (found once, so each body tests only those, without a tree query of its
+    /// own); true when the query may stop.
     fn cluster_world_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -235,14 +240,29 @@ impl Model {
         self.place_cluster(q, c);
         let (lo, hi) = &q.poses.cluster_box[c];
         let (lo, hi) = (lo.map(T::lane_min), hi.map(T::lane_max));
-        let near = self
-            .world
-            .tree
-            .query(lo, hi, |o| q.enabled.get(o).copied().unwrap_or(false));
-        near && self.clusters[c]
-            .world
-            .iter()
-            .any(|&b| self.world_hits(q, b))
+        let mut near = [0u32; CANDIDATES];
+        let mut count = 0;
+        let overflow = self.world.tree.query(lo, hi, |o| {
+            if !q.enabled.get(o).copied().unwrap_or(false) {
+                return false;
+            }
+            if count == CANDIDATES {
+                return true;
+            }
+            near[count] = o as u32;
+            count += 1;
+            false
+        });
+        let bodies = &self.clusters[c].world;
+        if overflow {
+            return bodies.iter().any(|&b| self.world_hits(q, b));
+        }
+        count > 0
+            && bodies.iter().any(|&b| {
+                near[..count]
+                    .iter()
+                    .any(|&o| self.obstacle_hits(q, b, o as usize))
+            })
     }
 
     /// Tests a block of body pairs if the boxes of their clusters meet in a lane not yet
@@ -277,40 +297,53 @@ impl Model {
         q: &mut Query<'_, T, F>,
         b: usize,
     ) -> bool {
-        let body = &self.bodies[b];
-        let (centre, radius) = (q.poses.body[b], body.bound.1);
+        let (centre, radius) = (q.poses.body[b], self.bodies[b].bound.1);
         let reach = radius + T::MARGIN;
         let lo = std::array::from_fn(|k| centre[k].lane_min() - reach);
         let hi = std::array::from_fn(|k| centre[k].lane_max() + reach);
         self.world.tree.query(lo, hi, |o| {
-            let obstacle = &self.world.obstacles[o];
-            let near = obstacle.excess(centre, T::radius(radius)).hit_mask();
-            // Skip obstacles that are off, or near only lanes already known to collide.
-            if !q.enabled.get(o).copied().unwrap_or(false) || near & !q.mask == 0 {
-                return false;
-            }
-            self.place_body(b, q.frames, q.poses);
-            for g in body.groups.clone() {
-                let bound = self.groups[g].bound.1;
-                if obstacle
-                    .excess(q.poses.group[g], T::radius(bound))
-                    .hit_mask()
-                    & !q.mask
-                    == 0
-                {
-                    continue;
-                }
-                self.place_group(g, body.frame, q.frames, q.poses);
-                for s in self.groups[g].spheres.clone() {
-                    let r = T::radius(self.spheres[s].1);
-                    q.mask |= obstacle.excess(q.poses.centres[s], r).hit_mask();
-                    if q.done() {
-                        return true;
-                    }
-                }
-            }
-            false
+            q.enabled.get(o).copied().unwrap_or(false) && self.obstacle_hits(q, b, o)
         })
+    }
+
+    /// Tests body `b` against obstacle `o`: its ball, then its groups' balls, then their
+    /// spheres, in the lanes not yet known to collide; true when the query may stop.
+    #[inline]
+    fn obstacle_hits<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        q: &mut Query<'_, T, F>,
+        b: usize,
+        o: usize,
+    ) -> bool {
+        let body = &self.bodies[b];
+        let obstacle = &self.world.obstacles[o];
+        let near = obstacle
+            .excess(q.poses.body[b], T::radius(body.bound.1))
+            .hit_mask();
+        if near & !q.mask == 0 {
+            return false;
+        }
+        self.place_body(b, q.frames, q.poses);
+        for g in body.groups.clone() {
+            let bound = self.groups[g].bound.1;
+            if obstacle
+                .excess(q.poses.group[g], T::radius(bound))
+                .hit_mask()
+                & !q.mask
+                == 0
+            {
+                continue;
+            }
+            self.place_group(g, body.frame, q.frames, q.poses);
+            for s in self.groups[g].spheres.clone() {
+                let r = T::radius(self.spheres[s].1);
+                q.mask |= obstacle.excess(q.poses.centres[s], r).hit_mask();
+                if q.done() {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// Tests bodies `a` and `b` against each other; true when the query may stop.
