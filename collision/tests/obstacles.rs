@@ -331,3 +331,33 @@ proptest! {
         prop_assert_eq!(lanes.is_none(), free);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// An edge's check in lanes (spread groups up to 32 states, consecutive ones beyond)
+    /// answers as the same states listed one after another, in the stacking scene with an
+    /// obstacle of every kind near the hand.
+    #[test]
+    fn edge_check_equals_its_states(
+        a in config(),
+        b in config(),
+        n in prop::sample::select(vec![1usize, 7, 32, 33, 100, 257]),
+        offset in prop::array::uniform3(-0.3..0.3f64),
+        kind in 0u8..8,
+    ) {
+        let mut scene = reach_collision::stacking_scene();
+        for o in obstacle(hand_centre(&b), offset, [0.1; 3], [0.3, 0.2, 0.1], kind).objects() {
+            scene.add(&o.name, o.primitive.clone()).unwrap();
+        }
+        let (mut spheres, _) = checkers(panda::geometry(&Default::default()).unwrap(), scene);
+        let states: Vec<f64> = (1..=n)
+            .flat_map(|k| {
+                let t = k as f64 / n as f64;
+                a.iter().zip(&b).map(move |(x, y)| x + t * (y - x)).collect::<Vec<_>>()
+            })
+            .collect();
+        let s = spheres.backend_mut();
+        prop_assert_eq!(s.edge_is_free(&a, &b, n), s.first_collision(&states).is_none());
+    }
+}

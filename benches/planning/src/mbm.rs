@@ -301,6 +301,10 @@ pub struct MbmPlanner {
     coarse_motion: DiscreteMotionValidator,
     /// Whether the last solve needed the dense retry.
     dense_retry: bool,
+    /// Whether every edge of the last path was checked at [`DENSE_RESOLUTION`] (or grown at
+    /// it), so the simplification need not check those edges again.
+    dense_verified: bool,
+    simplifier: Simplifier,
     scratch: Vec<f64>,
     /// Check every returned path densely ([`MbmPlanner::verified`]).
     verify: bool,
@@ -341,6 +345,8 @@ impl MbmPlanner {
                 .with_motion_validator(dense_motion),
             coarse_motion,
             dense_retry: false,
+            dense_verified: false,
+            simplifier: Simplifier::new(),
             scratch: Vec::new(),
             verify: false,
         })
@@ -348,7 +354,9 @@ impl MbmPlanner {
 
     /// The same planner, checking every path it returns at [`DENSE_RESOLUTION`] (not only
     /// straight lines), falling back to trees grown at that resolution: what the batch
-    /// runs, whose paths are not simplified afterwards.
+    /// runs, whose paths are not simplified afterwards. A tree's path comes back with its
+    /// vertices reduced ([`Simplifier::reduce_vertices`]) when that shorter path is densely
+    /// free, which costs less to check than the tree's own.
     pub fn verified(self) -> MbmPlanner {
         MbmPlanner {
             verify: true,
@@ -390,12 +398,26 @@ impl Planner for MbmPlanner {
         stop: &mut Termination<'_>,
     ) -> Result<Path, reach_planning::PlanError> {
         self.dense_retry = false;
+        // Every path below is densely checked or densely grown, but a coarse tree's path
+        // when not verifying.
+        self.dense_verified = true;
         let path = self.coarse.solve(problem, validity, rng, stop)?;
         if path.len() > 2 {
-            return match self.verify {
-                true => self.densely_valid(path, problem, validity, rng, stop),
-                false => Ok(path),
-            };
+            self.dense_verified = self.verify;
+            if !self.verify {
+                return Ok(path);
+            }
+            // The tree's path with its detours cut (a few coarse edge checks) is shorter to
+            // check densely; if the shorter one fails, the tree's own path is tried.
+            let mut reduced = path.clone();
+            let space = problem.space();
+            let motion = &mut self.coarse_motion;
+            self.simplifier
+                .reduce_vertices(&mut reduced, space, validity, motion);
+            if reduced.len() < path.len() && dense_free(validity, &reduced, &mut self.scratch) {
+                return Ok(reduced);
+            }
+            return self.densely_valid(path, problem, validity, rng, stop);
         }
         if dense_free(validity, &path, &mut self.scratch) {
             return Ok(path);
@@ -415,10 +437,24 @@ impl Planner for MbmPlanner {
 
 /// Whether every edge of `path` is free at [`DENSE_RESOLUTION`] under `checker`.
 fn dense_free(checker: &mut dyn StateValidityChecker, path: &Path, scratch: &mut Vec<f64>) -> bool {
+    dense_free_beyond(checker, path, None, scratch)
+}
+
+/// Whether every edge of `path` that is not an edge of `checked` (a path already free at
+/// [`DENSE_RESOLUTION`]) is free at that resolution under `checker`.
+fn dense_free_beyond(
+    checker: &mut dyn StateValidityChecker,
+    path: &Path,
+    checked: Option<&Path>,
+    scratch: &mut Vec<f64>,
+) -> bool {
     path.segments().all(|(a, b)| {
-        scratch.resize(a.len(), 0.0);
-        let states = (l2(a, b) / DENSE_RESOLUTION).ceil().max(1.0) as usize;
-        checker.is_segment_valid(a, b, states, scratch)
+        let known = checked.is_some_and(|c| c.segments().any(|(x, y)| x == a && y == b));
+        known || {
+            scratch.resize(a.len(), 0.0);
+            let states = (l2(a, b) / DENSE_RESOLUTION).ceil().max(1.0) as usize;
+            checker.is_segment_valid(a, b, states, scratch)
+        }
     })
 }
 
@@ -668,7 +704,8 @@ fn solve_once(
         &mut rng,
         opts.shortcut_attempts,
     );
-    if !dense_free(checker, &path, &mut planner.scratch) {
+    let checked = planner.dense_verified.then_some(&raw);
+    if !dense_free_beyond(checker, &path, checked, &mut planner.scratch) {
         // The tree's path was checked at VAMP's resolution only: check it densely too, and
         // solve densely if it fails (counted in the simplification's time).
         let problem = Problem::new(space.clone(), query.start.clone(), query.goal.clone());
@@ -906,6 +943,21 @@ mod tests {
                 .solve(&problem, &mut wall, &mut rng, &mut stop)
                 .unwrap();
             assert!(planner.dense_retry && path.len() > 2, "seed {seed}");
+            // Densely checked: its edges need no second check.
+            assert!(planner.dense_verified, "seed {seed}");
+            let mut calls = 0;
+            let mut counting = |q: &[f64]| {
+                calls += 1;
+                wall(q)
+            };
+            let mut scratch = Vec::new();
+            assert!(dense_free_beyond(
+                &mut counting,
+                &path,
+                Some(&path),
+                &mut scratch
+            ));
+            assert_eq!(calls, 0);
             let waypoints = path.to_waypoints();
             assert_eq!(invalid_edges(&waypoints, |q| wall(q)), 0, "seed {seed}");
         }
@@ -916,7 +968,7 @@ mod tests {
         let path = planner
             .solve(&problem, &mut free, &mut rng, &mut stop)
             .unwrap();
-        assert!(!planner.dense_retry && path.len() == 2);
+        assert!(!planner.dense_retry && planner.dense_verified && path.len() == 2);
     }
 
     #[test]

@@ -17,6 +17,10 @@ use wide::f32x8;
 type V = f32x8;
 const LANES: usize = 8;
 const ALL: u32 = (1 << LANES) - 1;
+/// Edges of at most this many groups are checked in groups spread along the whole edge
+/// (a short edge that collides is found in the first group or two); longer ones in
+/// groups of consecutive states.
+const SPREAD_GROUPS: usize = 4;
 /// Entries this close to 0 or 1 make a rotation a signed permutation (URDF's `rpy` of
 /// multiples of pi/2 leave ~6e-17 residues).
 const EXACT: f64 = 1e-12;
@@ -421,19 +425,39 @@ impl Batch {
         }
         let n = states.max(1);
         let groups = n.div_ceil(LANES);
-        // Group g holds states g + l * groups (0-based): each group samples the whole
-        // edge, and the last group, checked first, holds `to`.
-        for g in (0..groups).rev() {
-            let t: [f64; LANES] =
-                std::array::from_fn(|l| ((g + l * groups).min(n - 1) + 1) as f64 / n as f64);
-            for j in 0..dof {
-                self.q[j] = V::new(t.map(|t| (from[j] + t * (to[j] - from[j])) as f32));
-            }
-            if self.group(model, enabled, Stop::Any, 0) != 0 {
-                return false;
-            }
+        let fraction = |k: usize| (k.min(n - 1) + 1) as f64 / n as f64;
+        if groups <= SPREAD_GROUPS {
+            // Group g holds states g + l * groups (0-based): each group samples the whole
+            // edge, and the last group, checked first, holds `to`.
+            return (0..groups)
+                .rev()
+                .all(|g| self.states_free(model, enabled, from, to, |l| fraction(g + l * groups)));
         }
-        true
+        // A long edge: first eight states spread along it (the last is `to`), then groups of
+        // eight consecutive states (8 g + 1 ..= 8 g + 8), close configurations whose lanes'
+        // boxes stay small, so few obstacles and body pairs come near them; coarse to fine
+        // along the edge, so a collision anywhere is found after few groups.
+        let spread = |l: usize| fraction(((l + 1) * n).div_ceil(LANES) - 1);
+        self.states_free(model, enabled, from, to, spread)
+            && coarse_to_fine(groups)
+                .all(|g| self.states_free(model, enabled, from, to, |l| fraction(g * LANES + l)))
+    }
+
+    /// Whether the eight states `from + t(l) (to - from)` are free.
+    #[inline]
+    fn states_free(
+        &mut self,
+        model: &Model,
+        enabled: &[bool],
+        from: &[f64],
+        to: &[f64],
+        t: impl Fn(usize) -> f64,
+    ) -> bool {
+        let t: [f64; LANES] = std::array::from_fn(t);
+        for j in 0..self.dof() {
+            self.q[j] = V::new(t.map(|t| (from[j] + t * (to[j] - from[j])) as f32));
+        }
+        self.group(model, enabled, Stop::Any, 0) == 0
     }
 
     /// Frames of lane `lane` after the last group, for tests against the scalar FK.
@@ -444,6 +468,20 @@ impl Batch {
         let t = nalgebra::Vector3::from_fn(|r, _| f64::from(f.t[r].to_array()[lane]));
         IsometryMatrix3::from_parts(t.into(), nalgebra::Rotation3::from_matrix_unchecked(m))
     }
+}
+
+/// `groups - 1`, then the others in bit-reversed order (0, a half, the quarters, ...).
+fn coarse_to_fine(groups: usize) -> impl Iterator<Item = usize> {
+    let p = groups.max(1).next_power_of_two();
+    let bits = p.trailing_zeros();
+    let reversed = move |i: usize| match bits {
+        0 => 0,
+        _ => i.reverse_bits() >> (usize::BITS - bits),
+    };
+    let last = groups.saturating_sub(1);
+    std::iter::once(last)
+        .filter(move |_| groups > 0)
+        .chain((0..p).map(reversed).filter(move |&g| g < last))
 }
 
 fn non_finite(values: [f64; LANES]) -> u32 {
@@ -532,6 +570,20 @@ mod tests {
         let chain = Chain::from_urdf_str(&xml, "panda_link0", "panda_hand_tcp").unwrap();
         assert_eq!(chain.extra_frames().len(), 3);
         check_chain(&chain);
+    }
+
+    #[test]
+    fn groups_are_visited_once_coarse_to_fine() {
+        for groups in 0..40 {
+            let order: Vec<usize> = coarse_to_fine(groups).collect();
+            let mut sorted = order.clone();
+            sorted.sort();
+            assert_eq!(sorted, (0..groups).collect::<Vec<_>>(), "{groups}");
+            if groups > 2 {
+                assert_eq!(order[..2], [groups - 1, 0]);
+            }
+        }
+        assert_eq!(coarse_to_fine(5).collect::<Vec<_>>(), [4, 0, 2, 1, 3]);
     }
 
     #[test]

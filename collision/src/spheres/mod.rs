@@ -199,10 +199,12 @@ impl SphereChecker {
     /// Whether the `states` evenly spaced configurations after `from` on the straight line
     /// to `to` are all free: state `k` (1..=`states`) is `from + k / states * (to - from)`,
     /// so `to` is checked and `from` is not. The states are checked eight at a time in f32
-    /// lanes (as in [`SphereChecker::first_collision`]), each group spread along the whole
-    /// edge (the first holds `to` and seven states an eighth of the edge apart), and the
-    /// check stops at the first collision. End points of the wrong length or with
-    /// non-finite values make it answer `false`.
+    /// lanes (as in [`SphereChecker::first_collision`]); the first group holds `to` and
+    /// seven states an eighth of the edge apart. Up to 32 states, every group is spread
+    /// along the whole edge so; beyond, the other groups hold eight consecutive states
+    /// (their lanes' bounds stay tight, so a free edge costs less), visited coarse to fine
+    /// along the edge. The check stops at the first collision. End points of the wrong
+    /// length or with non-finite values make it answer `false`.
     ///
     /// ```
     /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
