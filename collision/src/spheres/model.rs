@@ -566,10 +566,18 @@ fn covers(
         let (first_group, first_sphere) = (groups.len(), spheres.len());
         let sets: Vec<Vec<Ball>> = match given {
             Some(balls) => split(balls),
+            // A primitive's cover of many spheres (a box's grid) in groups of neighbours,
+            // so an obstacle near one corner skips the rest.
             None => body
                 .primitives
                 .iter()
-                .map(|p| cover::cover(&p.shape, &p.pose, options.overshoot, cap))
+                .flat_map(|p| {
+                    let balls = cover::cover(&p.shape, &p.pose, options.overshoot, cap);
+                    match balls.len() > COVER_GROUP {
+                        true => split(&balls),
+                        false => vec![balls],
+                    }
+                })
                 .collect(),
         };
         for balls in sets {
@@ -590,6 +598,9 @@ fn covers(
     }
     (bodies, groups, spheres)
 }
+
+/// Covers of more spheres than this are split into groups ([`split`]).
+const COVER_GROUP: usize = 8;
 
 /// Spheres per group of a given (fitted) body: a body's bound, then a group's, reject most
 /// obstacles before its spheres are placed.
