@@ -302,3 +302,62 @@ fn cloud_round_trips_and_moves_with_the_scene() {
     let (lo, _) = moved.cloud(0).unwrap().aabb();
     assert!((moved.objects()[0].primitive.pose.translation.vector.z - (lo.z + 0.11)).abs() < 1e-12);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Many small balls about the hand (more than a cluster tests directly, so the model
+    /// falls back to body-by-body tree queries): the sphere model stays conservative, and
+    /// its eight f32 lanes agree with its one-at-a-time answer.
+    #[test]
+    fn crowded_scenes_stay_conservative(
+        q in config(),
+        spots in prop::collection::vec(prop::array::uniform3(-0.35..0.35f64), 1..80),
+        radius in 0.005..0.03f64,
+    ) {
+        let at = hand_centre(&q);
+        let mut scene = Scene::new();
+        for (i, s) in spots.iter().enumerate() {
+            let c = [at.x + s[0], at.y + s[1], at.z + s[2]];
+            scene.add(&format!("b{i}"), Primitive::at(Shape::sphere(radius).unwrap(), c)).unwrap();
+        }
+        let g = panda::geometry(&Default::default()).unwrap();
+        let (mut spheres, mut parry) = checkers(g, scene);
+        let free = spheres.is_free(&q);
+        if !parry.is_free(&q) {
+            prop_assert!(!free);
+        }
+        let lanes = spheres.backend_mut().first_collision(&q.repeat(3));
+        prop_assert_eq!(lanes.is_none(), free);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// An edge's check in lanes (spread groups up to 32 states, consecutive ones beyond)
+    /// answers as the same states listed one after another, in the stacking scene with an
+    /// obstacle of every kind near the hand.
+    #[test]
+    fn edge_check_equals_its_states(
+        a in config(),
+        b in config(),
+        n in prop::sample::select(vec![1usize, 7, 32, 33, 100, 257]),
+        offset in prop::array::uniform3(-0.3..0.3f64),
+        kind in 0u8..8,
+    ) {
+        let mut scene = reach_collision::stacking_scene();
+        for o in obstacle(hand_centre(&b), offset, [0.1; 3], [0.3, 0.2, 0.1], kind).objects() {
+            scene.add(&o.name, o.primitive.clone()).unwrap();
+        }
+        let (mut spheres, _) = checkers(panda::geometry(&Default::default()).unwrap(), scene);
+        let states: Vec<f64> = (1..=n)
+            .flat_map(|k| {
+                let t = k as f64 / n as f64;
+                a.iter().zip(&b).map(move |(x, y)| x + t * (y - x)).collect::<Vec<_>>()
+            })
+            .collect();
+        let s = spheres.backend_mut();
+        prop_assert_eq!(s.edge_is_free(&a, &b, n), s.first_collision(&states).is_none());
+    }
+}
