@@ -642,6 +642,9 @@ impl Player {
             {
                 continue;
             }
+            if !self.lift_reachable(&grasp) || !self.lift_reachable(&last) {
+                continue;
+            }
             let cost = sequencing_cost(q_now, &q_pre, true);
             if best.as_ref().is_none_or(|(c, _)| cost < *c) {
                 let i = Intercept {
@@ -657,6 +660,17 @@ impl Player {
             self.motion.set_enabled(&name, true)?;
         }
         Ok(best)
+    }
+
+    /// Whether the straight lift after a grasp at `grasp` is within reach. Near the edge
+    /// of reach going straight up takes the wrist away from the shoulder: such an intercept
+    /// would leave the block no lift but a slanted one (`Player::place_held`'s fallback,
+    /// for grasps that close a little further out than planned).
+    fn lift_reachable(&mut self, grasp: &Isometry3<f64>) -> bool {
+        let p = grasp.translation.vector;
+        let lifted = above(&p, self.options.lift_height);
+        let pose = Isometry3::from_parts(lifted.into(), grasp.rotation);
+        self.motion.solve_top_down(&pose).is_some()
     }
 
     /// Goes for `target`: to the pre-grasp (watching), a last fit, down around the block

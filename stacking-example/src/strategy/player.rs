@@ -445,11 +445,7 @@ impl Player {
             if e.device_error().is_some() {
                 return Err(e);
             }
-            // The line's IK gave up (near the edge of reach, after a grasp a little off
-            // where it was meant): the short lift as a checked joint move instead.
-            let q = self.motion.solve_near(&lifted, &here).ok_or(e)?;
-            self.event(&robot.clock, "lift as a joint move".into());
-            self.move_to(robot, Phase::Lift, block, &q, None)?;
+            self.lift_fallback(robot, block, &here, &lifted, e)?;
         }
         for name in &ignored {
             self.motion.set_enabled(name, true)?;
@@ -508,6 +504,43 @@ impl Player {
         let _ = look;
         self.set_down(robot, held, &place, &centre)?;
         Ok(Outcome::Placed)
+    }
+
+    /// The lift when the straight line's IK gave up (near the edge of reach, after a grasp
+    /// a little off where it was meant): as a checked joint move, and if straight up is
+    /// out of reach (going up takes the wrist away from the shoulder out there), up and a
+    /// little towards the base, as a line or a joint move. `error` if none can be made.
+    fn lift_fallback<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        block: Option<usize>,
+        here: &[f64; ARM_DOF],
+        lifted: &Isometry3<f64>,
+        error: TaskError,
+    ) -> Result<(), TaskError> {
+        let base = self.layout.world_from_base.translation.vector;
+        let p = lifted.translation.vector;
+        let inward = Vector3::new(base.x - p.x, base.y - p.y, 0.0)
+            .try_normalize(1e-9)
+            .unwrap_or_else(Vector3::zeros);
+        for shift in [0.0, 0.02, 0.04] {
+            let target = Isometry3::from_parts((p + inward * shift).into(), lifted.rotation);
+            if shift > 0.0 {
+                match self.line_to(robot, Phase::Lift, block, &target, self.options.line) {
+                    Ok(()) => {
+                        self.event(&robot.clock, format!("lift {:.0} mm inwards", 1e3 * shift));
+                        return Ok(());
+                    }
+                    Err(e) if e.device_error().is_some() => return Err(e),
+                    Err(_) => {}
+                }
+            }
+            if let Some(q) = self.motion.solve_near(&target, here) {
+                self.event(&robot.clock, "lift as a joint move".into());
+                return self.move_to(robot, Phase::Lift, block, &q, None);
+            }
+        }
+        Err(error)
     }
 
     /// A note of something the strategy noticed (a block lost, a shorter tower).
