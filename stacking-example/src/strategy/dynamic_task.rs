@@ -732,6 +732,10 @@ impl Player {
             let block = Isometry3::from_parts(p.position.into(), turn);
             return Ok(Some(Held::new(id, &tool, &block)));
         }
+        // Missed: the fingers may have pushed the block along or off the disc, where the
+        // camera (its view of the grasp hidden by the hand) would not soon notice. Its
+        // track starts again from fresh sightings, so no grasp goes for where it was.
+        tracker.remove(id);
         robot
             .gripper
             .open(self.options.open_width)
