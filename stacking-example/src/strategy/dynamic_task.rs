@@ -116,6 +116,13 @@ impl Default for DynamicOptions {
 /// this far beyond the disc's edge around the prior still count as on the disc.
 const PRIOR_SLACK: f64 = 0.08;
 
+/// How far above the grasp height the tool may still be when the fingers start to close
+/// on a turntable block (m).
+const DOWN_TOLERANCE: f64 = 0.004;
+
+/// Longest wait after the planned descent for the tool to be down (s).
+const MAX_DOWN_WAIT: f64 = 0.4;
+
 /// How one go at a block ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Cycle {
@@ -711,6 +718,7 @@ impl Player {
         let phase = self.begin(&robot.clock);
         robot.arm.start(Box::new(follow)).map_err(device("arm"))?;
         robot.clock.wait(descent).map_err(device("clock"))?;
+        self.wait_until_down(robot, tracker, id)?;
         self.end(
             &robot.clock,
             phase,
@@ -746,6 +754,31 @@ impl Player {
         );
         self.line_to(robot, Phase::Retreat, Some(id), &up, self.options.line)?;
         Ok(None)
+    }
+
+    /// Waits (up to [`MAX_DOWN_WAIT`]) until the tool is within [`DOWN_TOLERANCE`] of the
+    /// grasp height over block `id`, by the arm's joints: the smoothed follow trails its
+    /// plan, and fingers that close while the hand is still coming down meet the block
+    /// high on its sides (or above it) and drag it.
+    fn wait_until_down<A: Arm, G, D, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        tracker: &TurntableTracker,
+        id: usize,
+    ) -> Result<(), TaskError> {
+        let end = robot.clock.now() + MAX_DOWN_WAIT;
+        loop {
+            let now = robot.clock.now();
+            let Some(p) = tracker.predict(id, now) else {
+                return Ok(());
+            };
+            let q = Self::joints(&mut robot.arm)?;
+            let height = self.motion.tool_pose(&q)?.translation.z;
+            if height - (p.position.z + self.options.grasp_offset) <= DOWN_TOLERANCE || now >= end {
+                return Ok(());
+            }
+            robot.clock.wait(0.01).map_err(device("clock"))?;
+        }
     }
 
     /// The followed path of an intercept starting now: from the pre-grasp down around the
