@@ -116,6 +116,13 @@ impl Default for DynamicOptions {
 /// this far beyond the disc's edge around the prior still count as on the disc.
 const PRIOR_SLACK: f64 = 0.08;
 
+/// How far above the grasp height the tool may still be when the fingers start to close
+/// on a turntable block (m).
+const DOWN_TOLERANCE: f64 = 0.004;
+
+/// Longest wait after the planned descent for the tool to be down (s).
+const MAX_DOWN_WAIT: f64 = 0.4;
+
 /// How one go at a block ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Cycle {
@@ -642,6 +649,9 @@ impl Player {
             {
                 continue;
             }
+            if !self.lift_reachable(&grasp) || !self.lift_reachable(&last) {
+                continue;
+            }
             let cost = sequencing_cost(q_now, &q_pre, true);
             if best.as_ref().is_none_or(|(c, _)| cost < *c) {
                 let i = Intercept {
@@ -657,6 +667,17 @@ impl Player {
             self.motion.set_enabled(&name, true)?;
         }
         Ok(best)
+    }
+
+    /// Whether the straight lift after a grasp at `grasp` is within reach. Near the edge
+    /// of reach going straight up takes the wrist away from the shoulder: such an intercept
+    /// would leave the block no lift but a slanted one (`Player::place_held`'s fallback,
+    /// for grasps that close a little further out than planned).
+    fn lift_reachable(&mut self, grasp: &Isometry3<f64>) -> bool {
+        let p = grasp.translation.vector;
+        let lifted = above(&p, self.options.lift_height);
+        let pose = Isometry3::from_parts(lifted.into(), grasp.rotation);
+        self.motion.solve_top_down(&pose).is_some()
     }
 
     /// Goes for `target`: to the pre-grasp (watching), a last fit, down around the block
@@ -697,6 +718,7 @@ impl Player {
         let phase = self.begin(&robot.clock);
         robot.arm.start(Box::new(follow)).map_err(device("arm"))?;
         robot.clock.wait(descent).map_err(device("clock"))?;
+        self.wait_until_down(robot, tracker, id)?;
         self.end(
             &robot.clock,
             phase,
@@ -718,6 +740,10 @@ impl Player {
             let block = Isometry3::from_parts(p.position.into(), turn);
             return Ok(Some(Held::new(id, &tool, &block)));
         }
+        // Missed: the fingers may have pushed the block along or off the disc, where the
+        // camera (its view of the grasp hidden by the hand) would not soon notice. Its
+        // track starts again from fresh sightings, so no grasp goes for where it was.
+        tracker.remove(id);
         robot
             .gripper
             .open(self.options.open_width)
@@ -728,6 +754,31 @@ impl Player {
         );
         self.line_to(robot, Phase::Retreat, Some(id), &up, self.options.line)?;
         Ok(None)
+    }
+
+    /// Waits (up to [`MAX_DOWN_WAIT`]) until the tool is within [`DOWN_TOLERANCE`] of the
+    /// grasp height over block `id`, by the arm's joints: the smoothed follow trails its
+    /// plan, and fingers that close while the hand is still coming down meet the block
+    /// high on its sides (or above it) and drag it.
+    fn wait_until_down<A: Arm, G, D, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        tracker: &TurntableTracker,
+        id: usize,
+    ) -> Result<(), TaskError> {
+        let end = robot.clock.now() + MAX_DOWN_WAIT;
+        loop {
+            let now = robot.clock.now();
+            let Some(p) = tracker.predict(id, now) else {
+                return Ok(());
+            };
+            let q = Self::joints(&mut robot.arm)?;
+            let height = self.motion.tool_pose(&q)?.translation.z;
+            if height - (p.position.z + self.options.grasp_offset) <= DOWN_TOLERANCE || now >= end {
+                return Ok(());
+            }
+            robot.clock.wait(0.01).map_err(device("clock"))?;
+        }
     }
 
     /// The followed path of an intercept starting now: from the pre-grasp down around the
