@@ -115,6 +115,16 @@ impl<'a> Collector<'a> {
     /// Adds `q` if, brought to the turn of each unbounded joint nearest the reference, it is
     /// within the limits, distinct from every solution so far, and `valid`.
     pub(crate) fn offer(&mut self, q: &mut [f64], valid: &mut dyn FnMut(&[f64]) -> bool) {
+        if self.admits(q) && valid(q) {
+            self.out.extend_from_slice(q);
+        }
+    }
+
+    /// Brings `q`'s unbounded joints to the turn nearest the reference and says whether it
+    /// could still be added: within the limits, room left, distinct from every solution so
+    /// far. The cheap half of [`Collector::offer`], for a caller with a costlier test to run
+    /// before the validity check (the closed form's residual).
+    pub(crate) fn admits(&self, q: &mut [f64]) -> bool {
         for (j, v) in q.iter_mut().enumerate() {
             if self.unbounded(j) {
                 *v = self.reference[j] + wrap(*v - self.reference[j]);
@@ -122,20 +132,17 @@ impl<'a> Collector<'a> {
         }
         let inside = (0..q.len()).all(|j| q[j] >= self.lower[j] && q[j] <= self.upper[j]);
         if !inside || self.full() {
-            return;
+            return false;
         }
         let dof = q.len();
         let sep = self.options.min_separation;
-        let duplicate = self.out.chunks_exact(dof).any(|s| {
+        !self.out.chunks_exact(dof).any(|s| {
             (0..dof).all(|j| {
                 let d = q[j] - s[j];
                 let d = if self.unbounded(j) { wrap(d) } else { d };
                 d.abs() < sep
             })
-        });
-        if !duplicate && valid(q) {
-            self.out.extend_from_slice(q);
-        }
+        })
     }
 
     fn unbounded(&self, j: usize) -> bool {

@@ -452,6 +452,10 @@ impl PandaIk {
             let branches = self.scratch;
             for q in branches.as_slice() {
                 let mut q = *q;
+                // The limits and repeats first: they cost no forward kinematics.
+                if !found.admits(&mut q) {
+                    continue;
+                }
                 // Near a singularity a branch can miss the pose: keep only exact ones.
                 let (d, a) = self.residuals(&checked, &q);
                 if tolerance.accepts(d, a) {

@@ -558,7 +558,7 @@ fn trajectory_row(t: &Json) -> Result<Row> {
             t.num("online_steps")?
         ),
         &format!(
-            "TOPP-RA (spline, no jerk limit) {:.3} s, {} a path (`../shared/trajectories`): reach {:.2}x its duration; trapezoid at rest at every waypoint {:.3} s: {:.2}x; rsruckig in the same run {} a step",
+            "TOPP-RA (spline, no jerk limit) {:.3} s, {} a path as `../shared/trajectories` recorded it (a loaded run; issue 15 gives 7 to 9 ms idle): reach {:.2}x its duration; trapezoid at rest at every waypoint {:.3} s: {:.2}x; rsruckig in the same run {} a step",
             t.num("mean_toppra_s")?,
             duration_ms(t.num("median_toppra_compute_ms").unwrap_or(f64::NAN)),
             t.num("mean_ratio_to_toppra")?,
