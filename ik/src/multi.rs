@@ -104,6 +104,11 @@ impl<'a> Collector<'a> {
         })
     }
 
+    /// The reference configuration the solutions are ordered by.
+    pub(crate) fn reference(&self) -> &'a [f64] {
+        self.reference
+    }
+
     pub(crate) fn full(&self) -> bool {
         self.len() >= self.options.max_solutions
     }
@@ -159,19 +164,22 @@ impl<'a> Collector<'a> {
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum()
         };
-        let mut order: Vec<(f64, usize)> = self
-            .out
-            .chunks_exact(dof)
-            .enumerate()
-            .map(|(i, q)| (distance(q), i))
-            .collect();
-        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let sorted: Vec<f64> = order
-            .iter()
-            .flat_map(|&(_, i)| self.out[i * dof..(i + 1) * dof].iter().copied())
-            .collect();
-        *self.out = sorted;
-        order.len()
+        // Insertion sort of the (few) solutions in place: stable, so equal distances keep
+        // their order, and no allocation per call.
+        let n = self.out.len() / dof;
+        for i in 1..n {
+            let mut k = i;
+            while k > 0 {
+                let (head, tail) = self.out.split_at_mut(k * dof);
+                let (prev, cur) = (&mut head[(k - 1) * dof..], &mut tail[..dof]);
+                if distance(prev) <= distance(cur) {
+                    break;
+                }
+                prev.swap_with_slice(cur);
+                k -= 1;
+            }
+        }
+        n
     }
 }
 
@@ -450,6 +458,13 @@ impl PoseGoal {
         valid: &mut dyn FnMut(&[f64]) -> bool,
         out: &mut Vec<f64>,
     ) -> Result<usize, IkError> {
+        let (own, goal) = (solver.tolerance(), self.tolerance);
+        let tight = own.position <= goal.position && own.angle <= goal.angle;
+        if self.freedom == PoseFreedom::Fixed && tight {
+            // The solver's own forward-kinematics check is at least as strict: no second
+            // one, and no chain data to set up for it.
+            return solver.solve_all(&self.target, reference, &options.solve, valid, out);
+        }
         let chain = solver.chain().clone();
         let mut data = chain.new_data();
         let mut checked = |q: &[f64]| {
@@ -458,13 +473,7 @@ impl PoseGoal {
                 .is_ok_and(|tool| self.is_met(&tool))
                 && valid(q)
         };
-        let (own, goal) = (solver.tolerance(), self.tolerance);
-        let tight = own.position <= goal.position && own.angle <= goal.angle;
         match self.freedom {
-            // The solver's own forward-kinematics check is at least as strict: no second one.
-            PoseFreedom::Fixed if tight => {
-                solver.solve_all(&self.target, reference, &options.solve, valid, out)
-            }
             PoseFreedom::Fixed => {
                 solver.solve_all(&self.target, reference, &options.solve, &mut checked, out)
             }

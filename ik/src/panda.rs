@@ -348,6 +348,16 @@ impl PandaIk {
     /// are hit within a few samples and the whole range ends up covered at `q7_step`.
     fn q7_samples(&self, q7_seed: f64) -> impl Iterator<Item = f64> + use<> {
         let (lo, hi) = (self.limits.lower[6], self.limits.upper[6]);
+        self.q7_samples_within(q7_seed, lo, hi)
+    }
+
+    /// [`PandaIk::q7_samples`] over joint 7's limits `lo..=hi`.
+    fn q7_samples_within(
+        &self,
+        q7_seed: f64,
+        lo: f64,
+        hi: f64,
+    ) -> impl Iterator<Item = f64> + use<> {
         let (range, step) = (hi - lo, self.options.q7_step);
         let count = if range.is_finite() && range > 0.0 {
             ((range / step).ceil() as usize)
@@ -440,15 +450,37 @@ impl PandaIk {
     ) -> Result<usize, IkError> {
         let checked = check_target(target)?;
         let flange = self.base_inverse * checked * self.tool_inverse;
-        let (lower, upper) = (self.limits.lower.clone(), self.limits.upper.clone());
+        // Taken out for the call (the residuals borrow `self` mutably): no copies per call.
+        let limits = std::mem::take(&mut self.limits);
         let chain = self.chain.clone();
-        let mut found =
-            crate::multi::Collector::new(&chain, (&lower, &upper), reference, options, out)?;
+        let found = crate::multi::Collector::new(
+            &chain,
+            (&limits.lower, &limits.upper),
+            reference,
+            options,
+            out,
+        );
+        let result =
+            found.map(|found| self.collect_closed_form(&checked, &flange, &limits, found, valid));
+        self.limits = limits;
+        result
+    }
+
+    /// The closed form's sweep over q7 into `found`, until it is full.
+    fn collect_closed_form(
+        &mut self,
+        checked: &IsometryMatrix3<f64>,
+        flange: &IsometryMatrix3<f64>,
+        limits: &Limits,
+        mut found: crate::multi::Collector<'_>,
+        valid: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> usize {
         let tolerance = self.options.tolerance;
-        let q7_seed = reference.get(6).copied().unwrap_or(0.0);
-        for q7 in self.q7_samples(q7_seed) {
+        let q7_seed = found.reference().get(6).copied().unwrap_or(0.0);
+        let (lo, hi) = (limits.lower[6], limits.upper[6]);
+        for q7 in self.q7_samples_within(q7_seed, lo, hi) {
             self.scratch.clear();
-            solve_flange(&flange, q7, &self.limits, true, &mut self.scratch);
+            solve_flange(flange, q7, limits, true, &mut self.scratch);
             let branches = self.scratch;
             for q in branches.as_slice() {
                 let mut q = *q;
@@ -457,7 +489,7 @@ impl PandaIk {
                     continue;
                 }
                 // Near a singularity a branch can miss the pose: keep only exact ones.
-                let (d, a) = self.residuals(&checked, &q);
+                let (d, a) = self.residuals(checked, &q);
                 if tolerance.accepts(d, a) {
                     found.offer(&mut q, valid);
                 }
@@ -466,7 +498,7 @@ impl PandaIk {
                 break;
             }
         }
-        Ok(found.finish())
+        found.finish()
     }
 }
 

@@ -214,7 +214,7 @@ impl<S: IkSolver + ?Sized> IkSolver for Box<S> {
 }
 
 /// Joint limits a solver enforces, validated once.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub(crate) struct Limits {
     pub(crate) lower: Vec<f64>,
     pub(crate) upper: Vec<f64>,
