@@ -2,7 +2,10 @@
 //! as its tool pose (the forward kinematics of the goal configuration), solved by RRT-Connect to
 //! the goal region of its collision-free IK solutions (`PoseGoal::solutions` with the
 //! closed-form Panda solver, then `GoalSet`), timed whole (IK included), next to the same query
-//! with the joint goal, same checker, same seeds. Every pose-goal path's end is checked against
+//! with the joint goal, same checker, same seeds. The IK's solutions go to the planner
+//! unchecked (the planner checks the goal states it uses, lazily: the nearest first, the
+//! others only if the line to it is blocked); only if none is free is the collision-aware
+//! call made and the query planned again. Every pose-goal path's end is checked against
 //! the pose's tolerance and by parry (unpadded), and its edges at 0.005 rad.
 //!
 //!   cargo run --release --manifest-path benches/Cargo.toml --bin pose_goal_benchmark -- [--seeds N] [--json]
@@ -14,9 +17,11 @@ use reach_bench_planning::{
     sphere_checker,
 };
 use reach_ik::{PandaSolver, PoseFreedom, PoseGoal, PoseGoalOptions, SolveAllOptions, Tolerance};
+use reach_collision::{RobotChecker, SphereChecker};
 use reach_kinematics::robots;
 use reach_planning::{
-    DiscreteMotionValidator, GoalSet, JointSpace, Planner, Problem, RrtConnect, Termination,
+    DiscreteMotionValidator, GoalSet, JointSpace, Path, PlanError, Planner, Problem, RrtConnect,
+    Termination,
 };
 use serde_json::json;
 use std::path::PathBuf;
@@ -74,6 +79,27 @@ impl Runs {
     }
 }
 
+type Spheres = RobotChecker<SphereChecker>;
+
+/// RRT-Connect from `start` to the goal set `solutions` (flat), one second's budget.
+fn plan_to_set(
+    planner: &mut RrtConnect,
+    space: &JointSpace,
+    start: &[f64],
+    solutions: &[f64],
+    spheres: &mut Spheres,
+    seed: u64,
+) -> Result<Path, PlanError> {
+    let set = GoalSet::new(space, solutions.to_vec())?;
+    let problem = Problem::with_region(space.clone(), start.to_vec(), Box::new(set))?;
+    planner.solve(
+        &problem,
+        spheres,
+        &mut ChaCha8Rng::seed_from_u64(seed),
+        &mut Termination::time(Duration::from_secs(1)),
+    )
+}
+
 fn main() -> Result<(), String> {
     let args = args()?;
     let file = QueryFile::read(&args.queries)?;
@@ -124,33 +150,35 @@ fn main() -> Result<(), String> {
             ] {
                 let t0 = Instant::now();
                 let goal = PoseGoal::new(pose, freedom, Tolerance::default()).map_err(|x| e(&x))?;
-                solutions.clear();
-                let found = goal
-                    .solutions(
-                        &mut solver,
-                        &query.start,
-                        &options,
-                        &mut |q| spheres.is_free(q),
-                        &mut solutions,
-                    )
-                    .map_err(|x| e(&x))?;
-                runs.ik_ms.push(t0.elapsed().as_secs_f64() * 1e3);
-                let out = match found {
-                    0 => None,
-                    _ => GoalSet::new(&space, solutions.clone())
-                        .and_then(|set| {
-                            Problem::with_region(space.clone(), query.start.clone(), Box::new(set))
-                        })
-                        .and_then(|problem| {
-                            planner.solve(
-                                &problem,
-                                &mut spheres,
-                                &mut ChaCha8Rng::seed_from_u64(seed),
-                                &mut Termination::time(budget),
-                            )
-                        })
-                        .ok(),
+                let mut plan = |solutions: &[f64], spheres: &mut Spheres| {
+                    plan_to_set(&mut planner, &space, &query.start, solutions, spheres, seed)
                 };
+                // The IK's solutions unchecked: the planner checks each goal state it
+                // uses (the first, and the others only when the line to it is blocked), so
+                // an easy query pays for one goal check. Only if none of them is free is
+                // the collision-aware call made.
+                let ik_ms = Instant::now();
+                let found = goal
+                    .solutions(&mut solver, &query.start, &options, &mut |_| true, &mut solutions)
+                    .map_err(|x| e(&x))?;
+                let mut ik_ms = ik_ms.elapsed().as_secs_f64() * 1e3;
+                let mut out = (found > 0).then(|| plan(&solutions, &mut spheres));
+                if matches!(out, Some(Err(PlanError::InvalidGoal)) | None) {
+                    let t = Instant::now();
+                    let found = goal
+                        .solutions(
+                            &mut solver,
+                            &query.start,
+                            &options,
+                            &mut |q| spheres.is_free(q),
+                            &mut solutions,
+                        )
+                        .map_err(|x| e(&x))?;
+                    ik_ms += t.elapsed().as_secs_f64() * 1e3;
+                    out = (found > 0).then(|| plan(&solutions, &mut spheres));
+                }
+                runs.ik_ms.push(ik_ms);
+                let out = out.and_then(Result::ok);
                 let ms = t0.elapsed().as_secs_f64() * 1e3;
                 runs.tries += 1;
                 runs.ms.push(ms);
@@ -179,7 +207,7 @@ fn main() -> Result<(), String> {
         "queries": file.queries.len(),
         "hard_queries": file.queries.iter().filter(|q| q.hard).count(),
         "seeds": args.seeds,
-        "robot": "built-in Panda (reach's geometry, camera), sphere model, padding 0.005 m; PandaSolver, at most 8 IK solutions a goal",
+        "robot": "built-in Panda (reach's geometry, camera), sphere model, padding 0.005 m; PandaSolver, at most 4 IK solutions a goal, checked lazily by the planner",
         "joint": joint.summary(),
         "pose_fixed": fixed.summary(),
         "pose_free_yaw": free_yaw.summary(),
