@@ -140,7 +140,8 @@ pub struct MbmOptions {
     pub shortcut_attempts: usize,
     /// RRT-Connect's range (`None`: its default, a fifth of the space's extent).
     pub range: Option<f64>,
-    /// States within this distance (rad) of the start or goal that the spheres reject get the exact
+    /// States within this distance (rad) of a start or goal the spheres reject that the spheres
+    /// also reject get the exact
     /// check ([`PlanningChecker`]); 0: spheres only.
     pub confirm_radius: f64,
 }
@@ -196,7 +197,9 @@ impl StateValidityChecker for Counting<'_> {
 }
 
 /// The planning check: the sphere model, and where it calls a state within `radius` (rad)
-/// of the start or the goal in collision, the exact geometry. The spheres cover the robot with up to a
+/// of the start or the goal in collision, the exact geometry, around those of the two that
+/// the spheres reject (around an end they accept, the states they reject are nearly all
+/// truly blocked, and an exact check each only confirmed that: 20 % of the run's time). The spheres cover the robot with up to a
 /// centimetre to spare, so goals that touch obstacles (MBM's grasps; VAMP's own spheres are
 /// not conservative) are in collision for them; the exact check accepts only states free
 /// of the exact geometry, so every state it accepts is free, and only the goal's
@@ -204,7 +207,7 @@ impl StateValidityChecker for Counting<'_> {
 pub struct PlanningChecker {
     spheres: RobotChecker<SphereChecker>,
     exact: Option<RobotChecker<ParryChecker>>,
-    /// Start and goal, flat.
+    /// The start and goal (those the spheres reject), flat.
     ends: Vec<f64>,
     radius: f64,
     q: Vec<f64>,
@@ -230,11 +233,16 @@ impl PlanningChecker {
         }
     }
 
-    /// The start and goal whose neighbourhoods get the exact check.
+    /// The start and goal whose neighbourhoods get the exact check: of the two, those the
+    /// spheres reject (an end the spheres accept needs no rescue near it, and states
+    /// near it that the spheres reject would mostly cost an exact check only to fail it).
     pub fn set_ends(&mut self, start: &[f64], goal: &[f64]) {
         self.ends.clear();
-        self.ends.extend_from_slice(start);
-        self.ends.extend_from_slice(goal);
+        for end in [start, goal] {
+            if !self.spheres.is_free(end) {
+                self.ends.extend_from_slice(end);
+            }
+        }
     }
 
     fn near(&self, q: &[f64]) -> bool {
@@ -876,7 +884,7 @@ mod tests {
     }
 
     #[test]
-    fn the_planning_check_accepts_only_exactly_free_states() {
+    fn the_planning_check_accepts_only_exactly_free_states_near_ends_the_spheres_reject() {
         use rand::RngExt;
         let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../collision/tests/fixtures/mbm");
@@ -885,15 +893,31 @@ mod tests {
         let (mut confirmed, mut rejected) = (0, 0);
         for name in ["cage_001.json", "table_pick_001.json"] {
             let file = QueryFile::read(&fixtures.join(name)).unwrap();
-            let goal = &file.queries[0].goal;
             let mut planning = PlanningChecker::new(
                 robot.sphere_checker(&file.scene).unwrap(),
                 Some(robot.exact_checker(&file.scene).unwrap()),
                 0.5,
             );
-            planning.set_ends(&file.queries[0].start, goal);
             let mut spheres = robot.sphere_checker(&file.scene).unwrap();
             let mut exact = robot.exact_checker(&file.scene).unwrap();
+            // These goals are free for the spheres too, so nothing near them is confirmed.
+            let start = &file.queries[0].start;
+            assert!(spheres.is_free(&file.queries[0].goal));
+            planning.set_ends(start, &file.queries[0].goal);
+            assert!(!planning.near(&file.queries[0].goal));
+            // An end that touches an obstacle as MBM's grasps do: free of the exact
+            // geometry, rejected by the spheres (a state near the goal).
+            let goal = &(0..20_000)
+                .map(|_| {
+                    let g = &file.queries[0].goal;
+                    g.iter()
+                        .map(|g| g + 0.6 * (rng.random::<f64>() - 0.5))
+                        .collect::<Vec<f64>>()
+                })
+                .find(|q| !spheres.is_free(q) && exact.is_free(q))
+                .expect("a state the spheres reject and the exact geometry accepts");
+            planning.set_ends(start, goal);
+            assert!(planning.near(goal) && planning.is_valid(goal));
             for i in 0..400 {
                 // Half the states within 0.5 rad of the goal, half up to 1.5 rad away.
                 let scale = if i % 2 == 0 { 0.18 } else { 0.6 };
@@ -905,7 +929,7 @@ mod tests {
                 if ok {
                     assert!(exact.is_free(&q), "{name}: accepted a colliding state");
                 }
-                if l2(&q, goal) > 0.5 && l2(&q, &file.queries[0].start) > 0.5 {
+                if l2(&q, goal) > 0.5 {
                     assert_eq!(ok, spheres.is_free(&q), "{name}: far from the ends");
                 }
                 rejected += usize::from(!ok);

@@ -16,8 +16,8 @@ use reach_bench_planning::{
     QueryFile, RECHECK_RESOLUTION, invalid_edges, median, parry_checker, quantile, set_ignored,
     sphere_checker,
 };
-use reach_ik::{PandaSolver, PoseFreedom, PoseGoal, PoseGoalOptions, SolveAllOptions, Tolerance};
 use reach_collision::{RobotChecker, SphereChecker};
+use reach_ik::{PandaSolver, PoseFreedom, PoseGoal, PoseGoalOptions, SolveAllOptions, Tolerance};
 use reach_kinematics::robots;
 use reach_planning::{
     DiscreteMotionValidator, GoalSet, JointSpace, Path, PlanError, Planner, Problem, RrtConnect,
@@ -159,7 +159,13 @@ fn main() -> Result<(), String> {
                 // the collision-aware call made.
                 let ik_ms = Instant::now();
                 let found = goal
-                    .solutions(&mut solver, &query.start, &options, &mut |_| true, &mut solutions)
+                    .solutions(
+                        &mut solver,
+                        &query.start,
+                        &options,
+                        &mut |_| true,
+                        &mut solutions,
+                    )
                     .map_err(|x| e(&x))?;
                 let mut ik_ms = ik_ms.elapsed().as_secs_f64() * 1e3;
                 let mut out = (found > 0).then(|| plan(&solutions, &mut spheres));
