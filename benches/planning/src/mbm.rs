@@ -361,7 +361,7 @@ impl MbmPlanner {
             coarse_motion,
             dense_retry: false,
             dense_verified: false,
-            simplifier: Simplifier::new(),
+            simplifier: Simplifier::new().with_min_gain(SHORTCUT_MIN_GAIN),
             scratch: Vec::new(),
             verify: false,
         })
@@ -554,15 +554,24 @@ pub fn run(
     robot: &Robot,
 ) -> Result<Vec<Sample>, String> {
     let mut samples = Vec::new();
+    let mut reused: Option<(f64, MbmPlanner)> = None;
     for (problem, (path, file)) in files.iter().enumerate() {
         let mut p = prepare(path, file, opts, robot)?;
-        let mut planner = MbmPlanner::new(file.states_per_rad, opts.range)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+        // One planner for every file of a resolution: its trees and buffers keep their
+        // capacity (a cold solve of each problem, but no allocation as its trees grow).
+        let planner = match &mut reused {
+            Some((states, planner)) if *states == file.states_per_rad => planner,
+            slot => {
+                let planner = MbmPlanner::new(file.states_per_rad, opts.range)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                &mut slot.insert((file.states_per_rad, planner)).1
+            }
+        };
         for query in &file.queries {
             p.checker.set_ends(&query.start, &query.goal);
             for seed in 0..opts.seeds {
                 let (mut s, waypoints) =
-                    solve_once(&mut planner, &mut p.checker, &p.space, query, seed, opts);
+                    solve_once(planner, &mut p.checker, &p.space, query, seed, opts);
                 s.problem = problem;
                 // MBM_NO_RECHECK: profiling the planner alone.
                 if let Some(waypoints) =
@@ -708,7 +717,7 @@ fn solve_once(
     };
     let t1 = Instant::now();
     let mut path = raw.clone();
-    let mut simplifier = Simplifier::new().with_min_gain(SHORTCUT_MIN_GAIN);
+    let simplifier = &mut planner.simplifier;
     let motion = &mut planner.coarse_motion;
     simplifier.reduce_vertices(&mut path, space, checker, motion);
     simplifier.shortcut(
