@@ -32,7 +32,7 @@
 //! `--family NAME,..` and `--problems N` (first N per family) pick a subset, `--shortcuts N`
 //! sets the shortcut attempts of the simplification (default 20), `--range R` RRT-Connect's
 //! range (default 1 rad: on MBM a tenth of the cage's median time at a fifth of the extent),
-//! `--confirm R` the radius (rad) around a start or goal the spheres reject within which states they reject are
+//! `--confirm R` the radius (rad) around a start or goal the spheres reject within which the states they reject are
 //! checked against the exact geometry (default 0.5; 0: spheres only; see
 //! `reach_bench_planning::mbm::PlanningChecker`).
 //!
@@ -792,8 +792,8 @@ fn run_folder(args: &Args) -> Result<(), String> {
         robot.label(),
         match opts.confirm_radius > 0.0 {
             true => format!(
-                "the spheres, and states within {} rad of a start or goal they reject that they reject \
-                 too checked by parry on the exact geometry (--confirm; 0 for spheres only)",
+                "the spheres; within {} rad of a start or goal they reject, states they reject \
+                 checked by parry on the exact geometry (--confirm; 0 for spheres only)",
                 opts.confirm_radius
             ),
             false => "the spheres only".to_owned(),
