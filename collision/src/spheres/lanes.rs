@@ -99,7 +99,8 @@ impl Lane for f32x8 {
     }
     #[inline(always)]
     fn hit_mask(self) -> u32 {
-        (self.simd_le(f32x8::ZERO) | self.simd_ne(self)).to_bitmask()
+        // One compare: `!(x > 0)` holds for x <= 0 and for NaN.
+        self.simd_gt(f32x8::ZERO).to_bitmask() ^ LANE_BITS
     }
     #[inline(always)]
     fn non_finite_mask(self) -> u32 {
@@ -107,16 +108,30 @@ impl Lane for f32x8 {
     }
     #[inline(always)]
     fn lane_min(self) -> f64 {
-        f64::from(self.to_array().into_iter().fold(f32::INFINITY, f32::min))
+        let a = self.is_nan().select(f32x8::splat(f32::INFINITY), self);
+        f64::from(reduce(a.to_array(), |x, y| if y < x { y } else { x }))
     }
     #[inline(always)]
     fn lane_max(self) -> f64 {
-        f64::from(
-            self.to_array()
-                .into_iter()
-                .fold(f32::NEG_INFINITY, f32::max),
-        )
+        let a = self.is_nan().select(f32x8::splat(f32::NEG_INFINITY), self);
+        f64::from(reduce(a.to_array(), |x, y| if y > x { y } else { x }))
     }
+}
+
+/// The mask of all eight lanes.
+const LANE_BITS: u32 = 0xff;
+
+/// `op` over eight NaN-free values as a tree of depth three (a fold would be a chain of
+/// seven dependent steps, each with NaN fix-ups).
+#[inline(always)]
+fn reduce(a: [f32; 8], op: impl Fn(f32, f32) -> f32) -> f32 {
+    let b = [
+        op(a[0], a[4]),
+        op(a[1], a[5]),
+        op(a[2], a[6]),
+        op(a[3], a[7]),
+    ];
+    op(op(b[0], b[2]), op(b[1], b[3]))
 }
 
 /// A point of lanes.
