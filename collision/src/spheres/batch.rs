@@ -48,10 +48,34 @@ enum Motion {
 
 #[derive(Clone, Copy, Debug)]
 struct LaneJoint {
-    translation: [f32; 3],
+    /// The nonzero entries of the origin's translation (index, value), `moves` of them:
+    /// most joint origins move along one axis or none.
+    terms: [(usize, f32); 3],
+    moves: usize,
     rotation: OriginRotation,
     motion: Motion,
     offset: f64,
+}
+
+impl LaneJoint {
+    fn new(origin: &IsometryMatrix3<f64>, kind: JointKind, axis: [f64; 3], offset: f64) -> Self {
+        let translation: [f32; 3] = origin.translation.vector.map(|v| v as f32).into();
+        let mut terms = [(0, 0.0); 3];
+        let mut moves = 0;
+        for (k, &v) in translation.iter().enumerate() {
+            if v != 0.0 {
+                terms[moves] = (k, v);
+                moves += 1;
+            }
+        }
+        LaneJoint {
+            terms,
+            moves,
+            rotation: classify_rotation(origin.rotation.matrix()),
+            motion: classify_motion(kind, axis),
+            offset,
+        }
+    }
 }
 
 /// A frame off the base-to-tip path (a finger): `frames[parent] * origin * motion(value)`,
@@ -145,9 +169,29 @@ impl LaneJoint {
     /// would go through memcpy.
     #[inline(always)]
     fn apply(&self, p: &Frame8, out: &mut Frame8, value: V, (s, c): (V, V)) {
-        let o = self.translation;
-        for row in 0..3 {
-            out.t[row] = p.t[row] + p.r[0][row] * o[0] + p.r[1][row] * o[1] + p.r[2][row] * o[2];
+        out.t = p.t;
+        for &(k, o) in &self.terms[..self.moves] {
+            for row in 0..3 {
+                out.t[row] += p.r[k][row] * o;
+            }
+        }
+        if let (
+            OriginRotation::Permutation { source, sign },
+            Motion::Principal { axis, sign: turn },
+        ) = (self.rotation, self.motion)
+        {
+            // The permutation and the turn in one pass: columns (u, v) after the axis,
+            // u = sign[a] p[source[a]] and v likewise, become (c u + s v, c v - s u).
+            let (a, b) = [(1, 2), (2, 0), (0, 1)][axis];
+            let (pa, pb, px) = (p.r[source[a]], p.r[source[b]], p.r[source[axis]]);
+            let s = s * turn;
+            let (ca, sa, cb, sb) = (c * sign[a], s * sign[a], c * sign[b], s * sign[b]);
+            for i in 0..3 {
+                out.r[a][i] = pa[i] * ca + pb[i] * sb;
+                out.r[b][i] = pb[i] * cb - pa[i] * sa;
+                out.r[axis][i] = px[i] * sign[axis];
+            }
+            return;
         }
         match self.rotation {
             OriginRotation::Permutation { source, sign } => {
@@ -287,12 +331,7 @@ impl Batch {
             .iter()
             .map(|j| {
                 let a = j.axis();
-                LaneJoint {
-                    translation: j.origin().translation.vector.map(|v| v as f32).into(),
-                    rotation: classify_rotation(j.origin().rotation.matrix()),
-                    motion: classify_motion(j.kind(), [a.x, a.y, a.z]),
-                    offset: j.offset(),
-                }
+                LaneJoint::new(j.origin(), j.kind(), [a.x, a.y, a.z], j.offset())
             })
             .collect();
         let extras: Vec<LaneExtra> = chain
@@ -301,12 +340,7 @@ impl Batch {
             .map(|e| {
                 let a = e.axis();
                 LaneExtra {
-                    joint: LaneJoint {
-                        translation: e.origin().translation.vector.map(|v| v as f32).into(),
-                        rotation: classify_rotation(e.origin().rotation.matrix()),
-                        motion: classify_motion(e.kind(), [a.x, a.y, a.z]),
-                        offset: 0.0,
-                    },
+                    joint: LaneJoint::new(e.origin(), e.kind(), [a.x, a.y, a.z], 0.0),
                     parent: e.parent_frame(),
                     source: e.source(),
                     multiplier: e.multiplier(),
