@@ -22,6 +22,14 @@ pub(crate) enum Obstacle {
         c: [f64; 3],
         h: [f64; 3],
     },
+    /// A box turned about z only (MotionBenchMaker's are): `x` and `y` are the horizontal
+    /// components of its first two axes, its third is +-z.
+    YawBox {
+        c: [f64; 3],
+        x: [f64; 2],
+        y: [f64; 2],
+        h: [f64; 3],
+    },
     /// A turned box: `axes[i]` is its i-th axis in the scene frame.
     Box {
         c: [f64; 3],
@@ -34,6 +42,12 @@ pub(crate) enum Obstacle {
         ab: [f64; 3],
         inv_len2: f64,
         r: f64,
+    },
+    /// A cylinder whose axis is +-z: centre, radius, half length.
+    UprightCylinder {
+        c: [f64; 3],
+        r: f64,
+        h: f64,
     },
     /// Centre, unit axis, radius, half length.
     Cylinder {
@@ -85,12 +99,22 @@ impl Obstacle {
             Shape::Cylinder {
                 radius,
                 half_length,
-            } => Obstacle::Cylinder {
-                c,
-                u: axis(2),
-                r: *radius,
-                h: *half_length,
-            },
+            } => {
+                let u = axis(2);
+                match u[0] == 0.0 && u[1] == 0.0 {
+                    true => Obstacle::UprightCylinder {
+                        c,
+                        r: *radius,
+                        h: *half_length,
+                    },
+                    false => Obstacle::Cylinder {
+                        c,
+                        u,
+                        r: *radius,
+                        h: *half_length,
+                    },
+                }
+            }
             Shape::ConvexHull { .. } | Shape::TriMesh { .. } => {
                 let (lo, hi) = shape.local_aabb();
                 let centre = pose * nalgebra::center(&lo, &hi);
@@ -116,6 +140,13 @@ impl Obstacle {
                 let (x, y, z) = (out(0), out(1), out(2));
                 x * x + y * y + z * z - r * r
             }
+            Obstacle::YawBox { c, x, y, h } => {
+                let d = sub3(p, splat3(*c));
+                let out = |v: T, i: usize| (v.abs() - T::splat(h[i])).max(T::splat(0.0));
+                let along = |a: &[f64; 2]| d[0] * T::splat(a[0]) + d[1] * T::splat(a[1]);
+                let (x, y, z) = (out(along(x), 0), out(along(y), 1), out(d[2], 2));
+                x * x + y * y + z * z - r * r
+            }
             Obstacle::Box { c, axes, h } => {
                 let d = sub3(p, splat3(*c));
                 let out =
@@ -137,6 +168,13 @@ impl Obstacle {
                 let d = [ap[0] - ab[0] * t, ap[1] - ab[1] * t, ap[2] - ab[2] * t];
                 let reach = r + T::splat(*rc);
                 dot3(d, d) - reach * reach
+            }
+            Obstacle::UprightCylinder { c, r: rc, h } => {
+                let d = sub3(p, splat3(*c));
+                let radial = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                let dr = (radial - T::splat(*rc)).max(T::splat(0.0));
+                let dz = (d[2].abs() - T::splat(*h)).max(T::splat(0.0));
+                dr * dr + dz * dz - r * r
             }
             Obstacle::Cylinder { c, u, r: rc, h } => {
                 let d = sub3(p, splat3(*c));
@@ -173,6 +211,14 @@ impl Obstacle {
             }
             Obstacle::Sphere { c, r } => (*c, [*r; 3]),
             Obstacle::AlignedBox { c, h } => (*c, *h),
+            Obstacle::YawBox { c, x, y, h } => (
+                *c,
+                [
+                    x[0].abs() * h[0] + y[0].abs() * h[1],
+                    x[1].abs() * h[0] + y[1].abs() * h[1],
+                    h[2],
+                ],
+            ),
             Obstacle::Box { c, axes, h } => (
                 *c,
                 std::array::from_fn(|k| (0..3).map(|i| axes[i][k].abs() * h[i]).sum()),
@@ -181,6 +227,7 @@ impl Obstacle {
                 let c = std::array::from_fn(|k| a[k] + 0.5 * ab[k]);
                 (c, std::array::from_fn(|k| 0.5 * ab[k].abs() + r))
             }
+            Obstacle::UprightCylinder { c, r, h } => (*c, [*r, *r, *h]),
             Obstacle::Cylinder { c, u, r, h } => {
                 // Extent along k: h |u_k| for the axis plus r sqrt(1 - u_k^2) for the disc.
                 (
@@ -222,7 +269,12 @@ fn boxed(pose: &Isometry3<f64>, h: [f64; 3]) -> Obstacle {
     if pose.rotation.angle() == 0.0 {
         return Obstacle::AlignedBox { c, h };
     }
-    let axes = std::array::from_fn(|i| arr(&(pose.rotation * Vector3::ith(i, 1.0))));
+    let axes: [[f64; 3]; 3] = std::array::from_fn(|i| arr(&(pose.rotation * Vector3::ith(i, 1.0))));
+    // Only exact zeros: the special form must be the same box, not a close one.
+    if axes[0][2] == 0.0 && axes[1][2] == 0.0 && axes[2][0] == 0.0 && axes[2][1] == 0.0 {
+        let (x, y) = ([axes[0][0], axes[0][1]], [axes[1][0], axes[1][1]]);
+        return Obstacle::YawBox { c, x, y, h };
+    }
     Obstacle::Box { c, axes, h }
 }
 
@@ -422,6 +474,59 @@ mod tests {
                 .filter(|&i| (0..3).all(|k| boxes[i].0[k] <= hi[k] && boxes[i].1[k] >= lo[k]))
                 .collect();
             assert_eq!(found, expected);
+        }
+    }
+
+    /// The yawed box and the upright cylinder are the general box and cylinder, with the
+    /// zero terms left out: the same excess and box at points all around them.
+    #[test]
+    fn upright_forms_equal_the_general_ones() {
+        let pose = Isometry3::new(Vector3::new(0.4, -0.2, 0.3), Vector3::z() * 0.7);
+        let tilted = pose * Isometry3::rotation(Vector3::x() * 0.3);
+        let kept = Obstacle::from_shape(&Shape::cuboid([0.1, 0.2, 0.05]).unwrap(), &tilted);
+        assert!(matches!(kept, Obstacle::Box { .. }), "{kept:?}");
+        let shapes = [
+            (Shape::cuboid([0.1, 0.2, 0.05]).unwrap(), pose),
+            (Shape::cylinder(0.08, 0.15).unwrap(), pose),
+        ];
+        for (shape, pose) in &shapes {
+            let fast = Obstacle::from_shape(shape, pose);
+            let axes = std::array::from_fn(|i| arr(&(pose.rotation * Vector3::ith(i, 1.0))));
+            let c = arr(&pose.translation.vector);
+            let general = match (shape, &fast) {
+                (Shape::Cuboid { half_extents }, Obstacle::YawBox { .. }) => Obstacle::Box {
+                    c,
+                    axes,
+                    h: arr(half_extents),
+                },
+                (
+                    Shape::Cylinder {
+                        radius,
+                        half_length,
+                    },
+                    Obstacle::UprightCylinder { .. },
+                ) => Obstacle::Cylinder {
+                    c,
+                    u: axes[2],
+                    r: *radius,
+                    h: *half_length,
+                },
+                _ => panic!("{pose:?} gave {fast:?}"),
+            };
+            for i in 0..500 {
+                let t = f64::from(i);
+                let p = [
+                    0.4 + 0.3 * (t * 0.37).sin(),
+                    -0.2 + 0.3 * (t * 0.91).cos(),
+                    0.3 + 0.3 * (t * 0.53).sin(),
+                ];
+                let (a, b) = (fast.excess(p, 0.02), general.excess(p, 0.02));
+                assert!((a - b).abs() < 1e-12, "{fast:?} at {p:?}: {a} vs {b}");
+            }
+            let (lo, hi) = (fast.aabb(), general.aabb());
+            for k in 0..3 {
+                assert!((lo.0[k] - hi.0[k]).abs() < 1e-15 && (lo.1[k] - hi.1[k]).abs() < 1e-15);
+            }
         }
     }
 
