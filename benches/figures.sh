@@ -33,6 +33,12 @@ cargo bench -q --manifest-path "$manifest" -p reach-bench-collision --bench pand
 "$bin/ik_benchmark" --json >"$out/ik.json"
 "$bin/planning_benchmark" --json >"$out/planning.json"
 "$bin/planning_benchmark" --queries ../shared/planning/mbm/queries --seeds 10 --limits vamp --batch --json >"$out/mbm.json"
+# The same again from a build for AVX2 and FMA (VAMP's vectors need AVX2; the default
+# x86-64 target has SSE2 only), in its own target folder so the two builds do not replace
+# each other's artefacts.
+RUSTFLAGS="${RUSTFLAGS:-} -C target-cpu=x86-64-v3" CARGO_TARGET_DIR="$target/x86-64-v3" \
+    cargo build --release -q --manifest-path "$manifest" -p reach-bench-planning --bin planning_benchmark
+"$target/x86-64-v3/release/planning_benchmark" --queries ../shared/planning/mbm/queries --seeds 10 --limits vamp --json >"$out/mbm_avx2.json"
 fixtures=collision/tests/fixtures/vamp_panda
 "$bin/planning_benchmark" --queries ../shared/planning/mbm/queries --seeds 2 --limits vamp \
     --urdf "$fixtures/panda.urdf" --srdf "$fixtures/panda.srdf" --package "meshes=$fixtures/meshes" \

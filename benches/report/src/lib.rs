@@ -288,6 +288,9 @@ pub fn rows(inputs: &Inputs) -> Result<Vec<Row>> {
     rows.extend(collision_rows(inputs)?);
     rows.push(stacking_planning_row(&inputs.required("planning")?)?);
     rows.push(mbm_row(&inputs.required("mbm")?)?);
+    if let Some(avx2) = inputs.optional("mbm_avx2")? {
+        rows.push(mbm_avx2_row(&avx2)?);
+    }
     if let Some(urdf) = inputs.optional("mbm_urdf")? {
         rows.push(mbm_urdf_row(&urdf)?);
     }
@@ -510,6 +513,22 @@ fn vamp_cell(vamp: &Json, which: &str, index: usize) -> Result<String> {
     Ok(duration_ms(vamp.num(&format!("{which}_ms.{index}"))?))
 }
 
+/// The MBM run again from a build for AVX2 and FMA: VAMP's vectors need AVX2, so this is
+/// its like-for-like instruction set; the row above is the default x86-64 target's.
+fn mbm_avx2_row(mbm: &Json) -> Result<Row> {
+    Ok(Row::new(
+        &format!(
+            "the same built for AVX2 and FMA (`RUSTFLAGS='-C target-cpu=x86-64-v3'`, the \
+             instruction set VAMP's vectors need), `--seeds {}`; robot: {}",
+            mbm.num("seeds")?,
+            robot_text(mbm)?
+        ),
+        &mbm_figures(mbm)?,
+        "",
+        "",
+    ))
+}
+
 fn mbm_urdf_row(mbm: &Json) -> Result<Row> {
     Ok(Row::new(
         &format!(
@@ -689,6 +708,27 @@ mod tests {
             row.peer.contains("median 35.0 us, p95 0.343 ms"),
             "{}",
             row.peer
+        );
+    }
+
+    #[test]
+    fn the_avx2_row_names_its_build_and_reads_the_same_fields() {
+        let j = Json::new(
+            "mbm_avx2.json",
+            json!({
+                "seeds": 10, "robot": "built-in MBM Panda", "dense_resolution_rad": 0.005,
+                "planners": [{"success_rate": 1.0, "problems_solved": 699, "problems": 699,
+                    "median_plan_ms": 0.11, "p95_plan_ms": 1.9,
+                    "median_plan_simplify_ms": 0.4, "invalid_edges_exact": 0}],
+            }),
+        );
+        let row = mbm_avx2_row(&j).unwrap();
+        assert!(row.benchmark.contains("x86-64-v3"), "{}", row.benchmark);
+        assert!(row.benchmark.contains("robot: built-in MBM Panda"));
+        assert_eq!(
+            row.reach,
+            "100 % of plans, 699 of 699 problems; median 0.110 ms, p95 1.90 ms; \
+             plan + simplify median 0.400 ms; 0 invalid edges re-checked by parry at 0.005 rad"
         );
     }
 
