@@ -738,7 +738,11 @@ impl Player {
             };
             let turn = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.yaw);
             let block = Isometry3::from_parts(p.position.into(), turn);
-            return Ok(Some(Held::new(id, &tool, &block)));
+            let fingers = robot.gripper.state().map_err(device("gripper"))?;
+            let seen = Held::new(id, &tool, &block);
+            let held = seen.centred_by_fingers(&fingers);
+            self.event(&robot.clock, held.note(&seen));
+            return Ok(Some(held));
         }
         // Missed: the fingers may have pushed the block along or off the disc, where the
         // camera (its view of the grasp hidden by the hand) would not soon notice. Its

@@ -1,7 +1,7 @@
 //! One robot's strategy state and the steps every task shares: timed, logged motions and
 //! the journey of a held block onto the tower.
 
-use crate::hardware::{ARM_DOF, Arm, BlockDetector, Clock, Gripper, Robot};
+use crate::hardware::{ARM_DOF, Arm, BlockDetector, Clock, Gripper, GripperState, Robot};
 use crate::strategy::log::{
     DetectionFrame, DetectionRecord, GraspOutcome, Phase, PhaseRecord, TaskLog, pose_array,
 };
@@ -149,6 +149,30 @@ impl Held {
 }
 
 impl Held {
+    /// The block's offset across the jaws (the tool's y) as the fingers measure it: each
+    /// finger stops where it meets a side of the block, so the block's centre is half the
+    /// difference of the two finger positions off the hand's centre line. The camera's
+    /// estimate (with the viewpoint bias of wherever it was seen from) then sets only the
+    /// offset along the jaws' pads, which the closing does not touch.
+    pub(crate) fn centred_by_fingers(mut self, fingers: &GripperState) -> Held {
+        let [left, right] = fingers.finger_positions;
+        self.tool_from_block.translation.vector.y = 0.5 * (left - right);
+        self
+    }
+
+    /// The log's note of a grasp that holds: where the block sits in the tool, and where
+    /// the camera's estimate (`seen`, before the fingers' correction) had it.
+    pub(crate) fn note(&self, seen: &Held) -> String {
+        let (o, c) = (
+            1e3 * self.tool_from_block.translation.vector,
+            1e3 * seen.tool_from_block.translation.vector,
+        );
+        format!(
+            "block {} held at ({:.1}, {:.1}) mm in the tool (camera: {:.1} mm across the jaws)",
+            self.block, o.x, o.y, c.y
+        )
+    }
+
     /// The held block as a box in the tool frame, its sides turned with the block's, its
     /// bottom `trim` higher than the block's (the tool points down, so up is -z): on a
     /// straight vertical line the trimmed box stays clear of the surface the block leaves

@@ -488,7 +488,11 @@ impl Player {
         let tool = self.motion.tool_pose(&q)?;
         if self.grasp_holds(width) {
             self.lift_ignores = choice.beside;
-            return Ok(Some(Held::new(id, &tool, &estimate.pose)));
+            let fingers = robot.gripper.state().map_err(device("gripper"))?;
+            let seen = Held::new(id, &tool, &estimate.pose);
+            let held = seen.centred_by_fingers(&fingers);
+            self.event(&robot.clock, held.note(&seen));
+            return Ok(Some(held));
         }
         robot.gripper.open(opening).map_err(device("gripper"))?;
         let up = Isometry3::from_parts(
