@@ -19,13 +19,15 @@ fn real_camera_match(seed: u64) -> RunReport {
     run_match(&scene, seed, &RunOptions::default()).unwrap()
 }
 
-/// Seed 18 grasps a turntable block off centre at the edge of reach: its straight lift
-/// has no IK (the strategy notes the slanted lift it took instead), and still every
+/// Seed 2 grasps a turntable block off centre at the edge of reach (seed 18 did, before
+/// the places were checked and blocks moved over the one below, which shifted the
+/// intercepts): its straight lift has no IK (the strategy notes the slanted lift it took
+/// instead), and still every
 /// turntable grasp holds as the judge sees it, four turntable blocks stand on the tower,
 /// and nothing touches the tables, platforms or turntable.
 #[test]
 fn an_off_centre_grasp_at_the_edge_of_reach_lifts_slanted_and_holds() {
-    let report = real_camera_match(18);
+    let report = real_camera_match(2);
     let s = &report.summary;
     let events: Vec<&str> = report.log.events.iter().map(|(_, e)| e.as_str()).collect();
     assert!(
@@ -118,4 +120,44 @@ fn the_offset_across_the_jaws_comes_from_the_fingers() {
     let s = &report.summary;
     assert_eq!(s.static_stacked, 4, "{s:?}");
     assert_eq!((s.env_collisions, s.reflex_errors), (0, 0), "{s:?}");
+}
+
+/// Seed 85 under the real camera: the turntable's fit puts blocks up to 2 cm off along the
+/// jaws' pads, where the closing does not centre them, so the hand holds them that far off
+/// centre (on main before this test, dynamic blocks went down up to 23 mm off the axis and
+/// about 20 mm off the block below). The tower's top seen from the look pose before the
+/// place, and the block just placed seen from the same pose after it, share the
+/// viewpoint's bias: a block found off the one below is picked up and set over it. Judged
+/// from the ground truth: four static and four dynamic blocks, every dynamic block within
+/// 10 mm of the block below it, at least one moved.
+#[test]
+fn a_block_set_down_off_the_one_below_is_moved_over_it() {
+    let report = real_camera_match(85);
+    let s = &report.summary;
+    assert_eq!((s.static_stacked, s.dynamic_stacked), (4, 4), "{s:?}");
+    assert_eq!((s.env_collisions, s.reflex_errors), (0, 0), "{s:?}");
+    let events: Vec<&str> = report.log.events.iter().map(|(_, e)| e.as_str()).collect();
+    assert!(
+        events
+            .iter()
+            .any(|e| e.contains("moved") && e.contains("over the one below")),
+        "a block was moved: {events:?}"
+    );
+    let centres: Vec<_> = report
+        .tower
+        .blocks
+        .iter()
+        .map(|b| {
+            let state = report.blocks.iter().find(|x| x.id == b.id).unwrap();
+            state.pose.translation.vector.xy()
+        })
+        .collect();
+    for (below, pair) in centres.windows(2).enumerate().skip(3) {
+        let step = 1e3 * (pair[1] - pair[0]).norm();
+        assert!(
+            step < 10.0,
+            "layer {} is {step:.1} mm off the one below",
+            below + 2
+        );
+    }
 }

@@ -11,7 +11,7 @@ use crate::strategy::sequencing::sequencing_cost;
 use crate::strategy::vision::{FrameMerge, Sighting, Vision};
 use crate::strategy::{DynamicOptions, Layout, TaskError, device};
 use crate::trajectory::JointTrajectory;
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Vector2, Vector3};
 use reach_planning::SmoothTrajectory;
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
@@ -218,6 +218,14 @@ pub struct Player {
     pub(crate) lift_ignores: Vec<String>,
     pub(crate) log: TaskLog,
 }
+
+/// Sightings of the tower's top block (and of a block just set on it) that a check of the
+/// place takes: more frames average the camera's noise.
+pub(crate) const TOP_SIGHTINGS: usize = 3;
+
+/// How far off the block below a block just placed may be (m) before it is picked up
+/// again and set down over it.
+const RECENTRE_BEYOND: f64 = 0.005;
 
 /// Heights of the look pose over the tower tried, as fractions of the pre-place height.
 pub(crate) const LOOK_HEIGHTS: [f64; 3] = [1.0, 0.7, 0.5];
@@ -517,7 +525,7 @@ impl Player {
             return Ok(Outcome::Lost);
         }
         let believed = self.tower.len();
-        self.verify_tower(robot, held.block)?;
+        let top = self.verify_tower(robot, held.block)?;
         // A shorter (or taller) tower than believed: the same place, lower (or higher).
         let drop = self.layout.block_size * (believed as f64 - self.tower.len() as f64);
         let place = Isometry3::from_parts(
@@ -525,8 +533,12 @@ impl Player {
             place.rotation,
         );
         let centre = above(&centre, -drop);
-        let _ = look;
         self.set_down(robot, held, &place, &centre)?;
+        // Only on the dynamic task: the static blocks' offsets in the hand were seen from the
+        // search pose, a few mm at most.
+        if let Some(top) = top.filter(|_| self.dynamic && drop == 0.0) {
+            self.recentre(robot, held, &place, &look, &top)?;
+        }
         Ok(Outcome::Placed)
     }
 
@@ -575,12 +587,17 @@ impl Player {
     /// Looks at the tower from above it (the held block `held` aside) and makes the
     /// tower the strategy believes in match what stands: the highest block seen over the
     /// tower's axis gives the number of layers. Frames are taken until the believed top
-    /// block is seen at its height, at most the options' number.
+    /// block is seen at its height (on the dynamic task, in [`TOP_SIGHTINGS`] frames), at
+    /// most the options' number. Returns where the top block is seen (x, y where the rays
+    /// meet its layer's height, averaged) if the tower is as believed and the top was seen.
     fn verify_tower<A: Arm, G, D: BlockDetector, C: Clock>(
         &mut self,
         robot: &mut Robot<A, G, D, C>,
         held: usize,
-    ) -> Result<(), TaskError> {
+    ) -> Result<Option<Vector2<f64>>, TaskError> {
+        let top_id = self.tower_ids.last().copied();
+        let top_z = self.layout.layer_z(self.tower.len().saturating_sub(1));
+        let mut top_seen: Vec<Vector2<f64>> = Vec::new();
         let mut phase = self.begin(&robot.clock);
         let q = Self::joints(&mut robot.arm)?;
         let world_from_ee = self.motion.tool_pose(&q)?;
@@ -600,6 +617,10 @@ impl Player {
                     let pose = self.vision.corrected(s);
                     if self.on_tower_axis(&pose.translation.vector) {
                         frames.add(s.id, &pose);
+                        if Some(s.id) == top_id {
+                            let p = self.vision.on_plane(s, top_z).translation.vector;
+                            top_seen.push(p.xy());
+                        }
                     }
                 }
                 seen
@@ -611,7 +632,8 @@ impl Player {
                 .map_or_else(Vec::new, |top| vec![*top]);
             let now = robot.clock.now();
             self.log_frame(now, Phase::Verify, &world_from_ee, &seen, missed);
-            if self.top_confirmed(&frames) {
+            let enough = !self.dynamic || top_seen.len() >= TOP_SIGHTINGS;
+            if self.top_confirmed(&frames) && enough {
                 break;
             }
         }
@@ -630,8 +652,9 @@ impl Player {
                 format!("tower has {seen} layers, not {believed}"),
             );
             self.rebuild_tower(&frames, seen);
+            return Ok(None);
         }
-        Ok(())
+        Ok(mean_xy(&top_seen))
     }
 
     /// Whether a point is over the tower's axis (the goal platform's centre), within a
@@ -691,6 +714,167 @@ impl Player {
             });
             self.tower_ids.push(b.id);
         }
+    }
+
+    /// After the release of `held` at `place`: back to the `look` pose the tower's top was
+    /// seen from at `top` (x, y), and the block just placed seen from there too. The same
+    /// pose gives both the same viewpoint bias, so the difference is how far the block
+    /// truly sits off the one below (its offset along the jaws' pads in the hand, which
+    /// neither the closing nor the camera's estimate at the grasp pinned down). Beyond
+    /// [`RECENTRE_BEYOND`] the hand comes down around it again (its offset across the jaws
+    /// is the fingers' reading, so they meet it as they let it go), closes, lifts it a
+    /// little, moves it back by that difference and sets it down. Any step that cannot be
+    /// made leaves the block where it is.
+    fn recentre<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        held: &Held,
+        place: &Isometry3<f64>,
+        look: &Isometry3<f64>,
+        top: &Vector2<f64>,
+    ) -> Result<(), TaskError> {
+        // The block just placed is in the tower's model now: out of it for these moves.
+        let placed = self.tower.pop();
+        let result = self.recentre_steps(robot, held, place, look, top);
+        if let Some(b) = placed {
+            self.tower.push(b);
+        }
+        self.set_obstacles(&[])?;
+        match result {
+            Err(e) if e.device_error().is_some() => Err(e),
+            Err(e) => {
+                self.motion.detach_block()?;
+                self.event(&robot.clock, format!("no recentring: {e}"));
+                Ok(())
+            }
+            Ok(()) => Ok(()),
+        }
+    }
+
+    /// The moves of [`Player::recentre`].
+    fn recentre_steps<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        held: &Held,
+        place: &Isometry3<f64>,
+        look: &Isometry3<f64>,
+        top: &Vector2<f64>,
+    ) -> Result<(), TaskError> {
+        let block = Some(held.block);
+        self.set_obstacles(&[])?;
+        self.line_to(robot, Phase::Verify, block, look, self.options.line)?;
+        let z = self.layout.layer_z(self.tower.len());
+        let Some(seen) = self.sight_block(robot, held.block, z)? else {
+            return Ok(());
+        };
+        let off = seen - top;
+        self.event(
+            &robot.clock,
+            format!(
+                "block {} {:.1} mm off the one below",
+                held.block,
+                1e3 * off.norm()
+            ),
+        );
+        if off.norm() < RECENTRE_BEYOND || off.norm() > 0.5 * self.layout.block_size {
+            return Ok(());
+        }
+        let up = Isometry3::from_parts(
+            above(&place.translation.vector, self.options.retreat_height).into(),
+            place.rotation,
+        );
+        self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
+        self.line_to(robot, Phase::Guard, block, place, self.options.line)?;
+        let width = robot
+            .gripper
+            .grasp(self.layout.block_size, self.options.grasp_force)
+            .map_err(device("gripper"))?
+            .width();
+        if !self.grasp_holds(width) {
+            self.release(robot, block)?;
+            return self.line_to(robot, Phase::Retreat, block, &up, self.options.line);
+        }
+        let shift = Vector3::new(-off.x, -off.y, 0.0);
+        let carried = self.carry_by(robot, held, place, &shift);
+        self.motion.detach_block()?;
+        self.release(robot, block)?;
+        if carried.is_ok() {
+            self.event(
+                &robot.clock,
+                format!(
+                    "block {} moved {:.1} mm over the one below",
+                    held.block,
+                    1e3 * off.norm()
+                ),
+            );
+        }
+        // Straight up from wherever the hand let go.
+        let here = Self::joints(&mut robot.arm)?;
+        let tool = self.motion.tool_pose(&here)?;
+        let up = Isometry3::from_parts(
+            above(&tool.translation.vector, self.options.retreat_height).into(),
+            place.rotation,
+        );
+        self.line_to(robot, Phase::Retreat, block, &up, self.options.line)?;
+        carried
+    }
+
+    /// With `held` grasped again at `place`: up by the guard height, across by `shift`, and
+    /// down again (slowly, the block in the collision model).
+    fn carry_by<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        held: &Held,
+        place: &Isometry3<f64>,
+        shift: &Vector3<f64>,
+    ) -> Result<(), TaskError> {
+        let block = Some(held.block);
+        let at = |p: Vector3<f64>| Isometry3::from_parts(p.into(), place.rotation);
+        let lifted = above(&place.translation.vector, self.options.guard_height);
+        self.hold(held, self.options.vertical_trim)?;
+        let speed = self.options.guard_line;
+        self.line_to(robot, Phase::Lift, block, &at(lifted), speed)?;
+        self.line_to(robot, Phase::Place, block, &at(lifted + shift), speed)?;
+        self.line_to(
+            robot,
+            Phase::Guard,
+            block,
+            &at(place.translation.vector + shift),
+            speed,
+        )
+    }
+
+    /// Frames from where the arm is until block `id` is seen [`TOP_SIGHTINGS`] times (at
+    /// most the options' tower frames): where it is seen, x and y where the rays meet the
+    /// height `z`, averaged; `None` if it was not seen.
+    fn sight_block<A: Arm, G, D: BlockDetector, C: Clock>(
+        &mut self,
+        robot: &mut Robot<A, G, D, C>,
+        id: usize,
+        z: f64,
+    ) -> Result<Option<Vector2<f64>>, TaskError> {
+        let q = Self::joints(&mut robot.arm)?;
+        let world_from_ee = self.motion.tool_pose(&q)?;
+        let mut seen_at = Vec::new();
+        for frame in 0..self.options.tower_frames.max(1) {
+            if frame > 0 {
+                robot
+                    .clock
+                    .wait(self.options.frame_interval)
+                    .map_err(device("clock"))?;
+            }
+            let detections = robot.detector.detections().map_err(device("detector"))?;
+            let seen = self.vision.sightings(&world_from_ee, &detections);
+            for s in seen.iter().filter(|s| s.id == id) {
+                seen_at.push(self.vision.on_plane(s, z).translation.vector.xy());
+            }
+            let now = robot.clock.now();
+            self.log_frame(now, Phase::Verify, &world_from_ee, &seen, Vec::new());
+            if seen_at.len() >= TOP_SIGHTINGS {
+                break;
+            }
+        }
+        Ok(mean_xy(&seen_at))
     }
 
     /// From above the tower: straight down to `place` (the block's centre at `centre`), the
@@ -870,4 +1054,9 @@ pub(crate) fn block_obstacle(id: usize, pose: &Isometry3<f64>) -> BlockObstacle 
 /// The collision-model name of block `id`.
 pub(crate) fn block_name(id: usize) -> String {
     format!("block_{id}")
+}
+
+/// The mean of `points`, `None` for none.
+fn mean_xy(points: &[Vector2<f64>]) -> Option<Vector2<f64>> {
+    (!points.is_empty()).then(|| points.iter().sum::<Vector2<f64>>() / points.len() as f64)
 }
