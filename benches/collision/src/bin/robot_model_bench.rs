@@ -63,7 +63,7 @@ fn configs(model: &RobotModel, n: usize) -> Vec<Vec<f64>> {
                     let (lo, hi) = if lo.is_finite() {
                         (lo, hi)
                     } else {
-                        (-3.14, 3.14)
+                        (-std::f64::consts::PI, std::f64::consts::PI)
                     };
                     rng.random_range(lo..=hi)
                 })
