@@ -76,6 +76,10 @@ impl Default for SphereOptions {
 /// by sphere, and the test stops at the first contact. Self-collision works the same way over
 /// the body pairs the geometry checks. Nothing is allocated after construction.
 ///
+/// Body pairs that cannot touch for any joint values within the chain's limits (the joints
+/// between them swept over their limited ranges, the bound proven, not sampled) are left
+/// out, so self-contacts of configurations outside the limits may go unreported.
+///
 /// Because every cover contains its primitive, whenever the exact primitives touch an
 /// obstacle the sphere model reports a collision too (it may also report contacts up to
 /// about `overshoot + padding` early).

@@ -495,38 +495,97 @@ fn bounding_ball(balls: &[Ball]) -> Ball {
     (centre, balls.iter().map(reach).fold(0.0, f64::max))
 }
 
-/// Whether the kinematics can never bring bodies `a` and `b` into contact, whatever the
-/// joint values: the body further out, swept through every revolute joint between them,
-/// stays inside a ball that misses every sphere of the other.
+/// Whether the kinematics can never bring bodies `a` and `b` into contact for joint values
+/// within the chain's limits: every sphere of the body further out, swept through the
+/// joints between them, misses every sphere of the other.
 ///
-/// Sweeping a ball (centre `c`, radius `r`) about a joint axis gives at most the ball about
-/// `c`'s foot on the axis with radius `r` plus `c`'s distance from the axis; the foot lies
-/// on the axis, so it is fixed in the parent frame. A prismatic joint between them means no
-/// such bound.
+/// Sweeping a ball (centre `c`, radius `r`) about a joint axis through a full revolution
+/// gives at most the ball about `c`'s foot on the axis with radius `r` plus `c`'s distance
+/// from the axis; the foot lies on the axis, so it is fixed in the parent frame. That bound
+/// serves every joint but the one next to the nearer body, which is swept over its limited
+/// range only ([`sweep_misses`]). A prismatic joint between them means no proof.
 fn never_touch(chain: &Chain, bodies: &[SphereBody], spheres: &[Ball], a: usize, b: usize) -> bool {
     let (near, far) = if bodies[a].frame <= bodies[b].frame {
         (a, b)
     } else {
         (b, a)
     };
-    let (mut centre, mut radius) = (Vector3::from(bodies[far].bound.0), bodies[far].bound.1);
-    for k in (bodies[near].frame + 1..=bodies[far].frame).rev() {
-        // Frames off the path (past the chain's dof + 1) do not follow this sequence (the
-        // fingers ride on the hand, not on each other): no proof, the pair stays.
-        let Some(joint) = chain.joints().get(k - 1).filter(|_| k <= chain.dof()) else {
-            return false;
-        };
-        if joint.kind() == JointKind::Prismatic {
+    let (first, last) = (bodies[near].frame + 1, bodies[far].frame);
+    if first > last {
+        return false;
+    }
+    // Frames off the path (past the chain's dof + 1) do not follow this sequence (the
+    // fingers ride on the hand, not on each other): no proof, the pair stays.
+    let joint = |k: usize| {
+        chain
+            .joints()
+            .get(k - 1)
+            .filter(|j| k <= chain.dof() && j.kind() != JointKind::Prismatic)
+    };
+    if (first..=last).any(|k| joint(k).is_none()) {
+        return false;
+    }
+    let others = &spheres[bodies[near].spheres.clone()];
+    spheres[bodies[far].spheres.clone()].iter().all(|&(c, r)| {
+        let (mut centre, mut radius) = (Vector3::from(c), r);
+        for k in (first + 1..=last).rev() {
+            let Some(j) = joint(k) else { return false };
+            let axis = j.axis().into_inner();
+            let foot = axis * centre.dot(&axis);
+            radius += (centre - foot).norm();
+            centre = (j.origin() * Point3::from(foot)).coords;
+        }
+        joint(first).is_some_and(|j| sweep_misses(j, (centre, radius), others))
+    })
+}
+
+/// Angle steps a sweep is cut into at most (2^14 over the range).
+const SWEEP_DEPTH: u32 = 14;
+
+/// Whether the ball `(c, r)` (child frame of `joint`), turned over the joint's range
+/// (the limits bound the joint value, the turn is that plus its offset; a full turn when
+/// unlimited), misses every ball of `others` (parent frame). Over an
+/// angle interval of half-width `h` about `t`, the centre stays within `rho * h` of its
+/// place at `t` (the arc is at most that long, `rho` its distance from the axis), so the
+/// ball stays inside the ball of radius `r + rho * h` there; an interval whose bound
+/// touches something is halved, down to [`SWEEP_DEPTH`] halvings.
+fn sweep_misses(
+    joint: &reach_kinematics::Joint,
+    (c, r): (Vector3<f64>, f64),
+    others: &[Ball],
+) -> bool {
+    let limits = joint.limits();
+    let (lo, hi) = match limits.lower.is_finite() && limits.upper.is_finite() {
+        true => (limits.lower, limits.upper),
+        false => (-std::f64::consts::PI, std::f64::consts::PI),
+    };
+    if hi < lo {
+        return false;
+    }
+    let axis = joint.axis();
+    let rho = (c - axis.into_inner() * c.dot(axis)).norm();
+    let misses = |t: f64, h: f64| {
+        let rot = nalgebra::Rotation3::from_axis_angle(axis, t + joint.offset());
+        let p = joint.origin() * Point3::from(rot * c);
+        let reach = r + rho * h;
+        others
+            .iter()
+            .all(|(o, ro)| (Vector3::from(*o) - p.coords).norm() > reach + ro)
+    };
+    // Depth-first over the interval tree, with an explicit stack (no allocation beyond it).
+    let mut stack = vec![(lo, hi, 0u32)];
+    while let Some((a, b, depth)) = stack.pop() {
+        let (t, h) = (0.5 * (a + b), 0.5 * (b - a));
+        if misses(t, h) {
+            continue;
+        }
+        if depth >= SWEEP_DEPTH || h == 0.0 {
             return false;
         }
-        let axis = joint.axis().into_inner();
-        let foot = axis * centre.dot(&axis);
-        radius += (centre - foot).norm();
-        centre = (joint.origin() * Point3::from(foot)).coords;
+        stack.push((a, t, depth + 1));
+        stack.push((t, b, depth + 1));
     }
-    spheres[bodies[near].spheres.clone()]
-        .iter()
-        .all(|(c, r)| (Vector3::from(*c) - centre).norm() > radius + r)
+    true
 }
 
 /// Bodies grouped by [`CLUSTER_FRAMES`] consecutive frames, farthest from the base first.
@@ -736,4 +795,64 @@ fn pair_blocks(clusters: &[Cluster], pairs: &mut [(usize, usize)]) -> Vec<PairBl
         }
     }
     blocks
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use reach_kinematics::nalgebra::Isometry3;
+    use reach_kinematics::{ChainBuilder, JointLimits, JointSpec};
+
+    fn one_joint(limits: Option<JointLimits>) -> Chain {
+        let spec = JointSpec::revolute("j", Isometry3::translation(0.0, 0.0, 0.5), Vector3::z());
+        let spec = match limits {
+            Some(l) => spec.with_limits(l),
+            None => spec,
+        };
+        ChainBuilder::new().joint(spec).build().unwrap()
+    }
+
+    /// A ball at (1, 0) of the child frame turned about z by a quarter turn sweeps the arc
+    /// from (1, 0) to (0, 1), 0.5 above the parent's origin.
+    #[test]
+    fn a_limited_sweep_misses_only_what_lies_off_its_arc() {
+        let chain = one_joint(Some(JointLimits::new(0.0, std::f64::consts::FRAC_PI_2)));
+        let joint = &chain.joints()[0];
+        let ball = (Vector3::new(1.0, 0.0, 0.0), 0.1);
+        let at = |x: f64, y: f64, r: f64| [([x, y, 0.5], r)];
+        // Behind and below the arc: free over the quarter turn.
+        assert!(sweep_misses(joint, ball, &at(-1.0, 0.0, 0.1)));
+        assert!(sweep_misses(joint, ball, &at(0.0, -1.0, 0.1)));
+        // On the arc (45 degrees), and just within reach of its end: touched.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(!sweep_misses(joint, ball, &at(h, h, 0.01)));
+        assert!(!sweep_misses(joint, ball, &at(0.0, 1.09, 0.0)));
+        // Just out of reach of its end: free (the bound tightens as the steps halve).
+        assert!(sweep_misses(joint, ball, &at(0.0, 1.11, 0.0)));
+        // Unlimited: a full turn reaches (-1, 0) too.
+        let full = one_joint(None);
+        assert!(!sweep_misses(&full.joints()[0], ball, &at(-1.0, 0.0, 0.1)));
+    }
+
+    /// On the MotionBenchMaker Panda the limited sweeps prove pairs apart (a full turn of
+    /// every joint proved none there).
+    #[test]
+    fn limited_sweeps_drop_pairs_on_the_mbm_panda() {
+        let chain = reach_kinematics::robots::panda();
+        let geometry = crate::panda::mbm_geometry().unwrap();
+        let options = SphereOptions {
+            padding: 0.0,
+            overshoot: 0.01,
+            ..Default::default()
+        };
+        let resolved = geometry.resolve(&chain).unwrap();
+        let model = Model::build(&chain, &geometry, &Scene::new(), &options).unwrap();
+        assert!(model.self_pairs.len() < resolved.self_pairs.len());
+        assert!(
+            model
+                .self_pairs
+                .iter()
+                .all(|p| resolved.self_pairs.contains(p))
+        );
+    }
 }
