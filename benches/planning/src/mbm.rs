@@ -203,10 +203,15 @@ impl StateValidityChecker for Counting<'_> {
     }
 }
 
+/// Step (rad) along each joint at which [`PlanningChecker::set_ends`] probes an end's
+/// neighbourhood.
+const PROBE_STEP: f64 = 0.05;
+
 /// The planning check: the sphere model, and where it calls a state within `radius` (rad)
 /// of the start or the goal in collision, the exact geometry, around those of the two that
-/// the spheres reject (around an end they accept, the states they reject are nearly all
-/// truly blocked, and an exact check each only confirmed that: 20 % of the run's time). The spheres cover the robot with up to a
+/// the spheres reject or hem in (around an end they accept with room about it, the states
+/// they reject are nearly all truly blocked, and an exact check each only confirmed that:
+/// 20 % of the run's time). The spheres cover the robot with up to a
 /// centimetre to spare, so goals that touch obstacles (MBM's grasps; VAMP's own spheres are
 /// not conservative) are in collision for them; the exact check accepts only states free
 /// of the exact geometry, so every state it accepts is free, and only the goal's
@@ -241,15 +246,35 @@ impl PlanningChecker {
     }
 
     /// The start and goal whose neighbourhoods get the exact check: of the two, those the
-    /// spheres reject (an end the spheres accept needs no rescue near it, and states
-    /// near it that the spheres reject would mostly cost an exact check only to fail it).
+    /// spheres reject, or accept but hem in ([`PlanningChecker::hemmed_in`]). An end the
+    /// spheres accept with room around it needs no rescue near it, and states near it that
+    /// the spheres reject would mostly cost an exact check only to fail it.
     pub fn set_ends(&mut self, start: &[f64], goal: &[f64]) {
         self.ends.clear();
         for end in [start, goal] {
-            if !self.spheres.is_free(end) {
+            if self.exact.is_some() && (!self.spheres.is_free(end) || self.hemmed_in(end)) {
                 self.ends.extend_from_slice(end);
             }
         }
+    }
+
+    /// Whether the spheres reject at least a third of the states [`PROBE_STEP`] from `end`
+    /// along each joint, both ways: an end their overshoot hems in, which a tree grown
+    /// from it may not leave (MBM's `table_pick_056` with spheres fitted to the URDF's
+    /// meshes: 5 of its 14 blocked, unsolved without the exact check; 102 of the 1386
+    /// ends the built-in spheres accept have 5 or more).
+    fn hemmed_in(&mut self, end: &[f64]) -> bool {
+        self.q.clear();
+        self.q.extend_from_slice(end);
+        let mut blocked = 0;
+        for (i, &value) in end.iter().enumerate() {
+            for step in [-PROBE_STEP, PROBE_STEP] {
+                self.q[i] = value + step;
+                blocked += usize::from(!self.spheres.is_free(&self.q));
+            }
+            self.q[i] = value;
+        }
+        3 * blocked >= 2 * end.len()
     }
 
     fn near(&self, q: &[f64]) -> bool {
