@@ -1,7 +1,9 @@
 //! One robot's strategy state and the steps every task shares: timed, logged motions and
 //! the journey of a held block onto the tower.
 
-use crate::hardware::{ARM_DOF, Arm, BlockDetector, Clock, Gripper, GripperState, Robot};
+use crate::hardware::{
+    ARM_DOF, Arm, BlockDetector, Clock, Detection, Gripper, GripperState, Robot,
+};
 use crate::strategy::log::{
     DetectionFrame, DetectionRecord, GraspOutcome, Phase, PhaseRecord, TaskLog, pose_array,
 };
@@ -347,6 +349,22 @@ impl Player {
         Ok(arm.state().map_err(device("arm"))?.position)
     }
 
+    /// Frame `frame` of a look: after the first, waits the camera's frame interval, then
+    /// reads the detector.
+    pub(crate) fn frame_detections<A, G, D: BlockDetector, C: Clock>(
+        &self,
+        robot: &mut Robot<A, G, D, C>,
+        frame: usize,
+    ) -> Result<Vec<Detection>, TaskError> {
+        if frame > 0 {
+            robot
+                .clock
+                .wait(self.options.frame_interval)
+                .map_err(device("clock"))?;
+        }
+        robot.detector.detections().map_err(device("detector"))
+    }
+
     /// Runs `trajectory` to its end; with `open`, opens the fingers to that width while the
     /// arm moves.
     pub(crate) fn run_motion<A: Arm, G: Gripper, D: BlockDetector, C: Clock>(
@@ -603,13 +621,7 @@ impl Player {
         let world_from_ee = self.motion.tool_pose(&q)?;
         let mut frames = FrameMerge::default();
         for frame in 0..self.options.tower_frames.max(1) {
-            if frame > 0 {
-                robot
-                    .clock
-                    .wait(self.options.frame_interval)
-                    .map_err(device("clock"))?;
-            }
-            let detections = robot.detector.detections().map_err(device("detector"))?;
+            let detections = self.frame_detections(robot, frame)?;
             let seen = Self::compute(&mut phase, || {
                 let seen = self.vision.sightings(&world_from_ee, &detections);
                 frames.next_frame();
@@ -857,13 +869,7 @@ impl Player {
         let world_from_ee = self.motion.tool_pose(&q)?;
         let mut seen_at = Vec::new();
         for frame in 0..self.options.tower_frames.max(1) {
-            if frame > 0 {
-                robot
-                    .clock
-                    .wait(self.options.frame_interval)
-                    .map_err(device("clock"))?;
-            }
-            let detections = robot.detector.detections().map_err(device("detector"))?;
+            let detections = self.frame_detections(robot, frame)?;
             let seen = self.vision.sightings(&world_from_ee, &detections);
             for s in seen.iter().filter(|s| s.id == id) {
                 seen_at.push(self.vision.on_plane(s, z).translation.vector.xy());

@@ -165,13 +165,7 @@ impl Player {
             {
                 break;
             }
-            if frame > 0 {
-                robot
-                    .clock
-                    .wait(self.options.frame_interval)
-                    .map_err(device("clock"))?;
-            }
-            let detections = robot.detector.detections().map_err(device("detector"))?;
+            let detections = self.frame_detections(robot, frame)?;
             let seen = Self::compute(&mut phase, || {
                 let seen = self.vision.sightings(&world_from_ee, &detections);
                 self.merge_platform(&mut frames, &seen);
