@@ -9,6 +9,7 @@
 
 use super::lanes::P3;
 use super::model::{Frames, Model, Poses, Stop};
+use super::sweep::{self, Sweep};
 use nalgebra::IsometryMatrix3;
 use reach_kinematics::{Chain, JointKind, JointSource};
 use wide::f32x8;
@@ -322,6 +323,7 @@ pub(super) struct Batch {
     q: Vec<V>,
     sin_cos: Vec<(V, V)>,
     poses: Poses<V>,
+    pub(super) sweep: Sweep,
 }
 
 impl Batch {
@@ -361,6 +363,7 @@ impl Batch {
             sin_cos: vec![(V::ZERO, V::ONE); joints.len()],
             frames,
             poses: Poses::new(model),
+            sweep: Sweep::default(),
             joints,
         }
     }
@@ -458,6 +461,9 @@ impl Batch {
             return false;
         }
         let n = states.max(1);
+        if let Some(free) = self.swept(model, enabled, from, to, n) {
+            return free;
+        }
         let groups = n.div_ceil(LANES);
         let fraction = |k: usize| (k.min(n - 1) + 1) as f64 / n as f64;
         if groups <= SPREAD_GROUPS {
@@ -487,11 +493,109 @@ impl Batch {
         to: &[f64],
         t: impl Fn(usize) -> f64,
     ) -> bool {
-        let t: [f64; LANES] = std::array::from_fn(t);
+        self.set_states(from, to, std::array::from_fn(t));
+        self.group(model, enabled, Stop::Any, 0) == 0
+    }
+
+    /// Lane `l` holds `from + t[l] (to - from)`.
+    #[inline]
+    fn set_states(&mut self, from: &[f64], to: &[f64], t: [f64; LANES]) {
         for j in 0..self.dof() {
             self.q[j] = V::new(t.map(|t| (from[j] + t * (to[j] - from[j])) as f32));
         }
-        self.group(model, enabled, Stop::Any, 0) == 0
+    }
+
+    /// The answer of the plain check of the `n` states of an edge, found by proving
+    /// stretches of it free at once ([`sweep`]): `None` where that cannot pay (the model has
+    /// no speed bounds, or the states are too far apart for a stretch to stay within
+    /// [`sweep::MAX_GROWTH`]).
+    fn swept(
+        &mut self,
+        model: &Model,
+        enabled: &[bool],
+        from: &[f64],
+        to: &[f64],
+        n: usize,
+    ) -> Option<bool> {
+        let rates = model.rates.as_ref()?;
+        // Most edges of a search are too coarse to sweep: the bound decides that cheaply.
+        sweep::longest_stretch(n, rates.fastest_bound(from, to))?;
+        let fastest = self.sweep.set_edge(model, rates, from, to);
+        let mut len = sweep::longest_stretch(n, fastest)?;
+        let mut stretches = std::mem::take(&mut self.sweep.stretches);
+        let mut next = std::mem::take(&mut self.sweep.next);
+        stretches.clear();
+        stretches.extend(
+            (1..=n)
+                .step_by(len)
+                .map(|a| (a as u32, (a + len - 1).min(n) as u32)),
+        );
+        let at = |k: u32| f64::from(k) / n as f64;
+        let free = loop {
+            if len < sweep::MIN_STRETCH {
+                break self.stretch_states_free(model, enabled, from, to, &stretches, at);
+            }
+            self.sweep.grow(model, (len - 1) as f64 / (2 * n) as f64);
+            let shorter = len / sweep::SPLIT;
+            next.clear();
+            for chunk in stretches.chunks(LANES) {
+                let mid = |l: usize| {
+                    let (a, b) = chunk[l.min(chunk.len() - 1)];
+                    0.5 * (at(a) + at(b))
+                };
+                self.set_states(from, to, std::array::from_fn(mid));
+                self.forward_kinematics();
+                let radii = &self.sweep.radii;
+                let frames = self.frames.as_slice();
+                let mask =
+                    model.collisions_with(radii, enabled, frames, &mut self.poses, Stop::All, ALL);
+                for (l, &(a, b)) in chunk.iter().enumerate() {
+                    if mask & (1 << l) == 0 {
+                        continue;
+                    }
+                    if shorter < sweep::MIN_STRETCH {
+                        next.push((a, b));
+                    } else {
+                        let step = shorter as u32;
+                        next.extend((a..=b).step_by(shorter).map(|s| (s, (s + step - 1).min(b))));
+                    }
+                }
+            }
+            std::mem::swap(&mut stretches, &mut next);
+            if stretches.is_empty() {
+                break true;
+            }
+            len = shorter;
+        };
+        self.sweep.stretches = stretches;
+        self.sweep.next = next;
+        Some(free)
+    }
+
+    /// Whether every state of `stretches` (1-based state indices, state `k` at `at(k)`) is
+    /// free, eight at a time.
+    fn stretch_states_free(
+        &mut self,
+        model: &Model,
+        enabled: &[bool],
+        from: &[f64],
+        to: &[f64],
+        stretches: &[(u32, u32)],
+        at: impl Fn(u32) -> f64,
+    ) -> bool {
+        let mut t = [0.0; LANES];
+        let mut filled = 0;
+        for k in stretches.iter().flat_map(|&(a, b)| a..=b) {
+            t[filled] = at(k);
+            filled += 1;
+            if filled == LANES {
+                if !self.states_free(model, enabled, from, to, |l| t[l]) {
+                    return false;
+                }
+                filled = 0;
+            }
+        }
+        filled == 0 || self.states_free(model, enabled, from, to, |l| t[l.min(filled - 1)])
     }
 
     /// Frames of lane `lane` after the last group, for tests against the scalar FK.

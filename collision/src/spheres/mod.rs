@@ -6,6 +6,7 @@ mod cover;
 mod fit;
 mod lanes;
 mod model;
+mod sweep;
 mod world;
 
 use crate::checker::{Backend, Checker};

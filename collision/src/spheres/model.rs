@@ -48,15 +48,24 @@ const CANDIDATES: usize = 32;
 /// The spheres covering one primitive, and the ball around them.
 #[derive(Clone, Debug)]
 pub(super) struct Group {
-    spheres: Range<usize>,
+    pub(super) spheres: Range<usize>,
     bound: Ball,
+}
+
+/// The radii the tests use: of every body's ball, group's ball and sphere. The model's own
+/// are those of its balls; a swept check grows them ([`super::sweep`]).
+#[derive(Clone, Debug, Default)]
+pub(super) struct Radii {
+    pub(super) body: Vec<f64>,
+    pub(super) group: Vec<f64>,
+    pub(super) sphere: Vec<f64>,
 }
 
 /// Everything fixed once built.
 #[derive(Clone, Debug)]
 pub(super) struct Model {
     pub(super) bodies: Vec<SphereBody>,
-    groups: Vec<Group>,
+    pub(super) groups: Vec<Group>,
     /// Centre (in the body's frame) and padded radius of every sphere.
     pub(super) spheres: Vec<Ball>,
     world: World,
@@ -67,6 +76,12 @@ pub(super) struct Model {
     pub(super) self_pairs: Vec<(usize, usize)>,
     blocks: Vec<PairBlock>,
     pub(super) frames_needed: usize,
+    /// The radii of the balls above.
+    pub(super) radii: Radii,
+    /// Per sphere, per joint (`dof` entries a sphere): a bound on the speed of the sphere's
+    /// centre per unit speed of the joint, over every configuration; `None` when the
+    /// chain has no such bound here (prismatic joints; [`super::sweep::sphere_rates`]).
+    pub(super) rates: Option<super::sweep::Rates>,
 }
 
 /// Per-query positions of bodies, groups and spheres, transformed lazily.
@@ -117,11 +132,14 @@ pub(super) enum Stop {
     Any,
     /// When lane 0 collides (then the first colliding lane is known) or all lanes do.
     First,
+    /// When all lanes collide: the mask says which do.
+    All,
 }
 
 /// One query's inputs and the lanes found colliding so far.
 struct Query<'q, T, F: ?Sized> {
     enabled: &'q [bool],
+    radii: &'q Radii,
     frames: &'q F,
     poses: &'q mut Poses<T>,
     stop: Stop,
@@ -135,6 +153,7 @@ impl<T, F: ?Sized> Query<'_, T, F> {
         match self.stop {
             Stop::Any => self.mask != 0,
             Stop::First => self.mask & 1 != 0 || self.mask == self.lanes,
+            Stop::All => self.mask == self.lanes,
         }
     }
 }
@@ -158,7 +177,15 @@ impl Model {
         let blocks = pair_blocks(&clusters, &mut self_pairs);
         let frames_needed = bodies.iter().map(|b| b.frame + 1).max().unwrap_or(0);
         let world = World::new(scene);
+        let radii = Radii {
+            body: bodies.iter().map(|b| b.bound.1).collect(),
+            group: groups.iter().map(|g| g.bound.1).collect(),
+            sphere: spheres.iter().map(|s| s.1).collect(),
+        };
+        let rates = super::sweep::sphere_rates(chain, &bodies, &spheres);
         Ok(Model {
+            radii,
+            rates,
             bodies,
             groups,
             spheres,
@@ -170,7 +197,8 @@ impl Model {
         })
     }
 
-    /// Bit mask of the lanes in collision (see [`Stop`] for when it returns early).
+    /// Bit mask of the lanes in collision (see [`Stop`] for when it returns early), with
+    /// the model's own radii.
     pub(super) fn collisions<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         enabled: &[bool],
@@ -179,8 +207,22 @@ impl Model {
         stop: Stop,
         lanes: u32,
     ) -> u32 {
+        self.collisions_with(&self.radii, enabled, frames, poses, stop, lanes)
+    }
+
+    /// [`Model::collisions`] with the balls' radii `radii`.
+    pub(super) fn collisions_with<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        radii: &Radii,
+        enabled: &[bool],
+        frames: &F,
+        poses: &mut Poses<T>,
+        stop: Stop,
+        lanes: u32,
+    ) -> u32 {
         let mut q = Query {
             enabled,
+            radii,
             frames,
             poses,
             stop,
@@ -213,7 +255,7 @@ impl Model {
         let (lo, hi) = &mut q.poses.cluster_box[c];
         let members = &self.clusters[c].bodies;
         for (i, &b) in members.iter().enumerate() {
-            let (centre, r) = (&q.poses.body[b], T::radius(self.bodies[b].bound.1));
+            let (centre, r) = (&q.poses.body[b], T::radius(q.radii.body[b]));
             for k in 0..3 {
                 let (l, h) = (centre[k] - r, centre[k] + r);
                 (lo[k], hi[k]) = if i == 0 {
@@ -297,7 +339,7 @@ impl Model {
         q: &mut Query<'_, T, F>,
         b: usize,
     ) -> bool {
-        let (centre, radius) = (q.poses.body[b], self.bodies[b].bound.1);
+        let (centre, radius) = (q.poses.body[b], q.radii.body[b]);
         let reach = radius + T::MARGIN;
         let lo = std::array::from_fn(|k| centre[k].lane_min() - reach);
         let hi = std::array::from_fn(|k| centre[k].lane_max() + reach);
@@ -318,14 +360,14 @@ impl Model {
         let body = &self.bodies[b];
         let obstacle = &self.world.obstacles[o];
         let near = obstacle
-            .excess(q.poses.body[b], T::radius(body.bound.1))
+            .excess(q.poses.body[b], T::radius(q.radii.body[b]))
             .hit_mask();
         if near & !q.mask == 0 {
             return false;
         }
         self.place_body(b, q.frames, q.poses);
         for g in body.groups.clone() {
-            let bound = self.groups[g].bound.1;
+            let bound = q.radii.group[g];
             if obstacle
                 .excess(q.poses.group[g], T::radius(bound))
                 .hit_mask()
@@ -336,7 +378,7 @@ impl Model {
             }
             self.place_group(g, body.frame, q.frames, q.poses);
             for s in self.groups[g].spheres.clone() {
-                let r = T::radius(self.spheres[s].1);
+                let r = T::radius(q.radii.sphere[s]);
                 q.mask |= obstacle.excess(q.poses.centres[s], r).hit_mask();
                 if q.done() {
                     return true;
@@ -354,7 +396,12 @@ impl Model {
         b: usize,
     ) -> bool {
         let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
-        let near = ball_excess(q.poses.body[a], ba.bound.1, q.poses.body[b], bb.bound.1);
+        let near = ball_excess(
+            q.poses.body[a],
+            q.radii.body[a],
+            q.poses.body[b],
+            q.radii.body[b],
+        );
         if near.hit_mask() & !q.mask == 0 {
             return false;
         }
@@ -377,7 +424,12 @@ impl Model {
         (gb, fb): (usize, usize),
     ) -> bool {
         let (a, b) = (&self.groups[ga], &self.groups[gb]);
-        let near = ball_excess(q.poses.group[ga], a.bound.1, q.poses.group[gb], b.bound.1);
+        let near = ball_excess(
+            q.poses.group[ga],
+            q.radii.group[ga],
+            q.poses.group[gb],
+            q.radii.group[gb],
+        );
         if near.hit_mask() & !q.mask == 0 {
             return false;
         }
@@ -386,7 +438,8 @@ impl Model {
         for i in a.spheres.clone() {
             for j in b.spheres.clone() {
                 let (ci, cj) = (q.poses.centres[i], q.poses.centres[j]);
-                q.mask |= ball_excess(ci, self.spheres[i].1, cj, self.spheres[j].1).hit_mask();
+                let (ri, rj) = (q.radii.sphere[i], q.radii.sphere[j]);
+                q.mask |= ball_excess(ci, ri, cj, rj).hit_mask();
                 if q.done() {
                     return true;
                 }
