@@ -43,6 +43,13 @@ pub const SHORTCUT_MIN_GAIN: f64 = 0.05;
 /// Resolution (rad) of the dense edge check of straight lines and simplified paths.
 pub const DENSE_RESOLUTION: f64 = 0.005;
 
+/// The overshoot (m) of the built-in MBM Panda's spheres in the MBM runs: spheres that hug
+/// the primitives tighter leave the cage's passages wider. On all 699 problems x 4 seeds,
+/// overshoots 0.01 / 0.005 / 0.003 / 0.002 (121 / 243 / 337 / 342 spheres) gave `cage`
+/// medians 1.16 / 0.96 / 0.87 / 0.92 ms and overall p95s 2.1 / 1.8 / 1.7 / 1.8 ms, the
+/// overall median unchanged (0.10 ms).
+pub const BUILT_IN_OVERSHOOT: f64 = 0.003;
+
 /// VAMP 0.6.4 RRT-Connect on this kind of machine (`shared/planning/mbm/README.md`): family,
 /// success, then (median, p95) ms of cold wall, cold own, warm wall, warm own.
 pub const VAMP_HERE: [(&str, f64, [[f64; 2]; 4]); 8] = [
@@ -929,7 +936,7 @@ mod tests {
         use rand::RngExt;
         let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../collision/tests/fixtures/mbm");
-        let robot = Robot::built_in(0.0, 0.01).unwrap();
+        let robot = Robot::built_in(0.0, BUILT_IN_OVERSHOOT).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let (mut confirmed, mut rejected) = (0, 0);
         for name in ["cage_001.json", "table_pick_001.json"] {
@@ -1038,7 +1045,7 @@ mod tests {
 
     #[test]
     fn prepare_checks_queries_and_limits_against_the_robot() {
-        let robot = Robot::built_in(0.0, 0.01).unwrap();
+        let robot = Robot::built_in(0.0, BUILT_IN_OVERSHOOT).unwrap();
         let opts = MbmOptions {
             seeds: 1,
             padding: 0.0,

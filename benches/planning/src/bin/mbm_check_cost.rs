@@ -27,7 +27,7 @@ fn main() -> Result<(), String> {
         }
     }
     let files = read_folder(&queries.ok_or("--queries DIR")?)?;
-    let robot = Robot::built_in(0.0, 0.01)?;
+    let robot = Robot::built_in(0.0, reach_bench_planning::mbm::BUILT_IN_OVERSHOOT)?;
     let opts = mbm::MbmOptions {
         seeds: 1,
         padding: 0.0,

@@ -39,7 +39,8 @@
 //! `--urdf FILE [--srdf FILE] [--package NAME=DIR]... --base LINK --tip LINK [--overshoot M]
 //! [--spheres N]` plans with a robot read from its description files instead of the built-in
 //! MBM Panda (spheres fitted to its collision geometry by `reach_collision::RobotSpheres::fit`
-//! at M of overshoot, default 0.01, or at most N spheres over the robot; the SRDF's allowed-collision matrix; the query files' joint
+//! at M of overshoot, default 0.01, or at most N spheres over the robot; for the built-in
+//! MBM Panda `--overshoot` defaults to `mbm::BUILT_IN_OVERSHOOT`, 0.003; the SRDF's allowed-collision matrix; the query files' joint
 //! vectors in the chain's joint order; without `--limits`, the chain's own limits);
 //! `--batch` also plans every problem and seed as one batch on all cores
 //! (`reach_planning::solve_batch_each`, each problem its own checker) and reports
@@ -102,8 +103,8 @@ struct Args {
     batch: bool,
     /// MBM mode: RRT-Connect's range.
     range: Option<f64>,
-    /// MBM mode: the sphere model's overshoot (m).
-    overshoot: f64,
+    /// MBM mode: the sphere model's overshoot (m), if given.
+    overshoot: Option<f64>,
     /// MBM mode: radius of the exact confirmation around the goal (rad).
     confirm: f64,
 }
@@ -130,7 +131,7 @@ fn parse_args() -> Result<Args, String> {
         description: None,
         batch: false,
         range: None,
-        overshoot: 0.01,
+        overshoot: None,
         confirm: mbm::DEFAULT_CONFIRM_RADIUS,
     };
     let mut d = reach_bench_planning::robot::Description {
@@ -163,7 +164,8 @@ fn parse_args() -> Result<Args, String> {
             "--base" => d.base = value()?,
             "--tip" => d.tip = value()?,
             "--overshoot" => {
-                d.overshoot = value()?.parse().map_err(|e| format!("--overshoot: {e}"))?
+                let m = value()?.parse().map_err(|e| format!("--overshoot: {e}"))?;
+                (d.overshoot, args.overshoot) = (m, Some(m));
             }
             "--spheres" => {
                 d.spheres = Some(value()?.parse().map_err(|e| format!("--spheres: {e}"))?)
@@ -198,7 +200,6 @@ fn parse_args() -> Result<Args, String> {
             description_args.push(a);
         }
     }
-    args.overshoot = d.overshoot;
     if !description_args.is_empty() {
         let missing: Vec<&str> = [
             ("--urdf", d.urdf.as_os_str().is_empty()),
@@ -761,7 +762,10 @@ fn run_folder(args: &Args) -> Result<(), String> {
     };
     let robot = match &args.description {
         Some(d) => reach_bench_planning::robot::Robot::from_description(d, opts.padding)?,
-        None => reach_bench_planning::robot::Robot::built_in(opts.padding, args.overshoot)?,
+        None => reach_bench_planning::robot::Robot::built_in(
+            opts.padding,
+            args.overshoot.unwrap_or(mbm::BUILT_IN_OVERSHOOT),
+        )?,
     };
     let load_before = load();
     let samples = mbm::run(&files, &opts, &robot)?;
