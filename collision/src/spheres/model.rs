@@ -59,6 +59,9 @@ pub(super) struct Radii {
     pub(super) body: Vec<f64>,
     pub(super) group: Vec<f64>,
     pub(super) sphere: Vec<f64>,
+    /// Per self pair `(a, b)`, added to every ball of `a` and of `b` in that pair's tests:
+    /// zero for the model's own; for a stretch, what each may move relative to the other.
+    pub(super) pair: Vec<[f64; 2]>,
 }
 
 /// Everything fixed once built.
@@ -181,8 +184,9 @@ impl Model {
             body: bodies.iter().map(|b| b.bound.1).collect(),
             group: groups.iter().map(|g| g.bound.1).collect(),
             sphere: spheres.iter().map(|s| s.1).collect(),
+            pair: vec![[0.0; 2]; self_pairs.len()],
         };
-        let rates = super::sweep::sphere_rates(chain, &bodies, &spheres);
+        let rates = super::sweep::sphere_rates(chain, &bodies, &spheres, &self_pairs);
         Ok(Model {
             radii,
             rates,
@@ -328,9 +332,7 @@ impl Model {
                 return false;
             }
         }
-        self.self_pairs[block.pairs.clone()]
-            .iter()
-            .any(|&(a, b)| self.pair_hits(q, a, b))
+        block.pairs.clone().any(|p| self.pair_hits(q, p))
     }
 
     /// Tests body `b` against the obstacles near it; true when the query may stop.
@@ -389,18 +391,17 @@ impl Model {
     }
 
     /// Tests bodies `a` and `b` against each other; true when the query may stop.
-    fn pair_hits<T: Lane, F: Frames<T> + ?Sized>(
-        &self,
-        q: &mut Query<'_, T, F>,
-        a: usize,
-        b: usize,
-    ) -> bool {
+    /// Self pairs are tested with the model's own radii grown by the pair's
+    /// [`Radii::pair`]: a stretch grows each body by what it moves relative to the other.
+    fn pair_hits<T: Lane, F: Frames<T> + ?Sized>(&self, q: &mut Query<'_, T, F>, p: usize) -> bool {
+        let (a, b) = self.self_pairs[p];
+        let [grow_a, grow_b] = q.radii.pair[p];
         let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
         let near = ball_excess(
             q.poses.body[a],
-            q.radii.body[a],
+            self.radii.body[a] + grow_a,
             q.poses.body[b],
-            q.radii.body[b],
+            self.radii.body[b] + grow_b,
         );
         if near.hit_mask() & !q.mask == 0 {
             return false;
@@ -409,7 +410,7 @@ impl Model {
         self.place_body(b, q.frames, q.poses);
         for ga in ba.groups.clone() {
             for gb in bb.groups.clone() {
-                if self.group_pair_hits(q, (ga, ba.frame), (gb, bb.frame)) {
+                if self.group_pair_hits(q, (ga, ba.frame, grow_a), (gb, bb.frame, grow_b)) {
                     return true;
                 }
             }
@@ -420,15 +421,15 @@ impl Model {
     fn group_pair_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
-        (ga, fa): (usize, usize),
-        (gb, fb): (usize, usize),
+        (ga, fa, grow_a): (usize, usize, f64),
+        (gb, fb, grow_b): (usize, usize, f64),
     ) -> bool {
         let (a, b) = (&self.groups[ga], &self.groups[gb]);
         let near = ball_excess(
             q.poses.group[ga],
-            q.radii.group[ga],
+            self.radii.group[ga] + grow_a,
             q.poses.group[gb],
-            q.radii.group[gb],
+            self.radii.group[gb] + grow_b,
         );
         if near.hit_mask() & !q.mask == 0 {
             return false;
@@ -438,7 +439,7 @@ impl Model {
         for i in a.spheres.clone() {
             for j in b.spheres.clone() {
                 let (ci, cj) = (q.poses.centres[i], q.poses.centres[j]);
-                let (ri, rj) = (q.radii.sphere[i], q.radii.sphere[j]);
+                let (ri, rj) = (self.radii.sphere[i] + grow_a, self.radii.sphere[j] + grow_b);
                 q.mask |= ball_excess(ci, ri, cj, rj).hit_mask();
                 if q.done() {
                     return true;

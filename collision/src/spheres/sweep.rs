@@ -34,6 +34,11 @@ pub(super) struct Rates {
     /// Per joint, the largest over the spheres: the speed bound of any sphere, in `dof`
     /// products, which decides cheaply whether an edge is worth sweeping.
     pub(super) most: Vec<f64>,
+    /// Per self pair: which of its two bodies moves relative to the other (1 for the
+    /// second) and the first joint that moves it so (the joints before move both as one
+    /// rigid whole); `None` where that does not hold (a frame off the path driven by a chain
+    /// joint), and both grow by all they move.
+    pub(super) pairs: Vec<Option<(usize, usize)>>,
 }
 
 impl Rates {
@@ -57,11 +62,16 @@ pub(super) fn sphere_rates(
     chain: &Chain,
     bodies: &[SphereBody],
     spheres: &[Ball],
+    self_pairs: &[(usize, usize)],
 ) -> Option<Rates> {
     let dof = chain.dof();
     let extras = chain.extra_frames();
     let frames = 1 + dof + extras.len();
     let (mut origin, mut turn) = (vec![0.0; frames * dof], vec![0.0; frames * dof]);
+    // Per frame, the number of leading chain joints that move it, each as part of one
+    // rigid whole with everything after it (the chain frame it rides on); `None` for a
+    // frame a chain joint also turns on its own.
+    let mut rigid_after: Vec<Option<usize>> = (0..=dof).map(Some).collect();
     let mut child = |parent: usize, frame: usize, reach: f64, own: Option<(usize, f64)>| {
         for j in 0..dof {
             origin[frame * dof + j] = origin[parent * dof + j] + reach * turn[parent * dof + j];
@@ -100,6 +110,7 @@ pub(super) fn sphere_rates(
         if parent >= frame || !reach.is_finite() || own.is_some_and(|(j, _)| j >= dof) {
             return None;
         }
+        rigid_after.push(rigid_after[parent].filter(|_| own.is_none()));
         child(parent, frame, reach, own);
     }
     let mut rates = Vec::with_capacity(spheres.len() * dof);
@@ -120,9 +131,17 @@ pub(super) fn sphere_rates(
                 .fold(0.0, f64::max)
         })
         .collect();
+    let pairs = self_pairs
+        .iter()
+        .map(|&(a, b)| {
+            let (da, db) = (rigid_after[bodies[a].frame]?, rigid_after[bodies[b].frame]?);
+            Some(if da <= db { (1, da) } else { (0, db) })
+        })
+        .collect();
     rates.iter().all(|r| r.is_finite()).then_some(Rates {
         sphere: rates,
         most,
+        pairs,
     })
 }
 
@@ -132,6 +151,9 @@ pub(super) struct Sweep {
     /// How far (m) each sphere, group ball and body ball moves per unit of the edge's
     /// parameter.
     pub(super) speed: Radii,
+    /// Per body, `dof + 1` entries: the most any of its spheres moves per unit of the
+    /// edge's parameter through joints `d..` (entry `d`).
+    after: Vec<f64>,
     /// The radii grown for the current level.
     pub(super) radii: Radii,
     /// Stretches of states (first, last; 1-based) to try at the current level, and those
@@ -168,7 +190,21 @@ impl Sweep {
         speed
             .body
             .extend(model.bodies.iter().map(|b| fastest(b.spheres.clone())));
-        fastest(0..speed.sphere.len())
+        let most = fastest(0..speed.sphere.len());
+        self.after.clear();
+        self.after.resize(model.bodies.len() * (dof + 1), 0.0);
+        for (b, body) in model.bodies.iter().enumerate() {
+            let after = &mut self.after[b * (dof + 1)..(b + 1) * (dof + 1)];
+            let own = &rates.sphere[body.spheres.start * dof..body.spheres.end * dof];
+            for r in own.chunks_exact(dof) {
+                let mut sum = 0.0;
+                for j in (0..dof).rev() {
+                    sum += r[j] * (to[j] - from[j]).abs();
+                    after[j] = after[j].max(sum);
+                }
+            }
+        }
+        most
     }
 
     /// Grows the model's radii by `half_width` (in the edge's parameter) times each ball's
@@ -185,6 +221,22 @@ impl Sweep {
         );
         grow(&mut self.radii.group, &model.radii.group, &self.speed.group);
         grow(&mut self.radii.body, &model.radii.body, &self.speed.body);
+        self.radii.pair.clear();
+        let Some(rates) = &model.rates else {
+            return;
+        };
+        let stride = rates.most.len() + 1;
+        let after = |b: usize, d: usize| half_width * self.after[b * stride + d];
+        let grown = model
+            .self_pairs
+            .iter()
+            .zip(&rates.pairs)
+            .map(|(&(a, b), how)| match how {
+                Some((0, d)) => [after(a, *d), 0.0],
+                Some((_, d)) => [0.0, after(b, *d)],
+                None => [after(a, 0), after(b, 0)],
+            });
+        self.radii.pair.extend(grown);
     }
 }
 
@@ -330,7 +382,18 @@ mod tests {
 
     #[test]
     fn a_swept_edge_answers_as_its_states_do() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        edges_answer_as_their_states_do(clutter(), 11, 0.4);
+    }
+
+    /// Self pairs grow by what one body moves relative to the other: edges that fold the
+    /// arm onto itself, in an empty scene.
+    #[test]
+    fn a_swept_edge_meets_the_arm_itself_as_its_states_do() {
+        edges_answer_as_their_states_do(Scene::new(), 12, 0.8);
+    }
+
+    fn edges_answer_as_their_states_do(scene: Scene, seed: u64, reach: f64) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         for (chain, g) in [
             (
                 robots::panda(),
@@ -338,15 +401,15 @@ mod tests {
             ),
             panda_with_fingers(),
         ] {
-            let mut c = SphereChecker::new(&chain, &g, &clutter(), &Default::default()).unwrap();
+            let mut c = SphereChecker::new(&chain, &g, &scene, &Default::default()).unwrap();
             let rates = c.model.rates.clone().unwrap();
             let (mut free, mut blocked) = (0, 0);
             for _ in 0..300 {
                 let from = random_q(&chain, &mut rng);
-                // Edges up to about a radian, states 0.005 rad apart (a dense check).
+                // States 0.005 rad apart (a dense check).
                 let to: Vec<f64> = from
                     .iter()
-                    .map(|v| v + rng.random_range(-0.4..0.4))
+                    .map(|v| v + rng.random_range(-reach..reach))
                     .collect();
                 let length = from
                     .iter()
@@ -435,6 +498,69 @@ mod tests {
                 "edge {from:?} -> {to:?}, state {k}"
             );
             grazed += 1;
+        }
+    }
+
+    /// Edges that end at the first state where the arm touches itself or a box (every state
+    /// before free) are blocked: a growth too small to reach from a stretch's middle to that
+    /// last state would pass them.
+    #[test]
+    fn an_edge_ending_at_its_first_contact_is_blocked() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let robots = || {
+            [
+                (
+                    robots::panda(),
+                    panda::geometry(&Default::default()).unwrap(),
+                ),
+                panda_with_fingers(),
+            ]
+        };
+        // The arm against itself, then against the boxes too.
+        for ((chain, g), scene) in robots()
+            .into_iter()
+            .zip([Scene::new(), Scene::new()])
+            .chain(robots().into_iter().zip([clutter(), clutter()]))
+        {
+            let mut c = SphereChecker::new(&chain, &g, &scene, &Default::default()).unwrap();
+            let mut found = 0;
+            while found < 40 {
+                let from = random_q(&chain, &mut rng);
+                let far: Vec<f64> = from
+                    .iter()
+                    .map(|v| v + rng.random_range(-1.5..1.5))
+                    .collect();
+                let length = from
+                    .iter()
+                    .zip(&far)
+                    .map(|(a, b)| (b - a).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let n = (length / 0.005).ceil() as usize;
+                let at = |k: usize| -> Vec<f64> {
+                    let t = k as f64 / n as f64;
+                    from.iter()
+                        .zip(&far)
+                        .map(|(a, b)| a + t * (b - a))
+                        .collect()
+                };
+                let states: Vec<f64> = (1..=n).flat_map(&at).collect();
+                let first = match c.first_collision(&from) {
+                    None => c.first_collision(&states).map(|i| i + 1),
+                    Some(_) => None,
+                };
+                let Some(k) = first.filter(|&k| k >= 16) else {
+                    continue;
+                };
+                // The same states 1..=k, on the edge that ends at state k.
+                assert!(
+                    !c.edge_is_free(&from, &at(k), k),
+                    "edge {from:?} -> {:?}",
+                    at(k)
+                );
+                assert!(c.edge_is_free(&from, &at(k - 1), k - 1));
+                found += 1;
+            }
         }
     }
 
