@@ -7,14 +7,15 @@
 // Rows and columns of 3 x 3 frames read clearest as indices.
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::P3;
+use super::lanes::{F8, Lanes8, P3};
 use super::model::{Frames, Model, Poses, Stop};
 use nalgebra::IsometryMatrix3;
 use reach_kinematics::{Chain, JointKind, JointSource};
-use wide::f32x8;
 
-/// The lane type of the batch.
-type V = f32x8;
+/// The lane type of the default (SSE2) path: `wide`'s, two 128-bit halves an op.
+type Narrow = wide::f32x8;
+/// The lane type of the AVX2 copy: element loops, one 256-bit instruction an op there.
+type Wide = F8;
 const LANES: usize = 8;
 const ALL: u32 = (1 << LANES) - 1;
 /// Edges of at most this many groups are checked in groups spread along the whole edge
@@ -93,29 +94,33 @@ struct LaneExtra {
 
 /// A frame in lanes: `r[col][row]`, translation `t[row]`.
 #[derive(Clone, Copy, Debug)]
-struct Frame8 {
+struct Frame8<V> {
     r: [[V; 3]; 3],
     t: [V; 3],
 }
 
-impl Frame8 {
-    fn splat(pose: &IsometryMatrix3<f64>) -> Frame8 {
+impl<V: Lanes8> Frame8<V> {
+    fn splat(pose: &IsometryMatrix3<f64>) -> Frame8<V> {
         let m = pose.rotation.matrix();
         Frame8 {
-            r: std::array::from_fn(|c| std::array::from_fn(|r| V::splat(m[(r, c)] as f32))),
-            t: std::array::from_fn(|r| V::splat(pose.translation.vector[r] as f32)),
+            r: std::array::from_fn(|c| std::array::from_fn(|r| V::splat32(m[(r, c)] as f32))),
+            t: std::array::from_fn(|r| V::splat32(pose.translation.vector[r] as f32)),
         }
     }
 }
 
-impl Frames<V> for [Frame8] {
+impl<V: Lanes8> Frames<V> for [Frame8<V>] {
     #[inline(always)]
     fn transform(&self, frame: usize, p: [f64; 3]) -> P3<V> {
         let f = &self[frame];
-        let p = p.map(|v| v as f32);
-        std::array::from_fn(|row| {
-            f.t[row] + f.r[0][row] * p[0] + f.r[1][row] * p[1] + f.r[2][row] * p[2]
-        })
+        let p = [p[0] as f32, p[1] as f32, p[2] as f32];
+        // Written out, not `array::from_fn`: its closure is not always inlined, and this
+        // must be inlined all the way into the AVX2 copy.
+        let mut out = [V::ZERO; 3];
+        for row in 0..3 {
+            out[row] = f.t[row] + f.r[0][row] * p[0] + f.r[1][row] * p[1] + f.r[2][row] * p[2];
+        }
+        out
     }
 }
 
@@ -168,7 +173,7 @@ impl LaneJoint {
     /// `value` (unused for prismatic joints). Writes element by element: whole-frame copies
     /// would go through memcpy.
     #[inline(always)]
-    fn apply(&self, p: &Frame8, out: &mut Frame8, value: V, (s, c): (V, V)) {
+    fn apply<V: Lanes8>(&self, p: &Frame8<V>, out: &mut Frame8<V>, value: V, (s, c): (V, V)) {
         out.t = p.t;
         for &(k, o) in &self.terms[..self.moves] {
             for row in 0..3 {
@@ -216,15 +221,19 @@ impl LaneJoint {
                 let s = s * sign;
                 // Columns (u, v) after the axis, cyclically, become (c u + s v, c v - s u).
                 match axis {
-                    0 => mix::<1, 2>(&mut out.r, s, c),
-                    1 => mix::<2, 0>(&mut out.r, s, c),
-                    _ => mix::<0, 1>(&mut out.r, s, c),
+                    0 => mix::<V, 1, 2>(&mut out.r, s, c),
+                    1 => mix::<V, 2, 0>(&mut out.r, s, c),
+                    _ => mix::<V, 0, 1>(&mut out.r, s, c),
                 }
             }
             Motion::Axis(a) => {
                 let r = out.r;
                 for col in 0..3 {
-                    let m: [V; 3] = std::array::from_fn(|k| rodrigues(a, s, c, k, col));
+                    let m = [
+                        rodrigues(a, s, c, 0, col),
+                        rodrigues(a, s, c, 1, col),
+                        rodrigues(a, s, c, 2, col),
+                    ];
                     for row in 0..3 {
                         out.r[col][row] = r[0][row] * m[0] + r[1][row] * m[1] + r[2][row] * m[2];
                     }
@@ -242,7 +251,7 @@ impl LaneJoint {
 }
 
 #[inline(always)]
-fn mix<const A: usize, const B: usize>(r: &mut [[V; 3]; 3], s: V, c: V) {
+fn mix<V: Lanes8, const A: usize, const B: usize>(r: &mut [[V; 3]; 3], s: V, c: V) {
     let (ca, cb) = (r[A], r[B]);
     for i in 0..3 {
         r[A][i] = ca[i] * c + cb[i] * s;
@@ -265,63 +274,91 @@ const REDUCTION_LIMIT: f32 = 256.0;
 
 #[cold]
 #[inline(never)]
-fn libm_sin_cos(x: V) -> (V, V) {
+fn libm_sin_cos<V: Lanes8>(x: V) -> (V, V) {
     let lanes = x.to_array().map(|v| f64::from(v).sin_cos());
     (
-        V::new(lanes.map(|l| l.0 as f32)),
-        V::new(lanes.map(|l| l.1 as f32)),
+        V::from_array(lanes.map(|l| l.0 as f32)),
+        V::from_array(lanes.map(|l| l.1 as f32)),
     )
 }
 
 #[inline(always)]
-fn round(x: V) -> V {
+fn round<V: Lanes8>(x: V) -> V {
     (x + ROUNDER) - ROUNDER
 }
 
 /// `(sin x, cos x)` per lane: one range reduction to [-pi/4, pi/4], two polynomials and a
 /// quadrant swap, all in plain vector arithmetic (no integer lanes).
 #[inline(always)]
-fn sin_cos(x: V) -> (V, V) {
-    if x.abs().simd_gt(V::splat(REDUCTION_LIMIT)).any() {
+fn sin_cos<V: Lanes8>(x: V) -> (V, V) {
+    if V::any(x.abs().simd_gt(V::splat32(REDUCTION_LIMIT))) {
         return libm_sin_cos(x);
     }
     let k = round(x * std::f32::consts::FRAC_2_PI);
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
-    let s = r + r * z * (V::splat(SIN[0]) + z * (V::splat(SIN[1]) + z * SIN[2]));
-    let c = V::ONE - z * 0.5 + z * z * (V::splat(COS[0]) + z * (V::splat(COS[1]) + z * COS[2]));
+    let s = r + r * z * (V::splat32(SIN[0]) + z * (V::splat32(SIN[1]) + z * SIN[2]));
+    let c = V::ONE - z * 0.5 + z * z * (V::splat32(COS[0]) + z * (V::splat32(COS[1]) + z * COS[2]));
     // Quadrant t = k mod 4; k / 4 - 0.375 is never a tie, so it rounds to floor(k / 4).
     let t = k - round(k * 0.25 - 0.375) * 4.0;
     let one = t.simd_eq(V::ONE);
-    let three = t.simd_eq(V::splat(3.0));
+    let three = t.simd_eq(V::splat32(3.0));
     let swap = one | three;
-    let (sin, cos) = (swap.select(c, s), swap.select(s, c));
-    let sin_neg = t.simd_ge(V::splat(2.0));
-    let cos_neg = one | t.simd_eq(V::splat(2.0));
-    (sin_neg.select(-sin, sin), cos_neg.select(-cos, cos))
+    let (sin, cos) = (V::select(swap, c, s), V::select(swap, s, c));
+    let sin_neg = t.simd_ge(V::splat32(2.0));
+    let cos_neg = one | t.simd_eq(V::splat32(2.0));
+    (V::select(sin_neg, -sin, sin), V::select(cos_neg, -cos, cos))
 }
 
 /// Entry (k, j) of the rotation `I + s K + (1 - c) K^2` about the unit axis `a`.
 #[inline(always)]
-fn rodrigues(a: [f32; 3], s: V, c: V, k: usize, j: usize) -> V {
+fn rodrigues<V: Lanes8>(a: [f32; 3], s: V, c: V, k: usize, j: usize) -> V {
     let cross = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]];
     let k2 = a[k] * a[j] - if k == j { 1.0 } else { 0.0 };
     let identity = if k == j { 1.0 } else { 0.0 };
-    V::splat(identity) + s * cross[k][j] + (V::ONE - c) * k2
+    V::splat32(identity) + s * cross[k][j] + (V::ONE - c) * k2
 }
 
-/// The lane FK model of a chain and the buffers of one group.
+/// The lane FK model of a chain.
 #[derive(Clone, Debug)]
-pub(super) struct Batch {
+struct LaneChain {
     joints: Vec<LaneJoint>,
     extras: Vec<LaneExtra>,
     /// Positions of the chain's extra joints (the checker's chain data holds the same).
     extra_positions: Vec<f64>,
-    frames: Vec<Frame8>,
+}
+
+/// The buffers of one group in lanes of type `V`.
+#[derive(Clone, Debug)]
+struct Group<V> {
+    frames: Vec<Frame8<V>>,
     /// Joint values of the group, offsets not yet added.
     q: Vec<V>,
     sin_cos: Vec<(V, V)>,
     poses: Poses<V>,
+}
+
+impl<V: Lanes8> Group<V> {
+    fn new(chain: &Chain, model: &Model, lane_chain: &LaneChain) -> Group<V> {
+        let dof = lane_chain.joints.len();
+        Group {
+            frames: vec![Frame8::splat(chain.base()); dof + 1 + lane_chain.extras.len()],
+            q: vec![V::ZERO; dof],
+            sin_cos: vec![(V::ZERO, V::ONE); dof],
+            poses: Poses::new(model),
+        }
+    }
+}
+
+/// The lane FK model of a chain and the buffers of one group, for either lane type.
+#[derive(Clone, Debug)]
+pub(super) struct Batch {
+    chain: LaneChain,
+    narrow: Group<Narrow>,
+    wide: Group<Wide>,
+    /// Whether the CPU has AVX2 and FMA (asked once, here): then the checks run their
+    /// AVX2 copies, in `wide` lanes.
+    avx2: bool,
 }
 
 impl Batch {
@@ -349,61 +386,160 @@ impl Batch {
                 }
             })
             .collect();
-        let frames = vec![Frame8::splat(chain.base()); joints.len() + 1 + extras.len()];
-        Batch {
+        let lane_chain = LaneChain {
+            joints,
             extras,
             extra_positions: chain
                 .extra_joints()
                 .iter()
                 .map(|j| j.default_position())
                 .collect(),
-            q: vec![V::ZERO; joints.len()],
-            sin_cos: vec![(V::ZERO, V::ONE); joints.len()],
-            frames,
-            poses: Poses::new(model),
-            joints,
+        };
+        Batch {
+            narrow: Group::new(chain, model, &lane_chain),
+            wide: Group::new(chain, model, &lane_chain),
+            chain: lane_chain,
+            avx2: avx2_fma_detected(),
         }
-    }
-
-    fn dof(&self) -> usize {
-        self.joints.len()
     }
 
     /// Takes the extra joints' positions (as many as the chain has; others are ignored).
     pub(super) fn set_extra_positions(&mut self, values: &[f64]) {
-        for (slot, v) in self.extra_positions.iter_mut().zip(values) {
+        for (slot, v) in self.chain.extra_positions.iter_mut().zip(values) {
             *slot = *v;
         }
     }
 
-    /// Frames 1..=dof from `self.q` (frame 0, the base, never changes).
-    #[inline]
-    fn forward_kinematics(&mut self) {
+    /// Index of the first colliding configuration (see `SphereChecker::first_collision`),
+    /// on the AVX2 copy where the CPU has it.
+    // The one unsafe operation: calling the AVX2 copy after the CPU check.
+    #[allow(unsafe_code)]
+    pub(super) fn first_collision(
+        &mut self,
+        model: &Model,
+        enabled: &[bool],
+        configs: &[f64],
+    ) -> Option<usize> {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only where the running CPU was found to have AVX2 and
+            // FMA (`avx2_fma_detected`), all the copy needs.
+            return unsafe {
+                first_collision_avx2(&self.chain, &mut self.wide, model, enabled, configs)
+            };
+        }
+        self.chain
+            .first_collision(&mut self.narrow, model, enabled, configs)
+    }
+
+    /// Whether the edge's states are free (see `SphereChecker::edge_is_free`), on the AVX2
+    /// copy where the CPU has it.
+    // The one unsafe operation: calling the AVX2 copy after the CPU check.
+    #[allow(unsafe_code)]
+    pub(super) fn edge_is_free(
+        &mut self,
+        model: &Model,
+        enabled: &[bool],
+        from: &[f64],
+        to: &[f64],
+        states: usize,
+    ) -> bool {
+        let edge = Edge { from, to, states };
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: as in `first_collision`.
+            return unsafe { edge_is_free_avx2(&self.chain, &mut self.wide, model, enabled, edge) };
+        }
+        self.chain
+            .edge_is_free(&mut self.narrow, model, enabled, edge)
+    }
+
+    /// Frames of lane `lane` after the last group, for tests against the scalar FK.
+    #[cfg(test)]
+    fn lane_frame(&self, frame: usize, lane: usize) -> IsometryMatrix3<f64> {
+        match self.avx2 {
+            true => frame_of_lane(&self.wide.frames[frame], lane),
+            false => frame_of_lane(&self.narrow.frames[frame], lane),
+        }
+    }
+}
+
+#[cfg(test)]
+fn frame_of_lane<V: Lanes8>(f: &Frame8<V>, lane: usize) -> IsometryMatrix3<f64> {
+    let m = nalgebra::Matrix3::from_fn(|r, c| f64::from(f.r[c][r].to_array()[lane]));
+    let t = nalgebra::Vector3::from_fn(|r, _| f64::from(f.t[r].to_array()[lane]));
+    IsometryMatrix3::from_parts(t.into(), nalgebra::Rotation3::from_matrix_unchecked(m))
+}
+
+/// An edge to check: `states` states after `from` up to `to`.
+#[derive(Clone, Copy)]
+struct Edge<'a> {
+    from: &'a [f64],
+    to: &'a [f64],
+    states: usize,
+}
+
+/// [`LaneChain::first_collision`] compiled with AVX2 and FMA: all of it is inlined here
+/// (every function below it is `#[inline(always)]`, and loops stand where closures would
+/// not be inlined), so every lane op is one 256-bit instruction.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn first_collision_avx2(
+    chain: &LaneChain,
+    group: &mut Group<Wide>,
+    model: &Model,
+    enabled: &[bool],
+    configs: &[f64],
+) -> Option<usize> {
+    chain.first_collision(group, model, enabled, configs)
+}
+
+/// [`LaneChain::edge_is_free`] compiled with AVX2 and FMA (as [`first_collision_avx2`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn edge_is_free_avx2(
+    chain: &LaneChain,
+    group: &mut Group<Wide>,
+    model: &Model,
+    enabled: &[bool],
+    edge: Edge<'_>,
+) -> bool {
+    chain.edge_is_free(group, model, enabled, edge)
+}
+
+impl LaneChain {
+    fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Frames 1..=dof from `g.q` (frame 0, the base, never changes).
+    #[inline(always)]
+    fn forward_kinematics<V: Lanes8>(&self, g: &mut Group<V>) {
         // All sines and cosines first: they are independent, so they pipeline, while the
         // frame products below form one dependent chain.
-        for ((q, joint), sc) in self.q.iter().zip(&self.joints).zip(&mut self.sin_cos) {
+        for ((q, joint), sc) in g.q.iter().zip(&self.joints).zip(&mut g.sin_cos) {
             *sc = sin_cos(*q + joint.offset as f32);
         }
         for (i, joint) in self.joints.iter().enumerate() {
-            let (done, rest) = self.frames.split_at_mut(i + 1);
-            let value = self.q[i] + joint.offset as f32;
-            joint.apply(&done[i], &mut rest[0], value, self.sin_cos[i]);
+            let (done, rest) = g.frames.split_at_mut(i + 1);
+            let value = g.q[i] + joint.offset as f32;
+            joint.apply(&done[i], &mut rest[0], value, g.sin_cos[i]);
         }
         if !self.extras.is_empty() {
-            self.extra_frames();
+            self.extra_frames(g);
         }
     }
 
     /// The frames off the path, after the chain's (each rides on an earlier frame).
-    #[inline(never)]
-    fn extra_frames(&mut self) {
+    #[inline(always)]
+    fn extra_frames<V: Lanes8>(&self, g: &mut Group<V>) {
         let first = self.dof() + 1;
         for (k, e) in self.extras.iter().enumerate() {
             let value = match e.source {
-                JointSource::Chain(i) => self.q[i] * e.multiplier as f32 + e.offset as f32,
+                JointSource::Chain(i) => g.q[i] * e.multiplier as f32 + e.offset as f32,
                 JointSource::Extra(i) => {
                     let v = e.multiplier * self.extra_positions.get(i).copied().unwrap_or(0.0);
-                    V::splat((v + e.offset) as f32)
+                    V::splat32((v + e.offset) as f32)
                 }
             };
             let sc = if e.rotational {
@@ -411,18 +547,28 @@ impl Batch {
             } else {
                 (V::ZERO, V::ONE)
             };
-            let (done, rest) = self.frames.split_at_mut(first + k);
+            let (done, rest) = g.frames.split_at_mut(first + k);
             e.joint.apply(&done[e.parent], &mut rest[0], value, sc);
         }
     }
 
-    fn group(&mut self, model: &Model, enabled: &[bool], stop: Stop, invalid: u32) -> u32 {
-        self.forward_kinematics();
-        invalid | model.collisions(enabled, self.frames.as_slice(), &mut self.poses, stop, ALL)
+    #[inline(always)]
+    fn group<V: Lanes8>(
+        &self,
+        g: &mut Group<V>,
+        model: &Model,
+        enabled: &[bool],
+        stop: Stop,
+        invalid: u32,
+    ) -> u32 {
+        self.forward_kinematics(g);
+        invalid | model.collisions(enabled, g.frames.as_slice(), &mut g.poses, stop, ALL)
     }
 
-    pub(super) fn first_collision(
-        &mut self,
+    #[inline(always)]
+    fn first_collision<V: Lanes8>(
+        &self,
+        g: &mut Group<V>,
         model: &Model,
         enabled: &[bool],
         configs: &[f64],
@@ -432,12 +578,15 @@ impl Batch {
         for start in (0..count).step_by(LANES) {
             let mut invalid = 0;
             for j in 0..dof {
-                let values: [f64; LANES] =
-                    std::array::from_fn(|l| configs[(start + l).min(count - 1) * dof + j]);
-                invalid |= non_finite(values);
-                self.q[j] = V::new(values.map(|v| v as f32));
+                let mut lanes = [0.0; LANES];
+                for l in 0..LANES {
+                    let v = configs[(start + l).min(count - 1) * dof + j];
+                    invalid |= u32::from(!v.is_finite()) << l;
+                    lanes[l] = v as f32;
+                }
+                g.q[j] = V::from_array(lanes);
             }
-            let mask = self.group(model, enabled, Stop::First, invalid);
+            let mask = self.group(g, model, enabled, Stop::First, invalid);
             if mask != 0 {
                 return Some(start + mask.trailing_zeros() as usize);
             }
@@ -445,13 +594,13 @@ impl Batch {
         (!configs.len().is_multiple_of(dof)).then_some(count)
     }
 
-    pub(super) fn edge_is_free(
-        &mut self,
+    #[inline(always)]
+    fn edge_is_free<V: Lanes8>(
+        &self,
+        g: &mut Group<V>,
         model: &Model,
         enabled: &[bool],
-        from: &[f64],
-        to: &[f64],
-        states: usize,
+        Edge { from, to, states }: Edge<'_>,
     ) -> bool {
         let dof = self.dof();
         if from.len() != dof || to.len() != dof || !from.iter().chain(to).all(|v| v.is_finite()) {
@@ -461,46 +610,76 @@ impl Batch {
         let groups = n.div_ceil(LANES);
         let fraction = |k: usize| (k.min(n - 1) + 1) as f64 / n as f64;
         if groups <= SPREAD_GROUPS {
-            // Group g holds states g + l * groups (0-based): each group samples the whole
-            // edge, and the last group, checked first, holds `to`.
-            return (0..groups)
-                .rev()
-                .all(|g| self.states_free(model, enabled, from, to, |l| fraction(g + l * groups)));
+            // Group k holds states k + l * groups (0-based): each group samples the whole
+            // edge, and the last group, checked first, holds `to`. Loops, not
+            // `Iterator::all`: a closure around the group check would not be inlined
+            // into the AVX2 copy, so it would run without AVX2.
+            for k in (0..groups).rev() {
+                let t = lane_fractions(|l| fraction(k + l * groups));
+                if !self.states_free(g, model, enabled, from, to, t) {
+                    return false;
+                }
+            }
+            return true;
         }
         // A long edge: first eight states spread along it (the last is `to`), then groups of
         // eight consecutive states (8 g + 1 ..= 8 g + 8), close configurations whose lanes'
         // boxes stay small, so few obstacles and body pairs come near them; coarse to fine
         // along the edge, so a collision anywhere is found after few groups.
-        let spread = |l: usize| fraction(((l + 1) * n).div_ceil(LANES) - 1);
-        self.states_free(model, enabled, from, to, spread)
-            && coarse_to_fine(groups)
-                .all(|g| self.states_free(model, enabled, from, to, |l| fraction(g * LANES + l)))
+        let spread = lane_fractions(|l| fraction(((l + 1) * n).div_ceil(LANES) - 1));
+        if !self.states_free(g, model, enabled, from, to, spread) {
+            return false;
+        }
+        for k in coarse_to_fine(groups) {
+            let t = lane_fractions(|l| fraction(k * LANES + l));
+            if !self.states_free(g, model, enabled, from, to, t) {
+                return false;
+            }
+        }
+        true
     }
 
-    /// Whether the eight states `from + t(l) (to - from)` are free.
-    #[inline]
-    fn states_free(
-        &mut self,
+    /// Whether the eight states `from + t[l] (to - from)` are free.
+    #[inline(always)]
+    fn states_free<V: Lanes8>(
+        &self,
+        g: &mut Group<V>,
         model: &Model,
         enabled: &[bool],
         from: &[f64],
         to: &[f64],
-        t: impl Fn(usize) -> f64,
+        t: [f64; LANES],
     ) -> bool {
-        let t: [f64; LANES] = std::array::from_fn(t);
         for j in 0..self.dof() {
-            self.q[j] = V::new(t.map(|t| (from[j] + t * (to[j] - from[j])) as f32));
+            let mut lanes = [0.0; LANES];
+            for l in 0..LANES {
+                lanes[l] = (from[j] + t[l] * (to[j] - from[j])) as f32;
+            }
+            g.q[j] = V::from_array(lanes);
         }
-        self.group(model, enabled, Stop::Any, 0) == 0
+        self.group(g, model, enabled, Stop::Any, 0) == 0
     }
+}
 
-    /// Frames of lane `lane` after the last group, for tests against the scalar FK.
-    #[cfg(test)]
-    fn lane_frame(&self, frame: usize, lane: usize) -> IsometryMatrix3<f64> {
-        let f = &self.frames[frame];
-        let m = nalgebra::Matrix3::from_fn(|r, c| f64::from(f.r[c][r].to_array()[lane]));
-        let t = nalgebra::Vector3::from_fn(|r, _| f64::from(f.t[r].to_array()[lane]));
-        IsometryMatrix3::from_parts(t.into(), nalgebra::Rotation3::from_matrix_unchecked(m))
+/// The fractions along the edge of the eight lanes.
+#[inline(always)]
+fn lane_fractions(t: impl Fn(usize) -> f64) -> [f64; LANES] {
+    let mut out = [0.0; LANES];
+    for (l, slot) in out.iter_mut().enumerate() {
+        *slot = t(l);
+    }
+    out
+}
+
+/// Whether the running CPU has AVX2 and FMA.
+fn avx2_fma_detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -516,14 +695,6 @@ fn coarse_to_fine(groups: usize) -> impl Iterator<Item = usize> {
     std::iter::once(last)
         .filter(move |_| groups > 0)
         .chain((0..p).map(reversed).filter(move |&g| g < last))
-}
-
-fn non_finite(values: [f64; LANES]) -> u32 {
-    values
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| !v.is_finite())
-        .fold(0, |m, (l, _)| m | 1 << l)
 }
 
 #[cfg(test)]
@@ -557,28 +728,111 @@ mod tests {
                     .collect()
             })
             .collect();
-        for (j, slot) in batch.q.iter_mut().enumerate() {
-            let values: [f64; LANES] =
-                std::array::from_fn(|l| lanes[l % 4][j] * if l < 4 { 1.0 } else { -0.5 });
-            *slot = V::new(values.map(|v| v as f32));
-        }
-        batch.forward_kinematics();
-        for l in 0..LANES {
-            // The lanes hold the f32 joint values; compare with exactly those.
-            let q: Vec<f64> = lanes[l % 4]
-                .iter()
-                .map(|v| f64::from((v * if l < 4 { 1.0 } else { -0.5 }) as f32))
-                .collect();
-            chain.update_frames(&q, &mut data).unwrap();
-            for (f, expected) in data.frames().iter().enumerate() {
-                let got = batch.lane_frame(f, l);
-                let err = (got.to_homogeneous() - expected.to_homogeneous())
-                    .abs()
-                    .max();
-                // f32 lanes: well within Lane::MARGIN.
-                assert!(err < 1e-6, "frame {f} lane {l}: {err:e}");
+        // Eight configurations one after another, the lanes of one group.
+        let configs: Vec<f64> = (0..LANES)
+            .flat_map(|l| {
+                lanes[l % 4]
+                    .iter()
+                    .map(move |v| v * if l < 4 { 1.0 } else { -0.5 })
+            })
+            .collect();
+        for avx2 in paths() {
+            batch.avx2 = avx2;
+            // No obstacles, no pairs: the group is free, its frames stay in the buffers.
+            assert_eq!(batch.first_collision(&model, &[], &configs), None);
+            for l in 0..LANES {
+                // The lanes hold the f32 joint values; compare with exactly those.
+                let q: Vec<f64> = configs[l * chain.dof()..(l + 1) * chain.dof()]
+                    .iter()
+                    .map(|v| f64::from(*v as f32))
+                    .collect();
+                chain.update_frames(&q, &mut data).unwrap();
+                for (f, expected) in data.frames().iter().enumerate() {
+                    let got = batch.lane_frame(f, l);
+                    let err = (got.to_homogeneous() - expected.to_homogeneous())
+                        .abs()
+                        .max();
+                    // f32 lanes: well within Lane::MARGIN.
+                    assert!(err < 1e-6, "avx2 {avx2}: frame {f} lane {l}: {err:e}");
+                }
             }
         }
+    }
+
+    /// The paths this CPU can run: the default one, and the AVX2 copy where it has AVX2.
+    fn paths() -> Vec<bool> {
+        let mut paths = vec![false];
+        if avx2_fma_detected() {
+            paths.push(true);
+        }
+        paths
+    }
+
+    /// Both paths give the same answers as each other, and never miss a collision the
+    /// scalar f64 check finds, over random configurations and edges of the Panda in the
+    /// stacking scene.
+    #[test]
+    fn both_paths_agree_with_each_other_and_the_scalar_check() {
+        let chain = robots::panda();
+        let geometry = crate::panda::geometry(&Default::default()).unwrap();
+        let scene = crate::stacking_scene();
+        let model = Model::build(&chain, &geometry, &scene, &Default::default()).unwrap();
+        let enabled = vec![true; scene.objects().len()];
+        let mut batch = Batch::new(&chain, &model);
+        let mut poses = Poses::<f64>::new(&model);
+        let mut data = chain.new_data();
+        let (lo, hi) = (chain.lower_limits(), chain.upper_limits());
+        // A fixed LCG: the same configurations every run.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut random = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut config = || -> Vec<f64> {
+            (0..chain.dof())
+                .map(|j| lo[j] + random() * (hi[j] - lo[j]))
+                .collect()
+        };
+        let mut scalar_hit = |q: &[f64]| {
+            chain.update_frames(q, &mut data).unwrap();
+            model.collisions(&enabled, data.frames(), &mut poses, Stop::Any, 1) != 0
+        };
+        let (mut hits, mut free_edges) = (0, 0);
+        for _ in 0..60 {
+            let configs: Vec<f64> = (0..13).flat_map(|_| config()).collect();
+            let first = paths().into_iter().map(|avx2| {
+                batch.avx2 = avx2;
+                batch.first_collision(&model, &enabled, &configs)
+            });
+            let first: Vec<Option<usize>> = first.collect();
+            assert!(first.windows(2).all(|w| w[0] == w[1]), "{first:?}");
+            let scalar = configs.chunks(chain.dof()).position(&mut scalar_hit);
+            // Conservative: never later than the exact first hit (earlier only within the
+            // lanes' margin, which random configurations essentially never are).
+            assert_eq!(first[0], scalar);
+            hits += usize::from(scalar.is_some());
+            let (from, to) = (config(), config());
+            let free: Vec<bool> = paths()
+                .into_iter()
+                .map(|avx2| {
+                    batch.avx2 = avx2;
+                    batch.edge_is_free(&model, &enabled, &from, &to, 40)
+                })
+                .collect();
+            assert!(free.windows(2).all(|w| w[0] == w[1]), "{free:?}");
+            let states_free = (1..=40).all(|k| {
+                let t = k as f64 / 40.0;
+                let q: Vec<f64> = from.iter().zip(&to).map(|(a, b)| a + t * (b - a)).collect();
+                !scalar_hit(&q)
+            });
+            assert_eq!(free[0], states_free);
+            free_edges += usize::from(states_free);
+        }
+        // The random cases cover both answers.
+        assert!(hits > 5 && hits < 60, "{hits}");
+        assert!(free_edges > 0 && free_edges < 60, "{free_edges}");
     }
 
     #[test]
@@ -640,14 +894,13 @@ mod tests {
 
 #[cfg(test)]
 mod sin_cos_tests {
-    use super::V;
+    use super::{F8, Lanes8, Narrow};
 
-    #[test]
-    fn lane_sin_cos_matches_libm() {
+    fn check<V: Lanes8>() {
         let mut worst: f64 = 0.0;
         for i in -20_000..20_000 {
             let base = i as f32 * 1.0e-3;
-            let x = V::new([
+            let x = V::from_array([
                 base,
                 base + 0.25,
                 -base * 3.1,
@@ -666,8 +919,15 @@ mod sin_cos_tests {
             }
         }
         assert!(worst < 3e-7, "worst deviation {worst:e}");
-        let (s, _) = super::sin_cos(V::new([1.0e7, f32::NAN, 0.0, -0.0, 1.0, 2.0, 3.0, 4.0]));
+        let x = V::from_array([1.0e7, f32::NAN, 0.0, -0.0, 1.0, 2.0, 3.0, 4.0]);
+        let (s, _) = super::sin_cos(x);
         assert_eq!(s.to_array()[0], 1.0e7f64.sin() as f32);
         assert!(s.to_array()[1].is_nan());
+    }
+
+    #[test]
+    fn lane_sin_cos_matches_libm() {
+        check::<Narrow>();
+        check::<F8>();
     }
 }

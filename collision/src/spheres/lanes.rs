@@ -1,7 +1,16 @@
-//! One numeric interface over `f64` and `f32x8`, so every sphere test is written once and
-//! runs both on one configuration and on eight at a time.
+//! One numeric interface over `f64` and eight `f32` lanes ([`F8`]), so every sphere test is
+//! written once and runs both on one configuration and on eight at a time.
+//!
+//! [`F8`] is plain arrays with element loops that LLVM turns into vector instructions for
+//! whatever the code is compiled for: two 128-bit halves in the default x86-64 (SSE2) build,
+//! one 256-bit register inside the batch's `#[target_feature(enable = "avx2,fma")]` copy,
+//! into which every op here is inlined. (`wide`'s types fix their width when the crate is
+//! compiled, so they would stay 128-bit there.)
 
-use std::ops::{Add, Mul, Neg, Sub};
+// Lanes read clearest as indices.
+#![allow(clippy::needless_range_loop)]
+
+use std::ops::{Add, AddAssign, BitOr, Mul, Neg, Sub};
 use wide::f32x8;
 
 /// A scalar or a SIMD vector of independent lanes.
@@ -73,8 +82,55 @@ impl Lane for f64 {
     }
 }
 
-impl Lane for f32x8 {
+impl Lane for F8 {
     const MARGIN: f64 = 1e-5;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        F8([v as f32; 8])
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        // One `maxps` a half, no NaN fix-ups (a NaN in `self` gives `other`): lanes with
+        // NaN poses are flagged as colliding before any test, and obstacles are validated
+        // finite.
+        self.zip(other, f32::max)
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        self.zip(other, f32::min)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        self.map(f32::abs)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(f32::sqrt)
+    }
+    #[inline(always)]
+    fn hit_mask(self) -> u32 {
+        // `!(x > 0)` holds for x <= 0 and for NaN.
+        self.simd_gt(F8::ZERO).bitmask() ^ LANE_BITS
+    }
+    #[inline(always)]
+    fn non_finite_mask(self) -> u32 {
+        // Finite exactly where |x| < inf (false for NaN).
+        self.abs().simd_lt(F8([f32::INFINITY; 8])).bitmask() ^ LANE_BITS
+    }
+    #[inline(always)]
+    fn lane_min(self) -> f64 {
+        let a = self.map(|x| if x.is_nan() { f32::INFINITY } else { x });
+        f64::from(reduce(a.0, |x, y| if y < x { y } else { x }))
+    }
+    #[inline(always)]
+    fn lane_max(self) -> f64 {
+        let a = self.map(|x| if x.is_nan() { f32::NEG_INFINITY } else { x });
+        f64::from(reduce(a.0, |x, y| if y > x { y } else { x }))
+    }
+}
+
+impl Lane for f32x8 {
+    const MARGIN: f64 = F8::MARGIN;
     #[inline(always)]
     fn splat(v: f64) -> Self {
         f32x8::splat(v as f32)
@@ -118,6 +174,107 @@ impl Lane for f32x8 {
     }
 }
 
+/// Eight `f32` lanes with what the batch's forward kinematics needs beyond [`Lane`]: `wide`'s
+/// `f32x8` on the default path, [`F8`] in the AVX2 copy.
+pub(crate) trait Lanes8:
+    Lane
+    + std::fmt::Debug
+    + AddAssign
+    + Add<f32, Output = Self>
+    + Sub<f32, Output = Self>
+    + Mul<f32, Output = Self>
+{
+    /// Lane masks (all bits set where true).
+    type Mask: Copy + BitOr<Output = Self::Mask>;
+    const ZERO: Self;
+    const ONE: Self;
+    fn splat32(v: f32) -> Self;
+    fn from_array(a: [f32; 8]) -> Self;
+    fn to_array(self) -> [f32; 8];
+    fn simd_gt(self, other: Self) -> Self::Mask;
+    fn simd_ge(self, other: Self) -> Self::Mask;
+    fn simd_eq(self, other: Self) -> Self::Mask;
+    /// `a` where `mask` is set, else `b`.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    fn any(mask: Self::Mask) -> bool;
+}
+
+impl Lanes8 for f32x8 {
+    type Mask = f32x8;
+    const ZERO: Self = f32x8::ZERO;
+    const ONE: Self = f32x8::ONE;
+    #[inline(always)]
+    fn splat32(v: f32) -> Self {
+        f32x8::splat(v)
+    }
+    #[inline(always)]
+    fn from_array(a: [f32; 8]) -> Self {
+        f32x8::new(a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f32; 8] {
+        f32x8::to_array(self)
+    }
+    #[inline(always)]
+    fn simd_gt(self, other: Self) -> f32x8 {
+        f32x8::simd_gt(self, other)
+    }
+    #[inline(always)]
+    fn simd_ge(self, other: Self) -> f32x8 {
+        f32x8::simd_ge(self, other)
+    }
+    #[inline(always)]
+    fn simd_eq(self, other: Self) -> f32x8 {
+        f32x8::simd_eq(self, other)
+    }
+    #[inline(always)]
+    fn select(mask: f32x8, a: Self, b: Self) -> Self {
+        mask.select(a, b)
+    }
+    #[inline(always)]
+    fn any(mask: f32x8) -> bool {
+        mask.any()
+    }
+}
+
+impl Lanes8 for F8 {
+    type Mask = M8;
+    const ZERO: Self = F8([0.0; 8]);
+    const ONE: Self = F8([1.0; 8]);
+    #[inline(always)]
+    fn splat32(v: f32) -> Self {
+        F8([v; 8])
+    }
+    #[inline(always)]
+    fn from_array(a: [f32; 8]) -> Self {
+        F8(a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f32; 8] {
+        self.0
+    }
+    #[inline(always)]
+    fn simd_gt(self, other: Self) -> M8 {
+        self.compare(other, |a, b| a > b)
+    }
+    #[inline(always)]
+    fn simd_ge(self, other: Self) -> M8 {
+        self.compare(other, |a, b| a >= b)
+    }
+    #[inline(always)]
+    fn simd_eq(self, other: Self) -> M8 {
+        self.compare(other, |a, b| a == b)
+    }
+    #[inline(always)]
+    fn select(mask: M8, a: Self, b: Self) -> Self {
+        mask.select(a, b)
+    }
+    #[inline(always)]
+    fn any(mask: M8) -> bool {
+        mask.bitmask() != 0
+    }
+}
+
 /// The mask of all eight lanes.
 const LANE_BITS: u32 = 0xff;
 
@@ -156,4 +313,128 @@ pub(crate) fn splat3<T: Lane>(v: [f64; 3]) -> P3<T> {
 #[inline(always)]
 pub(crate) fn nonpositive(x: f64) -> bool {
     x.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+}
+
+/// Eight `f32` lanes. Every op is an element loop, always inlined: it compiles to the widest
+/// vector instructions its caller is compiled with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub(crate) struct F8(pub(crate) [f32; 8]);
+
+/// Eight lane masks: all bits set where true (`u32::MAX`), none where false.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub(crate) struct M8([u32; 8]);
+
+impl F8 {
+    #[inline(always)]
+    pub(crate) fn map(self, f: impl Fn(f32) -> f32) -> F8 {
+        let mut out = [0.0; 8];
+        for i in 0..8 {
+            out[i] = f(self.0[i]);
+        }
+        F8(out)
+    }
+
+    #[inline(always)]
+    pub(crate) fn zip(self, other: F8, f: impl Fn(f32, f32) -> f32) -> F8 {
+        let mut out = [0.0; 8];
+        for i in 0..8 {
+            out[i] = f(self.0[i], other.0[i]);
+        }
+        F8(out)
+    }
+
+    #[inline(always)]
+    fn compare(self, other: F8, f: impl Fn(f32, f32) -> bool) -> M8 {
+        let mut out = [0; 8];
+        for i in 0..8 {
+            out[i] = if f(self.0[i], other.0[i]) {
+                u32::MAX
+            } else {
+                0
+            };
+        }
+        M8(out)
+    }
+
+    #[inline(always)]
+    pub(crate) fn simd_lt(self, other: F8) -> M8 {
+        self.compare(other, |a, b| a < b)
+    }
+}
+
+impl M8 {
+    /// `a` where the mask is set, else `b`.
+    #[inline(always)]
+    pub(crate) fn select(self, a: F8, b: F8) -> F8 {
+        let mut out = [0.0; 8];
+        for i in 0..8 {
+            let bits = (self.0[i] & a.0[i].to_bits()) | (!self.0[i] & b.0[i].to_bits());
+            out[i] = f32::from_bits(bits);
+        }
+        F8(out)
+    }
+
+    /// Bit i set where lane i is.
+    #[inline(always)]
+    pub(crate) fn bitmask(self) -> u32 {
+        // Through `wide`'s 4-lane sign mask (`movmskps`, SSE: in every x86-64 build), one
+        // a half: LLVM does not recognise a loop of shifted sign bits as that instruction.
+        let half = |k: usize| {
+            let lanes = [0, 1, 2, 3].map(|i| f32::from_bits(self.0[4 * k + i]));
+            wide::f32x4::new(lanes).to_bitmask()
+        };
+        half(0) | half(1) << 4
+    }
+}
+
+impl std::ops::BitOr for M8 {
+    type Output = M8;
+    #[inline(always)]
+    fn bitor(self, other: M8) -> M8 {
+        let mut out = [0; 8];
+        for i in 0..8 {
+            out[i] = self.0[i] | other.0[i];
+        }
+        M8(out)
+    }
+}
+
+/// `F8 op F8` and `F8 op f32` (the scalar in every lane).
+macro_rules! binary {
+    ($trait:ident, $method:ident, $assign:ident, $assign_method:ident, $op:tt) => {
+        impl $trait for F8 {
+            type Output = F8;
+            #[inline(always)]
+            fn $method(self, other: F8) -> F8 {
+                self.zip(other, |a, b| a $op b)
+            }
+        }
+        impl $trait<f32> for F8 {
+            type Output = F8;
+            #[inline(always)]
+            fn $method(self, other: f32) -> F8 {
+                self.map(|a| a $op other)
+            }
+        }
+        impl std::ops::$assign for F8 {
+            #[inline(always)]
+            fn $assign_method(&mut self, other: F8) {
+                *self = *self $op other;
+            }
+        }
+    };
+}
+
+binary!(Add, add, AddAssign, add_assign, +);
+binary!(Sub, sub, SubAssign, sub_assign, -);
+binary!(Mul, mul, MulAssign, mul_assign, *);
+
+impl Neg for F8 {
+    type Output = F8;
+    #[inline(always)]
+    fn neg(self) -> F8 {
+        self.map(|a| -a)
+    }
 }

@@ -171,6 +171,7 @@ impl Model {
     }
 
     /// Bit mask of the lanes in collision (see [`Stop`] for when it returns early).
+    #[inline(always)]
     pub(super) fn collisions<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         enabled: &[bool],
@@ -205,7 +206,7 @@ impl Model {
     }
 
     /// Brings the lanes' box of cluster `c` (the union of its bodies' balls) up to date.
-    #[inline]
+    #[inline(always)]
     fn place_cluster<T: Lane, F: ?Sized>(&self, q: &mut Query<'_, T, F>, c: usize) {
         if q.poses.cluster_ready[c] {
             return;
@@ -229,6 +230,7 @@ impl Model {
     /// Tests the bodies of cluster `c` against the enabled obstacles whose boxes meet the
     /// cluster's (found once, so each body tests only those, without a tree query of its
     /// own); true when the query may stop.
+    #[inline(always)]
     fn cluster_world_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -267,6 +269,7 @@ impl Model {
 
     /// Tests a block of body pairs if the boxes of their clusters meet in a lane not yet
     /// known to collide; true when the query may stop.
+    #[inline(always)]
     fn block_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -292,6 +295,7 @@ impl Model {
     }
 
     /// Tests body `b` against the obstacles near it; true when the query may stop.
+    #[inline(always)]
     fn world_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -308,7 +312,7 @@ impl Model {
 
     /// Tests body `b` against obstacle `o`: its ball, then its groups' balls, then their
     /// spheres, in the lanes not yet known to collide; true when the query may stop.
-    #[inline]
+    #[inline(always)]
     fn obstacle_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -347,6 +351,7 @@ impl Model {
     }
 
     /// Tests bodies `a` and `b` against each other; true when the query may stop.
+    #[inline(always)]
     fn pair_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -370,6 +375,7 @@ impl Model {
         false
     }
 
+    #[inline(always)]
     fn group_pair_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -396,7 +402,7 @@ impl Model {
     }
 
     /// Transforms a body's group bounds, once per query.
-    #[inline]
+    #[inline(always)]
     fn place_body<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         b: usize,
@@ -415,7 +421,7 @@ impl Model {
     }
 
     /// Transforms a group's spheres, once per query (after its body was placed).
-    #[inline]
+    #[inline(always)]
     fn place_group<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         g: usize,
