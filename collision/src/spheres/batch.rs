@@ -3,6 +3,14 @@
 //! lanes, over a batch or along an edge. Eight f32 lanes do twice the work of four f64
 //! lanes per instruction; the f32 rounding (about 1e-6 m) is covered by growing every
 //! robot radius by `Lane::MARGIN` (1e-5 m) in these lanes.
+//!
+//! Two copies of the same generic code: `wide::f32x8` lanes in the default build (two SSE2
+//! halves an op; `wide` fixes its width at compile time), and [`F8`] lanes inside a
+//! `#[target_feature(enable = "avx2,fma")]` function, chosen once per `Batch` when the CPU
+//! has AVX2 and FMA. Everything below that function is `#[inline(always)]` and closure-free
+//! where it matters, so it is all compiled with AVX2 (a function or closure left out of
+//! line would be compiled for SSE2). Both copies do the same IEEE operations in the same
+//! order (no fused multiply-adds), so they give the same answers bit for bit.
 
 // Rows and columns of 3 x 3 frames read clearest as indices.
 #![allow(clippy::needless_range_loop)]
@@ -399,7 +407,9 @@ impl Batch {
             narrow: Group::new(chain, model, &lane_chain),
             wide: Group::new(chain, model, &lane_chain),
             chain: lane_chain,
-            avx2: avx2_fma_detected(),
+            // Built for AVX2 already (`-C target-cpu`), `wide`'s lanes are 256-bit and
+            // faster than the copy's.
+            avx2: !cfg!(target_feature = "avx2") && avx2_fma_detected(),
         }
     }
 
