@@ -203,6 +203,7 @@ impl Model {
 
     /// Bit mask of the lanes in collision (see [`Stop`] for when it returns early), with
     /// the model's own radii.
+    #[inline(always)]
     pub(super) fn collisions<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         enabled: &[bool],
@@ -215,6 +216,7 @@ impl Model {
     }
 
     /// [`Model::collisions`] with the balls' radii `radii`.
+    #[inline(always)]
     pub(super) fn collisions_with<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         radii: &Radii,
@@ -240,18 +242,24 @@ impl Model {
             q.mask |= (c[0] + c[1] + c[2]).non_finite_mask();
         }
         q.poses.cluster_ready.iter_mut().for_each(|r| *r = false);
-        // `||` stops at the first reason to stop; what counts is the mask.
-        let _stopped = q.done()
-            || (0..self.clusters.len()).any(|c| self.cluster_world_hits(&mut q, c))
-            || self
-                .blocks
-                .iter()
-                .any(|block| self.block_hits(&mut q, block));
+        if q.done() {
+            return q.mask;
+        }
+        for c in 0..self.clusters.len() {
+            if self.cluster_world_hits(&mut q, c) {
+                return q.mask;
+            }
+        }
+        for block in &self.blocks {
+            if self.block_hits(&mut q, block) {
+                return q.mask;
+            }
+        }
         q.mask
     }
 
     /// Brings the lanes' box of cluster `c` (the union of its bodies' balls) up to date.
-    #[inline]
+    #[inline(always)]
     fn place_cluster<T: Lane, F: ?Sized>(&self, q: &mut Query<'_, T, F>, c: usize) {
         if q.poses.cluster_ready[c] {
             return;
@@ -275,6 +283,7 @@ impl Model {
     /// Tests the bodies of cluster `c` against the enabled obstacles whose boxes meet the
     /// cluster's (found once, so each body tests only those, without a tree query of its
     /// own); true when the query may stop.
+    #[inline(always)]
     fn cluster_world_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -313,6 +322,7 @@ impl Model {
 
     /// Tests a block of body pairs if the boxes of their clusters meet in a lane not yet
     /// known to collide; true when the query may stop.
+    #[inline(always)]
     fn block_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -332,10 +342,17 @@ impl Model {
                 return false;
             }
         }
-        block.pairs.clone().any(|p| self.pair_hits(q, p))
+        // A loop, not a closure: everything must inline into the batch's AVX2 copy.
+        for p in block.pairs.clone() {
+            if self.pair_hits(q, p) {
+                return true;
+            }
+        }
+        false
     }
 
     /// Tests body `b` against the obstacles near it; true when the query may stop.
+    #[inline(always)]
     fn world_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -352,7 +369,7 @@ impl Model {
 
     /// Tests body `b` against obstacle `o`: its ball, then its groups' balls, then their
     /// spheres, in the lanes not yet known to collide; true when the query may stop.
-    #[inline]
+    #[inline(always)]
     fn obstacle_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -393,6 +410,7 @@ impl Model {
     /// Tests bodies `a` and `b` against each other; true when the query may stop.
     /// Self pairs are tested with the model's own radii grown by the pair's
     /// [`Radii::pair`]: a stretch grows each body by what it moves relative to the other.
+    #[inline(always)]
     fn pair_hits<T: Lane, F: Frames<T> + ?Sized>(&self, q: &mut Query<'_, T, F>, p: usize) -> bool {
         let (a, b) = self.self_pairs[p];
         let [grow_a, grow_b] = q.radii.pair[p];
@@ -418,6 +436,7 @@ impl Model {
         false
     }
 
+    #[inline(always)]
     fn group_pair_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -450,7 +469,7 @@ impl Model {
     }
 
     /// Transforms a body's group bounds, once per query.
-    #[inline]
+    #[inline(always)]
     fn place_body<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         b: usize,
@@ -469,7 +488,7 @@ impl Model {
     }
 
     /// Transforms a group's spheres, once per query (after its body was placed).
-    #[inline]
+    #[inline(always)]
     fn place_group<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         g: usize,
