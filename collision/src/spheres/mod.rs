@@ -211,6 +211,27 @@ impl SphereChecker {
     /// along the edge. The check stops at the first collision. End points of the wrong
     /// length or with non-finite values make it answer `false`.
     ///
+    /// Dense edges (states close enough that a sphere moves at most 3 cm over a stretch of
+    /// four) are proven free a stretch at a time: each sphere is grown by what it can move
+    /// over the stretch (its speed is bounded by the link lengths times the joints' rates)
+    /// and the grown spheres are checked at the stretch's middle; a stretch that fails is
+    /// halved, down to its states, so the answer is the same as state by state.
+    ///
+    /// ```
+    /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
+    /// # let g = panda::geometry(&Default::default())?;
+    /// # let mut c = RobotChecker::<SphereChecker>::new(reach_kinematics::robots::panda(), g, stacking_scene(), Default::default())?;
+    /// use reach_kinematics::robots::PANDA_NEUTRAL;
+    /// // A dense edge (0.005 rad between states) and its states one configuration at a time.
+    /// let to = [0.6, -0.2, 0.3, -2.0, 0.2, 1.9, 0.5];
+    /// let states: Vec<f64> = (1..=200)
+    ///     .flat_map(|k| PANDA_NEUTRAL.iter().zip(&to).map(move |(a, b)| a + k as f64 / 200.0 * (b - a)))
+    ///     .collect();
+    /// let free = c.backend_mut().first_collision(&states).is_none();
+    /// assert_eq!(c.backend_mut().edge_is_free(&PANDA_NEUTRAL, &to, 200), free);
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    ///
     /// ```
     /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
     /// # let g = panda::geometry(&Default::default())?;
