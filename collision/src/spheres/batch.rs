@@ -363,9 +363,12 @@ impl<V: Lanes8> Group<V> {
 pub(super) struct Batch {
     chain: LaneChain,
     narrow: Group<Narrow>,
+    // Used by the AVX2 copies only, which other architectures do not have.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     wide: Group<Wide>,
     /// Whether the CPU has AVX2 and FMA (asked once, here): then the checks run their
     /// AVX2 copies, in `wide` lanes.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     avx2: bool,
 }
 
