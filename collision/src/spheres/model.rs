@@ -294,7 +294,8 @@ impl Model {
         }
         self.place_cluster(q, c);
         let (lo, hi) = &q.poses.cluster_box[c];
-        let (lo, hi) = (lo.map(T::lane_min), hi.map(T::lane_max));
+        let lo = [lo[0].lane_min(), lo[1].lane_min(), lo[2].lane_min()];
+        let hi = [hi[0].lane_max(), hi[1].lane_max(), hi[2].lane_max()];
         let mut near = [0u32; CANDIDATES];
         let mut count = 0;
         let overflow = self.world.tree.query(lo, hi, |o| {
@@ -309,15 +310,24 @@ impl Model {
             false
         });
         let bodies = &self.clusters[c].world;
+        // Loops, not closures: closures around these calls are too big to be inlined, and
+        // everything must inline into the batch's AVX2 copy to run with AVX2.
         if overflow {
-            return bodies.iter().any(|&b| self.world_hits(q, b));
+            for &b in bodies {
+                if self.world_hits(q, b) {
+                    return true;
+                }
+            }
+            return false;
         }
-        count > 0
-            && bodies.iter().any(|&b| {
-                near[..count]
-                    .iter()
-                    .any(|&o| self.obstacle_hits(q, b, o as usize))
-            })
+        for &b in bodies {
+            for &o in &near[..count] {
+                if self.obstacle_hits(q, b, o as usize) {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// Tests a block of body pairs if the boxes of their clusters meet in a lane not yet
