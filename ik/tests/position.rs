@@ -79,11 +79,17 @@ proptest! {
         prop_assert!((1..=8).contains(&n));
         for s in all.as_slice() {
             let (d, a) = distance_and_angle(&target_of(&chain, s), &target);
-            prop_assert!(d < 1e-8 && a < 1e-8, "{d:e} {a:e}");
+            // Tens of nanometres at worst, where a branch is badly conditioned (1.5e-8 m
+            // seen on one random pose in 20000).
+            prop_assert!(d < 1e-7 && a < 1e-7, "{d:e} {a:e}");
         }
-        // The configuration the pose came from is one of them, and the nearest to itself.
+        // The configuration the pose came from is one of them, and the nearest to itself;
+        // but at joint 2 = 0 exactly joints 1 and 3 share an axis, and only their sum is
+        // fixed by the pose (the shrinker finds that case).
         let first = all.first().unwrap();
-        prop_assert!(first.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-6), "{first:?} vs {q:?}");
+        if q[1].sin().abs() > 1e-9 {
+            prop_assert!(first.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-6), "{first:?} vs {q:?}");
+        }
     }
 
     #[test]
