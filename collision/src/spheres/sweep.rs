@@ -306,6 +306,24 @@ mod tests {
         scene
     }
 
+    /// A random configuration, a random end within `reach` of it along each joint, and the
+    /// number of states 0.005 rad apart between them (a dense check).
+    fn dense_edge(chain: &Chain, rng: &mut impl RngExt, reach: f64) -> (Vec<f64>, Vec<f64>, usize) {
+        let from = random_q(chain, rng);
+        let to: Vec<f64> = from
+            .iter()
+            .map(|v| v + rng.random_range(-reach..reach))
+            .collect();
+        let length = from
+            .iter()
+            .zip(&to)
+            .map(|(a, b)| (b - a).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let n = (length / 0.005).ceil() as usize;
+        (from, to, n)
+    }
+
     fn random_q(chain: &Chain, rng: &mut impl RngExt) -> Vec<f64> {
         let (lo, hi) = (chain.lower_limits(), chain.upper_limits());
         lo.iter()
@@ -405,19 +423,7 @@ mod tests {
             let rates = c.model.rates.clone().unwrap();
             let (mut free, mut blocked) = (0, 0);
             for _ in 0..300 {
-                let from = random_q(&chain, &mut rng);
-                // States 0.005 rad apart (a dense check).
-                let to: Vec<f64> = from
-                    .iter()
-                    .map(|v| v + rng.random_range(-reach..reach))
-                    .collect();
-                let length = from
-                    .iter()
-                    .zip(&to)
-                    .map(|(a, b)| (b - a).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                let n = (length / 0.005).ceil() as usize;
+                let (from, to, n) = dense_edge(&chain, &mut rng, reach);
                 assert!(longest_stretch(n, rates.fastest_bound(&from, &to)).is_some());
                 let states: Vec<f64> = (1..=n)
                     .flat_map(|k| {
@@ -448,18 +454,7 @@ mod tests {
         let rates = open.model.rates.clone().unwrap();
         let mut grazed = 0;
         while grazed < 60 {
-            let from = random_q(&chain, &mut rng);
-            let to: Vec<f64> = from
-                .iter()
-                .map(|v| v + rng.random_range(-0.3..0.3))
-                .collect();
-            let length = from
-                .iter()
-                .zip(&to)
-                .map(|(a, b)| (b - a).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            let n = (length / 0.005).ceil() as usize;
+            let (from, to, n) = dense_edge(&chain, &mut rng, 0.3);
             if !open.edge_is_free(&from, &to, n) {
                 continue; // blocked by the arm itself
             }
@@ -525,18 +520,7 @@ mod tests {
             let mut c = SphereChecker::new(&chain, &g, &scene, &Default::default()).unwrap();
             let mut found = 0;
             while found < 40 {
-                let from = random_q(&chain, &mut rng);
-                let far: Vec<f64> = from
-                    .iter()
-                    .map(|v| v + rng.random_range(-1.5..1.5))
-                    .collect();
-                let length = from
-                    .iter()
-                    .zip(&far)
-                    .map(|(a, b)| (b - a).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                let n = (length / 0.005).ceil() as usize;
+                let (from, far, n) = dense_edge(&chain, &mut rng, 1.5);
                 let at = |k: usize| -> Vec<f64> {
                     let t = k as f64 / n as f64;
                     from.iter()
