@@ -7,9 +7,13 @@
 //! Two copies of the same generic code: `wide::f32x8` lanes in the default build (two SSE2
 //! halves an op; `wide` fixes its width at compile time), and [`F8`] lanes inside a
 //! `#[target_feature(enable = "avx2,fma")]` function, chosen once per `Batch` when the CPU
-//! has AVX2 and FMA. Everything below that function is `#[inline(always)]` and closure-free
-//! where it matters, so it is all compiled with AVX2 (a function or closure left out of
-//! line would be compiled for SSE2). Both copies do the same IEEE operations in the same
+//! has AVX2 and FMA. Everything below that function is `#[inline(always)]` in optimised
+//! builds and closure-free where it matters, so it is all compiled with AVX2 (a function or
+//! closure left out of line would be compiled for SSE2). Builds with debug assertions (the
+//! dev and test profiles) leave the larger of those functions to the compiler's own
+//! inlining: forced into both copies, they made this crate's opt-level 1 build 11x slower
+//! (13 s against 2 min 26 s, without incremental compilation as in CI), and the answers
+//! do not depend on it. Both copies do the same IEEE operations in the same
 //! order (no fused multiply-adds), so they give the same answers bit for bit.
 
 // Rows and columns of 3 x 3 frames read clearest as indices.
@@ -119,7 +123,7 @@ impl<V: Lanes8> Frame8<V> {
 }
 
 impl<V: Lanes8> Frames<V> for [Frame8<V>] {
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn transform(&self, frame: usize, p: [f64; 3]) -> P3<V> {
         let f = &self[frame];
         let p = [p[0] as f32, p[1] as f32, p[2] as f32];
@@ -181,7 +185,7 @@ impl LaneJoint {
     /// `out <- parent * origin * motion(value)`, where `(s, c)` is the sine and cosine of
     /// `value` (unused for prismatic joints). Writes element by element: whole-frame copies
     /// would go through memcpy.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn apply<V: Lanes8>(&self, p: &Frame8<V>, out: &mut Frame8<V>, value: V, (s, c): (V, V)) {
         out.t = p.t;
         for &(k, o) in &self.terms[..self.moves] {
@@ -259,7 +263,7 @@ impl LaneJoint {
     }
 }
 
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 fn mix<V: Lanes8, const A: usize, const B: usize>(r: &mut [[V; 3]; 3], s: V, c: V) {
     let (ca, cb) = (r[A], r[B]);
     for i in 0..3 {
@@ -291,14 +295,14 @@ fn libm_sin_cos<V: Lanes8>(x: V) -> (V, V) {
     )
 }
 
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 fn round<V: Lanes8>(x: V) -> V {
     (x + ROUNDER) - ROUNDER
 }
 
 /// `(sin x, cos x)` per lane: one range reduction to [-pi/4, pi/4], two polynomials and a
 /// quadrant swap, all in plain vector arithmetic (no integer lanes).
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 fn sin_cos<V: Lanes8>(x: V) -> (V, V) {
     if V::any(x.abs().simd_gt(V::splat32(REDUCTION_LIMIT))) {
         return libm_sin_cos(x);
@@ -320,7 +324,7 @@ fn sin_cos<V: Lanes8>(x: V) -> (V, V) {
 }
 
 /// Entry (k, j) of the rotation `I + s K + (1 - c) K^2` about the unit axis `a`.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 fn rodrigues<V: Lanes8>(a: [f32; 3], s: V, c: V, k: usize, j: usize) -> V {
     let cross = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]];
     let k2 = a[k] * a[j] - if k == j { 1.0 } else { 0.0 };
@@ -506,8 +510,8 @@ struct Edge<'a> {
 }
 
 /// [`LaneChain::first_collision`] compiled with AVX2 and FMA: all of it is inlined here
-/// (every function below it is `#[inline(always)]`, and loops stand where closures would
-/// not be inlined), so every lane op is one 256-bit instruction.
+/// in optimised builds (every function below it is `#[inline(always)]` there, and loops
+/// stand where closures would not be inlined), so every lane op is one 256-bit instruction.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn first_collision_avx2(
@@ -540,7 +544,7 @@ impl LaneChain {
     }
 
     /// Frames 1..=dof from `g.q` (frame 0, the base, never changes).
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn forward_kinematics<V: Lanes8>(&self, g: &mut Group<V>) {
         // All sines and cosines first: they are independent, so they pipeline, while the
         // frame products below form one dependent chain.
@@ -558,7 +562,7 @@ impl LaneChain {
     }
 
     /// The frames off the path, after the chain's (each rides on an earlier frame).
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn extra_frames<V: Lanes8>(&self, g: &mut Group<V>) {
         let first = self.dof() + 1;
         for (k, e) in self.extras.iter().enumerate() {
@@ -579,7 +583,7 @@ impl LaneChain {
         }
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn group<V: Lanes8>(
         &self,
         g: &mut Group<V>,
@@ -592,7 +596,7 @@ impl LaneChain {
         invalid | model.collisions(enabled, g.frames.as_slice(), &mut g.poses, stop, ALL)
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn first_collision<V: Lanes8>(
         &self,
         g: &mut Group<V>,
@@ -621,7 +625,7 @@ impl LaneChain {
         (!configs.len().is_multiple_of(dof)).then_some(count)
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn edge_is_free<V: Lanes8>(
         &self,
         g: &mut Group<V>,
@@ -671,7 +675,7 @@ impl LaneChain {
     }
 
     /// Whether the eight states `from + t[l] (to - from)` are free.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn states_free<V: Lanes8>(
         &self,
         g: &mut Group<V>,
@@ -686,7 +690,7 @@ impl LaneChain {
     }
 
     /// Lane `l` holds `from + t[l] (to - from)`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn set_states<V: Lanes8>(&self, g: &mut Group<V>, from: &[f64], to: &[f64], t: [f64; LANES]) {
         for j in 0..self.dof() {
             let mut lanes = [0.0; LANES];
@@ -701,7 +705,7 @@ impl LaneChain {
     /// stretches of it free at once ([`sweep`]): `None` where that cannot pay (the model has
     /// no speed bounds, or the states are too far apart for a stretch to stay within
     /// [`sweep::MAX_GROWTH`]). Loops, not closures, so it inlines into the AVX2 copy.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     #[allow(clippy::too_many_arguments)]
     fn swept<V: Lanes8>(
         &self,
@@ -772,7 +776,7 @@ impl LaneChain {
 
     /// Whether every state of `stretches` (1-based indices of the edge's `n` states) is
     /// free, eight at a time.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     #[allow(clippy::too_many_arguments)]
     fn stretch_states_free<V: Lanes8>(
         &self,
@@ -809,7 +813,7 @@ impl LaneChain {
 }
 
 /// The fractions along the edge of the eight lanes.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 fn lane_fractions(t: impl Fn(usize) -> f64) -> [f64; LANES] {
     let mut out = [0.0; LANES];
     for (l, slot) in out.iter_mut().enumerate() {

@@ -121,7 +121,7 @@ pub(super) trait Frames<T: Lane> {
 }
 
 impl Frames<f64> for [IsometryMatrix3<f64>] {
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn transform(&self, frame: usize, p: [f64; 3]) -> P3<f64> {
         let w = self[frame] * Point3::from(p);
         [w.x, w.y, w.z]
@@ -151,7 +151,7 @@ struct Query<'q, T, F: ?Sized> {
 }
 
 impl<T, F: ?Sized> Query<'_, T, F> {
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn done(&self) -> bool {
         match self.stop {
             Stop::Any => self.mask != 0,
@@ -203,7 +203,7 @@ impl Model {
 
     /// Bit mask of the lanes in collision (see [`Stop`] for when it returns early), with
     /// the model's own radii.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(super) fn collisions<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         enabled: &[bool],
@@ -216,7 +216,7 @@ impl Model {
     }
 
     /// [`Model::collisions`] with the balls' radii `radii`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(super) fn collisions_with<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         radii: &Radii,
@@ -259,7 +259,7 @@ impl Model {
     }
 
     /// Brings the lanes' box of cluster `c` (the union of its bodies' balls) up to date.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn place_cluster<T: Lane, F: ?Sized>(&self, q: &mut Query<'_, T, F>, c: usize) {
         if q.poses.cluster_ready[c] {
             return;
@@ -283,7 +283,7 @@ impl Model {
     /// Tests the bodies of cluster `c` against the enabled obstacles whose boxes meet the
     /// cluster's (found once, so each body tests only those, without a tree query of its
     /// own); true when the query may stop.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn cluster_world_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -332,7 +332,7 @@ impl Model {
 
     /// Tests a block of body pairs if the boxes of their clusters meet in a lane not yet
     /// known to collide; true when the query may stop.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn block_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -362,7 +362,7 @@ impl Model {
     }
 
     /// Tests body `b` against the obstacles near it; true when the query may stop.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn world_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -379,7 +379,7 @@ impl Model {
 
     /// Tests body `b` against obstacle `o`: its ball, then its groups' balls, then their
     /// spheres, in the lanes not yet known to collide; true when the query may stop.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn obstacle_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -420,7 +420,7 @@ impl Model {
     /// Tests bodies `a` and `b` against each other; true when the query may stop.
     /// Self pairs are tested with the model's own radii grown by the pair's
     /// [`Radii::pair`]: a stretch grows each body by what it moves relative to the other.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn pair_hits<T: Lane, F: Frames<T> + ?Sized>(&self, q: &mut Query<'_, T, F>, p: usize) -> bool {
         let (a, b) = self.self_pairs[p];
         let [grow_a, grow_b] = q.radii.pair[p];
@@ -446,7 +446,7 @@ impl Model {
         false
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn group_pair_hits<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         q: &mut Query<'_, T, F>,
@@ -479,7 +479,7 @@ impl Model {
     }
 
     /// Transforms a body's group bounds, once per query.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn place_body<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         b: usize,
@@ -498,7 +498,7 @@ impl Model {
     }
 
     /// Transforms a group's spheres, once per query (after its body was placed).
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn place_group<T: Lane, F: Frames<T> + ?Sized>(
         &self,
         g: usize,
@@ -556,7 +556,7 @@ impl Model {
 }
 
 /// `|a - b|^2 - (ra + rb)^2`: at most zero when the balls touch.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 fn ball_excess<T: Lane>(a: P3<T>, ra: f64, b: P3<T>, rb: f64) -> T {
     let d = sub3(a, b);
     let reach = T::radius(ra) + T::radius(rb);

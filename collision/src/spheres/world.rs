@@ -126,7 +126,7 @@ impl Obstacle {
 
     /// `dist(p, obstacle)^2 - r^2` or an equivalent whose sign is the same: at most zero
     /// when the ball of radius `r` at `p` touches the obstacle.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn excess<T: Lane>(&self, p: P3<T>, r: T) -> T {
         match self {
             Obstacle::Sphere { c, r: rc } => {
@@ -247,7 +247,7 @@ impl Obstacle {
 
 /// `min over points q of |p - q|^2 - (r + r_cloud)^2`, lane by lane: the points come from
 /// the grid cells around every lane's ball, and the scan stops once every lane touches.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 fn cloud_excess<T: Lane>(cloud: &PointCloud, p: P3<T>, r: T) -> T {
     let reach = r + T::splat(cloud.radius());
     let bound = reach.lane_max();
@@ -374,7 +374,7 @@ impl Tree4 {
 
     /// Calls `visit` with every obstacle whose box meets the box `lo..hi`, until it returns
     /// true; returns whether it did.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn query(
         &self,
         lo: [f64; 3],
