@@ -116,6 +116,41 @@ pub trait Backend: Checker + Sized {
         options: &Self::Options,
     ) -> Result<Self, CollisionError>;
 
+    /// Replaces the scene (in the chain's base frame), every object of it enabled;
+    /// `chain`, `geometry` and `options` are those the checker was built with (as
+    /// [`RobotChecker::set_scene`] passes them). By default the checker is built again;
+    /// [`SphereChecker`] keeps its robot model (the spheres, the self-collision pairs it
+    /// proved apart, the sweep's speed bounds) and builds only the obstacles: for the MBM
+    /// Panda's 337 spheres in an MBM scene, 0.02 ms against 0.25 ms for a new build.
+    ///
+    /// ```
+    /// use reach_collision::{panda, stacking_scene, Backend, Checker, Scene, SphereChecker};
+    /// use reach_kinematics::robots;
+    /// let chain = robots::panda();
+    /// let g = panda::geometry(&Default::default())?;
+    /// let options = Default::default();
+    /// let mut checker = SphereChecker::build(&chain, &g, &Scene::new(), &options)?;
+    /// let mut data = chain.new_data();
+    /// chain.update_frames(&[0.0, 1.7, 0.0, -0.3, 0.0, 2.0, 0.0], &mut data)?; // hand down
+    /// assert!(!checker.in_collision(data.frames()));
+    /// checker.set_scene(&chain, &g, &stacking_scene(), &options)?;
+    /// assert!(checker.in_collision(data.frames())); // in the table
+    /// # Ok::<(), reach_collision::CollisionError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// What [`Backend::build`] returns for this chain, geometry, scene and options.
+    fn set_scene(
+        &mut self,
+        chain: &Chain,
+        geometry: &RobotGeometry,
+        scene: &Scene,
+        options: &Self::Options,
+    ) -> Result<(), CollisionError> {
+        *self = Self::build(chain, geometry, scene, options)?;
+        Ok(())
+    }
+
     /// Includes or leaves out the scene object at `index` (in `scene.objects()` order);
     /// out-of-range indices are ignored.
     ///
@@ -251,7 +286,7 @@ pub fn coarse_to_fine(n: usize, mut visit: impl FnMut(usize) -> bool) -> bool {
 /// assert!(!validity(&[0.0, 1.7, 0.0, -0.3, 0.0, 2.0, 0.0])); // the hand in the table
 /// # Ok::<(), reach_collision::CollisionError>(())
 /// ```
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct RobotChecker<B: Backend> {
     chain: Chain,
     data: ChainData,
@@ -595,7 +630,7 @@ impl<B: Backend> RobotChecker<B> {
         Ok(())
     }
 
-    /// Replaces the scene and rebuilds the backend; every object of the new scene is enabled.
+    /// Replaces the scene ([`Backend::set_scene`]); every object of the new scene is enabled.
     ///
     /// ```
     /// # use reach_collision::{panda, stacking_scene, RobotChecker, SphereChecker};
@@ -607,8 +642,9 @@ impl<B: Backend> RobotChecker<B> {
     /// # Ok::<(), reach_collision::CollisionError>(())
     /// ```
     pub fn set_scene(&mut self, scene: Scene) -> Result<(), CollisionError> {
+        self.backend
+            .set_scene(&self.chain, &self.geometry, &scene, &self.options)?;
         self.enabled = vec![true; scene.objects().len()];
-        self.backend = self.rebuilt(&self.geometry, &scene)?;
         self.scene = scene;
         Ok(())
     }

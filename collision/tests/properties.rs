@@ -129,6 +129,45 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// A checker moved to a new scene (the sphere model keeps its robot part and builds
+    /// only the obstacles) answers as one built on that scene: states, distances, batches
+    /// and edges.
+    #[test]
+    fn a_checker_moved_to_a_scene_answers_as_one_built_on_it(
+        q in config(),
+        from in config(),
+        frame in 1usize..8,
+        offset in prop::array::uniform3(-0.15f64..0.15),
+        size in prop::array::uniform3(0.005f64..0.15),
+        turn in prop::array::uniform3(-3.0f64..3.0),
+        kind in 0u8..4,
+        states in 1usize..40,
+    ) {
+        let scene = obstacle(&q, frame, offset, size, turn, kind);
+        let (mut built, mut built_exact) = checkers(geometry(), scene.clone());
+        let (mut moved, mut moved_exact) = checkers(geometry(), stacking_scene());
+        moved.set_object_enabled("tower_0", false).unwrap();
+        moved.set_scene(scene.clone()).unwrap();
+        moved_exact.set_scene(scene).unwrap();
+        prop_assert!(moved.object_enabled("obstacle").unwrap());
+        prop_assert!(moved.object_enabled("tower_0").is_err());
+        for p in [&q, &from] {
+            prop_assert_eq!(moved.is_free(p), built.is_free(p));
+            prop_assert_eq!(moved.distance(p).unwrap(), built.distance(p).unwrap());
+            prop_assert_eq!(moved_exact.is_free(p), built_exact.is_free(p));
+        }
+        let flat: Vec<f64> = from.iter().chain(&q).copied().collect();
+        prop_assert_eq!(moved.first_collision(&flat), built.first_collision(&flat));
+        prop_assert_eq!(
+            moved.edge_is_free(&from, &q, states),
+            built.edge_is_free(&from, &q, states)
+        );
+    }
+}
+
 /// The random obstacles above are not a vacuous test: with a fixed seed a good share of
 /// them touch the robot, and every exact contact is a sphere contact.
 #[test]

@@ -37,9 +37,21 @@ pub struct Description {
 pub struct Robot {
     chain: Chain,
     geometry: RobotGeometry,
-    spheres: SphereOptions,
     exact: ParryOptions,
+    /// The planning checker in an empty scene: a scene's checker is a copy of it moved to
+    /// that scene ([`RobotChecker::set_scene`]), which builds only the obstacles.
+    planning: RobotChecker<SphereChecker>,
     label: String,
+}
+
+/// The planning checker of `chain` and `geometry` in an empty scene.
+fn planning_checker(
+    chain: &Chain,
+    geometry: &RobotGeometry,
+    spheres: SphereOptions,
+) -> Result<RobotChecker<SphereChecker>, String> {
+    RobotChecker::new(chain.clone(), geometry.clone(), Scene::new(), spheres)
+        .map_err(|e| e.to_string())
 }
 
 impl Robot {
@@ -55,14 +67,15 @@ impl Robot {
             overshoot,
             ..Default::default()
         };
+        let chain = robots::panda();
         let mut robot = Robot {
-            chain: robots::panda(),
+            planning: planning_checker(&chain, &geometry, spheres)?,
+            chain,
             geometry,
-            spheres,
             exact: ParryOptions::default(),
             label: String::new(),
         };
-        let count = robot.sphere_count()?;
+        let count = robot.sphere_count();
         robot.label = format!(
             "built-in MBM Panda (reach_collision::panda::mbm_geometry: Franka's capsules, two cut \
              to MBM's meshes, boxes around the hand's and fingers' meshes, fingers 6.5 cm apart, \
@@ -134,14 +147,16 @@ impl Robot {
                 None => "their convex hulls (which contain them)",
             }
         );
+        let spheres = SphereOptions {
+            padding,
+            spheres: Some(fitted),
+            ..Default::default()
+        };
         Ok(Robot {
+            planning: planning_checker(&chain, &geometry, spheres)
+                .map_err(|e| format!("--urdf {urdf}: {e}"))?,
             chain,
             geometry,
-            spheres: SphereOptions {
-                padding,
-                spheres: Some(fitted),
-                ..Default::default()
-            },
             exact: ParryOptions {
                 // Hulls contain the meshes: an edge free of them is free of the meshes, and
                 // the check is several times faster. MBM_MESH_RECHECK: the meshes themselves.
@@ -166,11 +181,8 @@ impl Robot {
     }
 
     /// Spheres of the planning model.
-    ///
-    /// # Errors
-    /// A model the sphere checker rejects.
-    pub fn sphere_count(&self) -> Result<usize, String> {
-        Ok(self.sphere_checker(&Scene::new())?.backend().sphere_count())
+    pub fn sphere_count(&self) -> usize {
+        self.planning.backend().sphere_count()
     }
 
     /// The planning checker (padded spheres) in `scene`.
@@ -178,13 +190,11 @@ impl Robot {
     /// # Errors
     /// A scene or model the checker rejects.
     pub fn sphere_checker(&self, scene: &Scene) -> Result<RobotChecker<SphereChecker>, String> {
-        RobotChecker::new(
-            self.chain.clone(),
-            self.geometry.clone(),
-            scene.clone(),
-            self.spheres.clone(),
-        )
-        .map_err(|e| e.to_string())
+        let mut checker = self.planning.clone();
+        checker
+            .set_scene(scene.clone())
+            .map_err(|e| e.to_string())?;
+        Ok(checker)
     }
 
     /// The exact re-check (parry, unpadded) in `scene`.

@@ -308,6 +308,21 @@ impl Backend for SphereChecker {
         SphereChecker::new(chain, geometry, scene, options)
     }
 
+    /// Builds the obstacles of `scene` only: the robot model is the same whatever the
+    /// scene, so `chain`, `geometry` and `options` are those it was built with.
+    fn set_scene(
+        &mut self,
+        _chain: &Chain,
+        _geometry: &RobotGeometry,
+        scene: &Scene,
+        _options: &SphereOptions,
+    ) -> Result<(), CollisionError> {
+        self.model.set_scene(scene);
+        self.enabled.clear();
+        self.enabled.resize(scene.objects().len(), true);
+        Ok(())
+    }
+
     fn set_object_enabled(&mut self, index: usize, enabled: bool) {
         if let Some(slot) = self.enabled.get_mut(index) {
             *slot = enabled;

@@ -201,6 +201,11 @@ impl Model {
         })
     }
 
+    /// Replaces the obstacles by those of `scene`; the robot's part is kept.
+    pub(super) fn set_scene(&mut self, scene: &Scene) {
+        self.world = World::new(scene);
+    }
+
     /// Bit mask of the lanes in collision (see [`Stop`] for when it returns early), with
     /// the model's own radii.
     #[cfg_attr(not(debug_assertions), inline(always))]
