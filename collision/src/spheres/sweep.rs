@@ -42,10 +42,11 @@ pub(super) struct Rates {
 }
 
 impl Rates {
-    /// A bound on every sphere's speed along the edge `from` -> `to`.
+    /// A bound on every sphere's speed along the edge `from` -> `to`; summed last joint
+    /// first, as [`Sweep::set_edge`] sums each sphere's, so it holds in floating point too.
     pub(super) fn fastest_bound(&self, from: &[f64], to: &[f64]) -> f64 {
         let moves = from.iter().zip(to).map(|(a, b)| (b - a).abs());
-        self.most.iter().zip(moves).map(|(r, m)| r * m).sum()
+        self.most.iter().zip(moves).rev().map(|(r, m)| r * m).sum()
     }
 }
 
@@ -154,6 +155,8 @@ pub(super) struct Sweep {
     /// Per body, `dof + 1` entries: the most any of its spheres moves per unit of the
     /// edge's parameter through joints `d..` (entry `d`).
     after: Vec<f64>,
+    /// How far each joint moves over the edge (rad, or m).
+    moves: Vec<f64>,
     /// The radii grown for the current level.
     pub(super) radii: Radii,
     /// Stretches of states (first, last; 1-based) to try at the current level, and those
@@ -172,14 +175,31 @@ impl Sweep {
         to: &[f64],
     ) -> f64 {
         let dof = from.len();
+        self.moves.clear();
+        self.moves
+            .extend(from.iter().zip(to).map(|(a, b)| (b - a).abs()));
         let speed = &mut self.speed;
         speed.sphere.clear();
-        speed.sphere.extend(rates.sphere.chunks_exact(dof).map(|r| {
-            r.iter()
-                .zip(from.iter().zip(to))
-                .map(|(r, (a, b))| r * (b - a).abs())
-                .sum::<f64>()
-        }));
+        speed.sphere.resize(model.spheres.len(), 0.0);
+        self.after.clear();
+        self.after.resize(model.bodies.len() * (dof + 1), 0.0);
+        // One pass over each sphere's rates, last joint first: the running sum through
+        // joints `j..` is the sphere's share of `after[j]`, and at `j` = 0 its speed.
+        for (b, body) in model.bodies.iter().enumerate() {
+            let after = &mut self.after[b * (dof + 1)..(b + 1) * (dof + 1)];
+            let own = &rates.sphere[body.spheres.start * dof..body.spheres.end * dof];
+            for (r, v) in own
+                .chunks_exact(dof)
+                .zip(&mut speed.sphere[body.spheres.clone()])
+            {
+                let mut sum = 0.0;
+                for j in (0..dof).rev() {
+                    sum += r[j] * self.moves[j];
+                    after[j] = after[j].max(sum);
+                }
+                *v = sum;
+            }
+        }
         let fastest =
             |range: std::ops::Range<usize>| speed.sphere[range].iter().copied().fold(0.0, f64::max);
         speed.group.clear();
@@ -190,21 +210,7 @@ impl Sweep {
         speed
             .body
             .extend(model.bodies.iter().map(|b| fastest(b.spheres.clone())));
-        let most = fastest(0..speed.sphere.len());
-        self.after.clear();
-        self.after.resize(model.bodies.len() * (dof + 1), 0.0);
-        for (b, body) in model.bodies.iter().enumerate() {
-            let after = &mut self.after[b * (dof + 1)..(b + 1) * (dof + 1)];
-            let own = &rates.sphere[body.spheres.start * dof..body.spheres.end * dof];
-            for r in own.chunks_exact(dof) {
-                let mut sum = 0.0;
-                for j in (0..dof).rev() {
-                    sum += r[j] * (to[j] - from[j]).abs();
-                    after[j] = after[j].max(sum);
-                }
-            }
-        }
-        most
+        fastest(0..speed.sphere.len())
     }
 
     /// Grows the model's radii by `half_width` (in the edge's parameter) times each ball's
