@@ -120,8 +120,8 @@ pub trait Backend: Checker + Sized {
     /// `chain`, `geometry` and `options` are those the checker was built with (as
     /// [`RobotChecker::set_scene`] passes them). By default the checker is built again;
     /// [`SphereChecker`] keeps its robot model (the spheres, the self-collision pairs it
-    /// proved apart, the sweep's speed bounds) and builds only the obstacles: for the MBM
-    /// Panda's 337 spheres in an MBM scene, 0.02 ms against 0.25 ms for a new build.
+    /// proved apart, the sweep's speed bounds) and builds only the obstacles, about a twelfth
+    /// of the time of a new build for the MBM Panda's 337 spheres in an MBM scene.
     ///
     /// ```
     /// use reach_collision::{panda, stacking_scene, Backend, Checker, Scene, SphereChecker};
