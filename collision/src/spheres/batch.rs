@@ -9,7 +9,9 @@
 //! `#[target_feature(enable = "avx2,fma")]` function, chosen once per `Batch` when the CPU
 //! has AVX2 and FMA. Everything below that function is `#[inline(always)]` in optimised
 //! builds and closure-free where it matters, so it is all compiled with AVX2 (a function or
-//! closure left out of line would be compiled for SSE2). Builds with debug assertions (the
+//! closure left out of line would be compiled for SSE2). The check of one group, the bulk
+//! of the code, is the exception: one out-of-line copy per lane type ([`GroupCheck`]),
+//! the AVX2 one its own `#[target_feature]` function, which the loops call. Builds with debug assertions (the
 //! dev and test profiles) leave the larger of those functions to the compiler's own
 //! inlining: forced into both copies, they made this crate's opt-level 1 build 11x slower
 //! (13 s against 2 min 26 s, without incremental compilation as in CI), and the answers
@@ -20,7 +22,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::lanes::{F8, Lanes8, P3};
-use super::model::{Frames, Model, Poses, Stop};
+use super::model::{Frames, Model, Poses, Radii, Stop};
 use super::sweep::{self, Sweep};
 use nalgebra::IsometryMatrix3;
 use reach_kinematics::{Chain, JointKind, JointSource};
@@ -509,6 +511,88 @@ struct Edge<'a> {
     states: usize,
 }
 
+/// The check of one group of lanes, forward kinematics and the model's tests, compiled
+/// once per lane type and called, not inlined, from the edge and batch loops: inlined
+/// at each of their call sites it made one function of about 140 KB of machine code, so
+/// a solve alternating between the loops (spread states, consecutive groups, swept
+/// stretches) kept missing the instruction cache.
+trait GroupCheck: Lanes8 {
+    fn check(
+        chain: &LaneChain,
+        g: &mut Group<Self>,
+        model: &Model,
+        radii: &Radii,
+        enabled: &[bool],
+        stop: Stop,
+    ) -> u32;
+}
+
+impl GroupCheck for Narrow {
+    #[inline(never)]
+    fn check(
+        chain: &LaneChain,
+        g: &mut Group<Narrow>,
+        model: &Model,
+        radii: &Radii,
+        enabled: &[bool],
+        stop: Stop,
+    ) -> u32 {
+        chain.check_group(g, model, radii, enabled, stop)
+    }
+}
+
+impl GroupCheck for Wide {
+    // The one unsafe operation: calling the AVX2 copy after the CPU check.
+    #[allow(unsafe_code)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn check(
+        chain: &LaneChain,
+        g: &mut Group<Wide>,
+        model: &Model,
+        radii: &Radii,
+        enabled: &[bool],
+        stop: Stop,
+    ) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        if avx2_fma_detected() {
+            // SAFETY: the running CPU was just found to have AVX2 and FMA, all the copy
+            // needs (the answer is cached by the standard library: a load and a test).
+            return unsafe { check_avx2(chain, g, model, radii, enabled, stop) };
+        }
+        check_plain(chain, g, model, radii, enabled, stop)
+    }
+}
+
+/// [`LaneChain::check_group`] in `F8` lanes without AVX2 (a CPU without it, or another
+/// architecture), out of line as the AVX2 copy is.
+#[inline(never)]
+fn check_plain(
+    chain: &LaneChain,
+    g: &mut Group<Wide>,
+    model: &Model,
+    radii: &Radii,
+    enabled: &[bool],
+    stop: Stop,
+) -> u32 {
+    chain.check_group(g, model, radii, enabled, stop)
+}
+
+/// [`LaneChain::check_group`] compiled with AVX2 and FMA: everything below it inlines
+/// here in optimised builds, so every lane op is one 256-bit instruction.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+fn check_avx2(
+    chain: &LaneChain,
+    g: &mut Group<Wide>,
+    model: &Model,
+    radii: &Radii,
+    enabled: &[bool],
+    stop: Stop,
+) -> u32 {
+    chain.check_group(g, model, radii, enabled, stop)
+}
+
 /// [`LaneChain::first_collision`] compiled with AVX2 and FMA: all of it is inlined here
 /// in optimised builds (every function below it is `#[inline(always)]` there, and loops
 /// stand where closures would not be inlined), so every lane op is one 256-bit instruction.
@@ -583,8 +667,10 @@ impl LaneChain {
         }
     }
 
+    /// Bit mask of the lanes of `g.q` in collision (see [`Stop`]), `invalid` ones
+    /// included, with the model's own radii.
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn group<V: Lanes8>(
+    fn group<V: GroupCheck>(
         &self,
         g: &mut Group<V>,
         model: &Model,
@@ -592,12 +678,26 @@ impl LaneChain {
         stop: Stop,
         invalid: u32,
     ) -> u32 {
+        invalid | V::check(self, g, model, &model.radii, enabled, stop)
+    }
+
+    /// Forward kinematics of `g.q`, then the model's tests with the balls' radii `radii`:
+    /// the body of [`GroupCheck::check`].
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn check_group<V: Lanes8>(
+        &self,
+        g: &mut Group<V>,
+        model: &Model,
+        radii: &Radii,
+        enabled: &[bool],
+        stop: Stop,
+    ) -> u32 {
         self.forward_kinematics(g);
-        invalid | model.collisions(enabled, g.frames.as_slice(), &mut g.poses, stop, ALL)
+        model.collisions_with(radii, enabled, g.frames.as_slice(), &mut g.poses, stop, ALL)
     }
 
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn first_collision<V: Lanes8>(
+    fn first_collision<V: GroupCheck>(
         &self,
         g: &mut Group<V>,
         model: &Model,
@@ -626,7 +726,7 @@ impl LaneChain {
     }
 
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn edge_is_free<V: Lanes8>(
+    fn edge_is_free<V: GroupCheck>(
         &self,
         g: &mut Group<V>,
         sweep: &mut Sweep,
@@ -676,7 +776,7 @@ impl LaneChain {
 
     /// Whether the eight states `from + t[l] (to - from)` are free.
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn states_free<V: Lanes8>(
+    fn states_free<V: GroupCheck>(
         &self,
         g: &mut Group<V>,
         model: &Model,
@@ -707,7 +807,7 @@ impl LaneChain {
     /// [`sweep::MAX_GROWTH`]). Loops, not closures, so it inlines into the AVX2 copy.
     #[cfg_attr(not(debug_assertions), inline(always))]
     #[allow(clippy::too_many_arguments)]
-    fn swept<V: Lanes8>(
+    fn swept<V: GroupCheck>(
         &self,
         g: &mut Group<V>,
         sweep: &mut Sweep,
@@ -744,10 +844,7 @@ impl LaneChain {
                     *slot = 0.5 * f64::from(a + b) / n as f64;
                 }
                 self.set_states(g, from, to, t);
-                self.forward_kinematics(g);
-                let (radii, frames) = (&sweep.radii, g.frames.as_slice());
-                let mask =
-                    model.collisions_with(radii, enabled, frames, &mut g.poses, Stop::All, ALL);
+                let mask = V::check(self, g, model, &sweep.radii, enabled, Stop::All);
                 for (l, &(a, b)) in chunk.iter().enumerate() {
                     if mask & (1 << l) == 0 {
                         continue;
@@ -778,7 +875,7 @@ impl LaneChain {
     /// free, eight at a time.
     #[cfg_attr(not(debug_assertions), inline(always))]
     #[allow(clippy::too_many_arguments)]
-    fn stretch_states_free<V: Lanes8>(
+    fn stretch_states_free<V: GroupCheck>(
         &self,
         g: &mut Group<V>,
         model: &Model,
