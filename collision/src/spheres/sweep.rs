@@ -28,8 +28,9 @@ pub(super) const MIN_STRETCH: usize = 4;
 /// Bounds on the spheres' speeds per unit speed of each chain joint.
 #[derive(Clone, Debug)]
 pub(super) struct Rates {
-    /// Per sphere, `dof` entries: a bound on the speed of the sphere's centre per unit
-    /// speed of each joint, over every configuration.
+    /// Per joint, one entry a sphere (joint-major, so an edge's sums run over contiguous
+    /// spheres): a bound on the speed of the sphere's centre per unit speed of the
+    /// joint, over every configuration.
     pub(super) sphere: Vec<f64>,
     /// Per joint, the largest over the spheres: the speed bound of any sphere, in `dof`
     /// products, which decides cheaply whether an edge is worth sweeping.
@@ -122,15 +123,14 @@ pub(super) fn sphere_rates(
             rates.extend((0..dof).map(|j| origin[f + j] + d * turn[f + j]));
         }
     }
-    let most = (0..dof)
-        .map(|j| {
-            rates
-                .iter()
-                .skip(j)
-                .step_by(dof.max(1))
-                .copied()
-                .fold(0.0, f64::max)
-        })
+    let count = rates.len() / dof.max(1);
+    let rates: Vec<f64> = (0..dof)
+        .flat_map(|j| (0..count).map(move |s| (j, s)))
+        .map(|(j, s)| rates[s * dof + j])
+        .collect();
+    let most = rates
+        .chunks_exact(count.max(1))
+        .map(|column| column.iter().copied().fold(0.0, f64::max))
         .collect();
     let pairs = self_pairs
         .iter()
@@ -175,33 +175,29 @@ impl Sweep {
         to: &[f64],
     ) -> f64 {
         let dof = from.len();
+        let count = model.spheres.len();
         self.moves.clear();
         self.moves
             .extend(from.iter().zip(to).map(|(a, b)| (b - a).abs()));
         let speed = &mut self.speed;
         speed.sphere.clear();
-        speed.sphere.resize(model.spheres.len(), 0.0);
+        speed.sphere.resize(count, 0.0);
         self.after.clear();
         self.after.resize(model.bodies.len() * (dof + 1), 0.0);
-        // One pass over each sphere's rates, last joint first: the running sum through
-        // joints `j..` is the sphere's share of `after[j]`, and at `j` = 0 its speed.
-        for (b, body) in model.bodies.iter().enumerate() {
-            let after = &mut self.after[b * (dof + 1)..(b + 1) * (dof + 1)];
-            let own = &rates.sphere[body.spheres.start * dof..body.spheres.end * dof];
-            for (r, v) in own
-                .chunks_exact(dof)
-                .zip(&mut speed.sphere[body.spheres.clone()])
-            {
-                let mut sum = 0.0;
-                for j in (0..dof).rev() {
-                    sum += r[j] * self.moves[j];
-                    after[j] = after[j].max(sum);
-                }
-                *v = sum;
+        // Joint by joint, last first, over all spheres at once: after joint `j`, a
+        // sphere's running sum is its speed through joints `j..` (its share of each
+        // body's `after[j]`), and after joint 0 its speed.
+        for j in (0..dof).rev() {
+            let m = self.moves[j];
+            let column = &rates.sphere[j * count..(j + 1) * count];
+            for (v, r) in speed.sphere.iter_mut().zip(column) {
+                *v += r * m;
+            }
+            for (b, body) in model.bodies.iter().enumerate() {
+                self.after[b * (dof + 1) + j] = most(&speed.sphere[body.spheres.clone()]);
             }
         }
-        let fastest =
-            |range: std::ops::Range<usize>| speed.sphere[range].iter().copied().fold(0.0, f64::max);
+        let fastest = |range: std::ops::Range<usize>| most(&speed.sphere[range]);
         speed.group.clear();
         speed
             .group
@@ -244,6 +240,20 @@ impl Sweep {
             });
         self.radii.pair.extend(grown);
     }
+}
+
+/// The largest of `values` (0 if none; all are finite and non-negative), in four
+/// independent running maxima, so it does not wait on one chain of comparisons.
+fn most(values: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = values.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] = acc[k].max(c[k]);
+        }
+    }
+    let rest = chunks.remainder().iter().copied().fold(0.0, f64::max);
+    acc.iter().copied().fold(rest, f64::max)
 }
 
 /// The longest stretch (states, a power of [`SPLIT`] times [`MIN_STRETCH`]) of an edge of
