@@ -117,14 +117,17 @@ impl<T: Lane> Poses<T> {
 
 /// Where frames come from: a slice of poses for one configuration, SIMD frames for eight.
 pub(super) trait Frames<T: Lane> {
-    fn transform(&self, frame: usize, p: [f64; 3]) -> P3<T>;
+    /// Writes the point `p` of frame `frame` in world coordinates into `out`, coordinate
+    /// by coordinate: returned whole, an eight-lane point is moved as a 96-byte aggregate,
+    /// which LLVM copies in 16-byte pieces and then computes in 4-lane halves.
+    fn transform(&self, frame: usize, p: [f64; 3], out: &mut P3<T>);
 }
 
 impl Frames<f64> for [IsometryMatrix3<f64>] {
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn transform(&self, frame: usize, p: [f64; 3]) -> P3<f64> {
+    fn transform(&self, frame: usize, p: [f64; 3], out: &mut P3<f64>) {
         let w = self[frame] * Point3::from(p);
-        [w.x, w.y, w.z]
+        *out = [w.x, w.y, w.z];
     }
 }
 
@@ -241,10 +244,11 @@ impl Model {
             mask: 0,
         };
         for (b, body) in self.bodies.iter().enumerate() {
-            let c = frames.transform(body.frame, body.bound.0);
-            (q.poses.body[b], q.poses.body_ready[b]) = (c, false);
+            let c = &mut q.poses.body[b];
+            frames.transform(body.frame, body.bound.0, c);
             // A non-finite pose (NaN joint values) is a collision, never a free pass.
             q.mask |= (c[0] + c[1] + c[2]).non_finite_mask();
+            q.poses.body_ready[b] = false;
         }
         q.poses.cluster_ready.iter_mut().for_each(|r| *r = false);
         if q.done() {
@@ -496,7 +500,7 @@ impl Model {
         }
         let body = &self.bodies[b];
         for g in body.groups.clone() {
-            poses.group[g] = frames.transform(body.frame, self.groups[g].bound.0);
+            frames.transform(body.frame, self.groups[g].bound.0, &mut poses.group[g]);
             poses.group_ready[g] = false;
         }
         poses.body_ready[b] = true;
@@ -515,7 +519,7 @@ impl Model {
             return;
         }
         for s in self.groups[g].spheres.clone() {
-            poses.centres[s] = frames.transform(frame, self.spheres[s].0);
+            frames.transform(frame, self.spheres[s].0, &mut poses.centres[s]);
         }
         poses.group_ready[g] = true;
     }
