@@ -3,7 +3,6 @@
 use std::time::Duration;
 
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
 use crate::{Path, PlanError, Planner, Problem, StateValidityChecker, Termination};
 
@@ -43,7 +42,14 @@ impl BatchBudget {
     }
 }
 
-/// Solves `problems[i]` with a clone of `planner`, a `ChaCha8Rng` seeded with `seeds[i]`
+/// The random generator a batch seeds for each problem: Xoshiro256++, `rand`'s portable
+/// small generator (the same stream on every platform and `rand` version), so a batch's
+/// solve can be repeated alone with `BatchRng::seed_from_u64(seed)`. A planner draws a
+/// few numbers a sample; a stream cipher such as ChaCha8 cost about 7 % of a
+/// MotionBenchMaker plan's instructions, this generator a fraction of that.
+pub type BatchRng = rand::rngs::Xoshiro256PlusPlus;
+
+/// Solves `problems[i]` with a clone of `planner`, a [`BatchRng`] seeded with `seeds[i]`
 /// and a fresh [`Termination`] from `budget`, returning the results in problem order.
 ///
 /// With the `parallel` feature the problems are spread over rayon's thread pool; each
@@ -59,7 +65,7 @@ impl BatchBudget {
 ///
 /// ```
 /// use rand::SeedableRng;
-/// use reach_planning::{BatchBudget, JointSpace, Planner, Problem, RrtConnect, Termination, solve_batch};
+/// use reach_planning::{BatchBudget, BatchRng, JointSpace, Planner, Problem, RrtConnect, Termination, solve_batch};
 ///
 /// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?;
 /// let problems: Vec<Problem> = (0..4)
@@ -71,7 +77,7 @@ impl BatchBudget {
 /// let paths = solve_batch(&planner, wall, &problems, &seeds, &BatchBudget::default())?;
 /// // The same as solving each alone with its seed.
 /// let mut alone = RrtConnect::default();
-/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seeds[2]);
+/// let mut rng = BatchRng::seed_from_u64(seeds[2]);
 /// let third = alone.solve(&problems[2], &mut wall(), &mut rng, &mut Termination::iterations(100_000));
 /// assert_eq!(paths[2], third);
 /// # Ok::<(), reach_planning::PlanError>(())
@@ -93,7 +99,7 @@ where
 }
 
 /// Solves `problems[i]` against its own checker `validities[i]` (problems in different
-/// scenes: each its own collision world), with a `ChaCha8Rng` seeded with `seeds[i]` and a
+/// scenes: each its own collision world), with a [`BatchRng`] seeded with `seeds[i]` and a
 /// fresh [`Termination`] from `budget`, returning the results in problem order.
 ///
 /// With the `parallel` feature the problems are spread over rayon's thread pool, each
@@ -108,7 +114,7 @@ where
 ///
 /// ```
 /// use rand::SeedableRng;
-/// use reach_planning::{BatchBudget, JointSpace, Planner, Problem, RrtConnect, Termination, solve_batch_each};
+/// use reach_planning::{BatchBudget, BatchRng, JointSpace, Planner, Problem, RrtConnect, Termination, solve_batch_each};
 ///
 /// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?;
 /// let problems: Vec<Problem> = (0..3)
@@ -119,7 +125,7 @@ where
 /// let mut worlds = [wall(-0.4), wall(0.0), wall(0.4)];
 /// let seeds = [7, 8, 9];
 /// let paths = solve_batch_each(&RrtConnect::default(), &mut worlds, &problems, &seeds, &BatchBudget::default())?;
-/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seeds[1]);
+/// let mut rng = BatchRng::seed_from_u64(seeds[1]);
 /// let alone = RrtConnect::default().solve(&problems[1], &mut wall(0.0), &mut rng, &mut Termination::iterations(100_000));
 /// assert_eq!(paths[1], alone);
 /// assert!(paths.iter().all(|p| p.as_ref().is_ok_and(|p| p.len() > 2)));
@@ -192,7 +198,7 @@ fn solve_one<P: Planner, V: StateValidityChecker>(
     seed: u64,
     budget: &BatchBudget,
 ) -> Result<Path, PlanError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = BatchRng::seed_from_u64(seed);
     planner.solve(problem, validity, &mut rng, &mut budget.termination())
 }
 

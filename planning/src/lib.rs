@@ -14,7 +14,7 @@ mod trajectory;
 mod tree;
 mod validity;
 
-pub use batch::{BatchBudget, solve_batch, solve_batch_each};
+pub use batch::{BatchBudget, BatchRng, solve_batch, solve_batch_each};
 pub use error::PlanError;
 pub use path::Path;
 pub use planner::Planner;

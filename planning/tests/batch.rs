@@ -4,9 +4,8 @@
 mod stacking;
 
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use reach_planning::{
-    BatchBudget, PlanError, Planner, Problem, RrtConnect, Termination, solve_batch,
+    BatchBudget, BatchRng, PlanError, Planner, Problem, RrtConnect, Termination, solve_batch,
     solve_batch_each,
 };
 use stacking::{Batch, panda_space, queries};
@@ -43,7 +42,7 @@ fn batch_equals_sequential() {
     assert_eq!(batch.len(), problems.len());
     for (i, (problem, &seed)) in problems.iter().zip(&seeds).enumerate() {
         let mut alone = RrtConnect::default();
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut rng = BatchRng::seed_from_u64(seed);
         let mut valid = Batch(template.spheres());
         let expected = alone.solve(
             problem,
@@ -94,7 +93,7 @@ fn batch_each_uses_each_problems_own_world() {
     let planner = RrtConnect::default();
     let batch = solve_batch_each(&planner, &mut worlds, &problems, &seeds, &budget).unwrap();
     for (i, q) in qs.iter().enumerate() {
-        let mut rng = ChaCha8Rng::seed_from_u64(seeds[i]);
+        let mut rng = BatchRng::seed_from_u64(seeds[i]);
         let expected = RrtConnect::default().solve(
             &problems[i],
             &mut Batch(q.spheres()),

@@ -708,7 +708,7 @@ fn solve_once(
     seed: u64,
     opts: &MbmOptions,
 ) -> (Sample, Option<Vec<Vec<f64>>>) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = reach_planning::BatchRng::seed_from_u64(seed);
     let mut counted = [0, 0];
     let t0 = Instant::now();
     let result = Problem::new(space.clone(), query.start.clone(), query.goal.clone())
