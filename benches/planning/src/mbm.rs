@@ -15,7 +15,6 @@
 use crate::robot::Robot;
 use crate::{QueryFile, invalid_edges, l2, mean, median, quantile};
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use reach_collision::{ParryChecker, RobotChecker, SphereChecker};
 use reach_planning::{
     BatchBudget, DiscreteMotionValidator, JointSpace, Path, Planner, Problem, RrtConnect,
@@ -897,6 +896,7 @@ pub fn print_table(rows: &[(String, Value)]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand_chacha::ChaCha8Rng;
 
     fn sample(problem: usize, plan_ms: f64, solved: bool) -> Sample {
         Sample {
