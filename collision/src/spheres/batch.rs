@@ -511,7 +511,7 @@ struct Edge<'a> {
 
 /// The check of one group of lanes, forward kinematics and the model's tests, compiled
 /// once per lane type and called, not inlined, from the edge and batch loops: inlined
-/// at each of their call sites it made one function of about 140 KB of machine code, so
+/// at each of their call sites it made one function of 185 KB of machine code, so
 /// a solve alternating between the loops (spread states, consecutive groups, swept
 /// stretches) kept missing the instruction cache.
 trait GroupCheck: Lanes8 {
@@ -526,7 +526,7 @@ trait GroupCheck: Lanes8 {
 }
 
 impl GroupCheck for Narrow {
-    #[inline(never)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn check(
         chain: &LaneChain,
         g: &mut Group<Narrow>,
@@ -535,7 +535,7 @@ impl GroupCheck for Narrow {
         enabled: &[bool],
         stop: Stop,
     ) -> u32 {
-        chain.check_group(g, model, radii, enabled, stop)
+        check_plain(chain, g, model, radii, enabled, stop)
     }
 }
 
@@ -561,12 +561,12 @@ impl GroupCheck for Wide {
     }
 }
 
-/// [`LaneChain::check_group`] in `F8` lanes without AVX2 (a CPU without it, or another
-/// architecture), out of line as the AVX2 copy is.
+/// [`LaneChain::check_group`] out of line, as the AVX2 copy is, for the default lanes and
+/// for `F8` lanes without AVX2 (a CPU without it, or another architecture).
 #[inline(never)]
-fn check_plain(
+fn check_plain<V: Lanes8>(
     chain: &LaneChain,
-    g: &mut Group<Wide>,
+    g: &mut Group<V>,
     model: &Model,
     radii: &Radii,
     enabled: &[bool],
