@@ -243,17 +243,10 @@ impl Model {
             lanes,
             mask: 0,
         };
-        for (b, body) in self.bodies.iter().enumerate() {
-            let c = &mut q.poses.body[b];
-            frames.transform(body.frame, body.bound.0, c);
-            // A non-finite pose (NaN joint values) is a collision, never a free pass.
-            q.mask |= (c[0] + c[1] + c[2]).non_finite_mask();
-            q.poses.body_ready[b] = false;
-        }
+        // Bodies are placed a cluster at a time, when first needed: a contact found in the
+        // first cluster tested (the hand's, mostly) leaves the others' untouched.
+        q.poses.body_ready.iter_mut().for_each(|r| *r = false);
         q.poses.cluster_ready.iter_mut().for_each(|r| *r = false);
-        if q.done() {
-            return q.mask;
-        }
         for c in 0..self.clusters.len() {
             if self.cluster_world_hits(&mut q, c) {
                 return q.mask;
@@ -264,19 +257,30 @@ impl Model {
                 return q.mask;
             }
         }
+        // No early stop: every body must have been placed, so that lanes with a
+        // non-finite pose are in the mask.
+        for c in 0..self.clusters.len() {
+            self.place_cluster(&mut q, c);
+        }
         q.mask
     }
 
-    /// Brings the lanes' box of cluster `c` (the union of its bodies' balls) up to date.
+    /// Places the balls of cluster `c`'s bodies and brings the lanes' box of the cluster
+    /// (their union) up to date. A lane with a non-finite pose (NaN joint values) joins
+    /// the mask: a collision, never a free pass.
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn place_cluster<T: Lane, F: ?Sized>(&self, q: &mut Query<'_, T, F>, c: usize) {
+    fn place_cluster<T: Lane, F: Frames<T> + ?Sized>(&self, q: &mut Query<'_, T, F>, c: usize) {
         if q.poses.cluster_ready[c] {
             return;
         }
         let (lo, hi) = &mut q.poses.cluster_box[c];
         let members = &self.clusters[c].bodies;
         for (i, &b) in members.iter().enumerate() {
-            let (centre, r) = (&q.poses.body[b], T::radius(q.radii.body[b]));
+            let centre = &mut q.poses.body[b];
+            q.frames
+                .transform(self.bodies[b].frame, self.bodies[b].bound.0, centre);
+            q.mask |= (centre[0] + centre[1] + centre[2]).non_finite_mask();
+            let r = T::radius(q.radii.body[b]);
             for k in 0..3 {
                 let (l, h) = (centre[k] - r, centre[k] + r);
                 (lo[k], hi[k]) = if i == 0 {
@@ -302,6 +306,9 @@ impl Model {
             return false;
         }
         self.place_cluster(q, c);
+        if q.done() {
+            return true;
+        }
         let (lo, hi) = &q.poses.cluster_box[c];
         let lo = [lo[0].lane_min(), lo[1].lane_min(), lo[2].lane_min()];
         let hi = [hi[0].lane_max(), hi[1].lane_max(), hi[2].lane_max()];
@@ -348,9 +355,12 @@ impl Model {
         block: &PairBlock,
     ) -> bool {
         let (ca, cb) = block.clusters;
+        self.place_cluster(q, ca);
+        self.place_cluster(q, cb);
+        if q.done() {
+            return true;
+        }
         if ca != cb {
-            self.place_cluster(q, ca);
-            self.place_cluster(q, cb);
             let ((alo, ahi), (blo, bhi)) = (&q.poses.cluster_box[ca], &q.poses.cluster_box[cb]);
             // Boxes meet where, on every axis, neither lies beyond the other.
             let mut gap = alo[0] - bhi[0];
