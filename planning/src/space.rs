@@ -41,6 +41,8 @@ pub struct JointSpace {
     weights: Vec<f64>,
     /// Squared weights, so nearest-neighbour scans skip a multiply and a square root.
     weights_sq: Vec<f64>,
+    /// Whether every weight is 1 (scans then skip the weights).
+    unit_weights: bool,
     /// Which joints are continuous (all `false` unless set).
     continuous: Vec<bool>,
     /// Whether any joint is: spaces without continuous joints keep the plain loops.
@@ -88,6 +90,7 @@ impl JointSpace {
             upper,
             weights: vec![1.0; dof],
             weights_sq: vec![1.0; dof],
+            unit_weights: true,
             continuous: vec![false; dof],
             wraps: false,
         })
@@ -205,6 +208,7 @@ impl JointSpace {
             }
         }
         self.weights_sq = weights.iter().map(|w| w * w).collect();
+        self.unit_weights = self.weights_sq.iter().all(|&w| w == 1.0);
         self.weights = weights;
         Ok(self)
     }
@@ -264,6 +268,11 @@ impl JointSpace {
     /// ```
     pub fn weights_squared(&self) -> &[f64] {
         &self.weights_sq
+    }
+
+    /// Whether every weight is 1.
+    pub(crate) fn unit_weights(&self) -> bool {
+        self.unit_weights
     }
 
     /// Weighted Euclidean distance, the metric planners use for nearest neighbours and

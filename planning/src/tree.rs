@@ -63,11 +63,12 @@ impl Tree {
             return nearest_wrapped(&self.states, self.dof, q, w_sq, space.continuous());
         }
         // Fixed sizes let the compiler unroll the inner loop; the common arms get one.
+        let unit = space.unit_weights();
         match self.dof {
-            2 => nearest_fixed::<2>(&self.states, q, w_sq),
-            3 => nearest_fixed::<3>(&self.states, q, w_sq),
-            6 => nearest_fixed::<6>(&self.states, q, w_sq),
-            7 => nearest_fixed::<7>(&self.states, q, w_sq),
+            2 => nearest_fixed::<2>(&self.states, q, w_sq, unit),
+            3 => nearest_fixed::<3>(&self.states, q, w_sq, unit),
+            6 => nearest_fixed::<6>(&self.states, q, w_sq, unit),
+            7 => nearest_fixed::<7>(&self.states, q, w_sq, unit),
             _ => nearest_dyn(&self.states, self.dof, q, w_sq),
         }
     }
@@ -98,16 +99,29 @@ impl Tree {
     }
 }
 
-fn nearest_fixed<const N: usize>(states: &[f64], q: &[f64], w_sq: &[f64]) -> usize {
+fn nearest_fixed<const N: usize>(states: &[f64], q: &[f64], w_sq: &[f64], unit: bool) -> usize {
     let (Ok(q), Ok(w)) = (<&[f64; N]>::try_from(q), <&[f64; N]>::try_from(w_sq)) else {
         return nearest_dyn(states, N, q, w_sq);
     };
+    // Unit weights (the default) skip a multiply a joint: `(1 * e) * e` is `e * e` exactly,
+    // so the scan finds the same node.
+    match unit {
+        true => scan_fixed::<N, true>(states, q, w),
+        false => scan_fixed::<N, false>(states, q, w),
+    }
+}
+
+fn scan_fixed<const N: usize, const UNIT: bool>(
+    states: &[f64],
+    q: &[f64; N],
+    w: &[f64; N],
+) -> usize {
     let (mut best, mut best_d) = (0, f64::INFINITY);
     for (i, s) in states.chunks_exact(N).enumerate() {
         let mut d = 0.0;
         for k in 0..N {
             let e = s[k] - q[k];
-            d += w[k] * e * e;
+            d += if UNIT { e * e } else { w[k] * e * e };
         }
         if d < best_d {
             best_d = d;
@@ -189,12 +203,16 @@ mod tests {
             .unwrap()
             .with_weights(w_root)
             .unwrap();
+        // Unit weights take their own scan.
+        let unit = JointSpace::new(vec![-10.0; 7], vec![10.0; 7]).unwrap();
         for _ in 0..50 {
             let q: Vec<f64> = (0..7).map(|_| next()).collect();
-            assert_eq!(
-                t.nearest(&q, &space),
-                nearest_dyn(&t.states, 7, &q, space.weights_squared())
-            );
+            for space in [&space, &unit] {
+                assert_eq!(
+                    t.nearest(&q, space),
+                    nearest_dyn(&t.states, 7, &q, space.weights_squared())
+                );
+            }
         }
     }
 }
