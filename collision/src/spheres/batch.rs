@@ -70,8 +70,34 @@ struct LaneJoint {
     moves: usize,
     rotation: OriginRotation,
     motion: Motion,
+    /// For a signed-permutation origin and a principal-axis turn (nearly every arm joint),
+    /// `axis * 6 + ` the permutation's index in [`PERMUTATIONS`]: [`LaneJoint::apply`]
+    /// then runs a copy with the columns it reads fixed at compile time.
+    turn: Option<Turn>,
+    /// The origin's translation (zeros included), for [`LaneJoint::turn_frame`].
+    translation: [f32; 3],
     offset: f64,
 }
+
+/// What [`LaneJoint::turn_frame`] needs beyond its constants.
+#[derive(Clone, Copy, Debug)]
+struct Turn {
+    code: u8,
+    /// The origin's column signs.
+    sign: [f32; 3],
+    /// The sign of the joint axis.
+    turn: f32,
+}
+
+/// The permutations of three columns, in the order of [`LaneJoint::turn`]'s codes.
+const PERMUTATIONS: [[usize; 3]; 6] = [
+    [0, 1, 2],
+    [0, 2, 1],
+    [1, 0, 2],
+    [1, 2, 0],
+    [2, 0, 1],
+    [2, 1, 0],
+];
 
 impl LaneJoint {
     fn new(origin: &IsometryMatrix3<f64>, kind: JointKind, axis: [f64; 3], offset: f64) -> Self {
@@ -84,11 +110,29 @@ impl LaneJoint {
                 moves += 1;
             }
         }
+        let rotation = classify_rotation(origin.rotation.matrix());
+        let motion = classify_motion(kind, axis);
+        let turn = match (rotation, motion) {
+            (
+                OriginRotation::Permutation { source, sign },
+                Motion::Principal { axis, sign: turn },
+            ) => PERMUTATIONS
+                .iter()
+                .position(|p| *p == source)
+                .map(|p| Turn {
+                    code: (axis * 6 + p) as u8,
+                    sign,
+                    turn,
+                }),
+            _ => None,
+        };
         LaneJoint {
             terms,
             moves,
-            rotation: classify_rotation(origin.rotation.matrix()),
-            motion: classify_motion(kind, axis),
+            rotation,
+            motion,
+            turn,
+            translation,
             offset,
         }
     }
@@ -187,6 +231,27 @@ impl LaneJoint {
     /// would go through memcpy.
     #[cfg_attr(not(debug_assertions), inline(always))]
     fn apply<V: Lanes8>(&self, p: &Frame8<V>, out: &mut Frame8<V>, value: V, (s, c): (V, V)) {
+        if let Some(Turn { code, sign, turn }) = self.turn {
+            // One arm per axis and permutation: the columns are constants in each.
+            macro_rules! turns {
+                ($($code:literal => $ax:literal, $p0:literal, $p1:literal, $p2:literal;)*) => {
+                    match code {
+                        $($code => return self.turn_frame::<V, $ax, $p0, $p1, $p2>(
+                            p, out, (sign, turn), (s, c)
+                        ),)*
+                        _ => {}
+                    }
+                };
+            }
+            turns! {
+                0 => 0, 0, 1, 2; 1 => 0, 0, 2, 1; 2 => 0, 1, 0, 2;
+                3 => 0, 1, 2, 0; 4 => 0, 2, 0, 1; 5 => 0, 2, 1, 0;
+                6 => 1, 0, 1, 2; 7 => 1, 0, 2, 1; 8 => 1, 1, 0, 2;
+                9 => 1, 1, 2, 0; 10 => 1, 2, 0, 1; 11 => 1, 2, 1, 0;
+                12 => 2, 0, 1, 2; 13 => 2, 0, 2, 1; 14 => 2, 1, 0, 2;
+                15 => 2, 1, 2, 0; 16 => 2, 2, 0, 1; 17 => 2, 2, 1, 0;
+            }
+        }
         out.t = p.t;
         for &(k, o) in &self.terms[..self.moves] {
             for row in 0..3 {
@@ -263,6 +328,43 @@ impl LaneJoint {
     }
 }
 
+impl LaneJoint {
+    /// [`LaneJoint::apply`] for a signed-permutation origin (column `j` of the product is
+    /// `sign[j]` times the parent's column `[P0, P1, P2][j]`) and a turn about principal
+    /// axis `AXIS`: the same operations in the same order as the general arm, with every
+    /// column index a constant, so no index is computed or checked at run time. The
+    /// origin's translation is added as all three terms (a zero term adds exactly zero).
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn turn_frame<
+        V: Lanes8,
+        const AXIS: usize,
+        const P0: usize,
+        const P1: usize,
+        const P2: usize,
+    >(
+        &self,
+        p: &Frame8<V>,
+        out: &mut Frame8<V>,
+        (sign, turn): ([f32; 3], f32),
+        (s, c): (V, V),
+    ) {
+        let source = [P0, P1, P2];
+        let (a, b) = [(1, 2), (2, 0), (0, 1)][AXIS];
+        let o = self.translation;
+        for row in 0..3 {
+            out.t[row] = p.t[row] + p.r[0][row] * o[0] + p.r[1][row] * o[1] + p.r[2][row] * o[2];
+        }
+        let (pa, pb, px) = (p.r[source[a]], p.r[source[b]], p.r[source[AXIS]]);
+        let s = s * turn;
+        let (ca, sa, cb, sb) = (c * sign[a], s * sign[a], c * sign[b], s * sign[b]);
+        for i in 0..3 {
+            out.r[a][i] = pa[i] * ca + pb[i] * sb;
+            out.r[b][i] = pb[i] * cb - pa[i] * sa;
+            out.r[AXIS][i] = px[i] * sign[AXIS];
+        }
+    }
+}
+
 #[cfg_attr(not(debug_assertions), inline(always))]
 fn mix<V: Lanes8, const A: usize, const B: usize>(r: &mut [[V; 3]; 3], s: V, c: V) {
     let (ca, cb) = (r[A], r[B]);
@@ -307,6 +409,12 @@ fn sin_cos<V: Lanes8>(x: V) -> (V, V) {
     if V::any(x.abs().simd_gt(V::splat32(REDUCTION_LIMIT))) {
         return libm_sin_cos(x);
     }
+    sin_cos_reduced(x)
+}
+
+/// [`sin_cos`] for lanes known to lie within [`REDUCTION_LIMIT`] (or NaN).
+#[cfg_attr(not(debug_assertions), inline(always))]
+fn sin_cos_reduced<V: Lanes8>(x: V) -> (V, V) {
     let k = round(x * std::f32::consts::FRAC_2_PI);
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
@@ -1085,6 +1193,66 @@ mod tests {
     fn lane_fk_equals_scalar_fk_for_urdf_and_dh_pandas() {
         check_chain(&robots::panda());
         check_chain(&robots::panda_dh());
+    }
+
+    /// Every form of joint the lanes specialise, against the scalar chain.
+    #[test]
+    fn lane_fk_covers_every_joint_form() {
+        // Permutation origins with turns about x, y (negative) and z, a general origin, an
+        // axis off the principal ones, and a slide.
+        let joint = |i: usize, kind: &str, rpy: &str, axis: &str| {
+            format!(
+                r#"<link name="l{j}"/>
+                   <joint name="j{j}" type="{kind}"><parent link="l{i}"/><child link="l{j}"/>
+                     <origin xyz="0.1 -0.05 0.2" rpy="{rpy}"/><axis xyz="{axis}"/>
+                     <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>"#,
+                j = i + 1
+            )
+        };
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let joints = [
+            joint(0, "revolute", &format!("{half_pi} 0 0"), "0 0 1"),
+            joint(1, "revolute", &format!("0 {half_pi} 0"), "1 0 0"),
+            joint(2, "revolute", &format!("0 0 -{half_pi}"), "0 -1 0"),
+            joint(3, "revolute", "0.3 0.2 0.1", "0 0 1"),
+            joint(4, "revolute", "0 0 0", "0.6 0.8 0"),
+            joint(5, "prismatic", "0 0 0", "0 0 1"),
+        ];
+        let xml = format!(
+            r#"<robot name="forms"><link name="l0"/>{}</robot>"#,
+            joints.concat()
+        );
+        let chain = Chain::from_urdf_str(&xml, "l0", "l6").unwrap();
+        let ball = crate::Primitive::at(crate::Shape::sphere(0.1).unwrap(), [0.0; 3]);
+        let mut geometry = crate::RobotGeometry::new();
+        geometry
+            .add_body(crate::Body::new("tip", "l6", vec![ball]))
+            .unwrap();
+        let model = Model::build(&chain, &geometry, &Scene::new(), &Default::default()).unwrap();
+        let turns: Vec<bool> = Batch::new(&chain, &model)
+            .chain
+            .joints
+            .iter()
+            .map(|j| j.turn.is_some())
+            .collect();
+        assert_eq!(turns, [true, true, true, false, false, false]);
+        check_chain(&chain);
+        // The Panda's joints all take the constant-column copy.
+        let panda = robots::panda();
+        let model = Model::build(
+            &panda,
+            &crate::panda::mbm_geometry().unwrap(),
+            &Scene::new(),
+            &Default::default(),
+        )
+        .unwrap();
+        assert!(
+            Batch::new(&panda, &model)
+                .chain
+                .joints
+                .iter()
+                .all(|j| j.turn.is_some())
+        );
     }
 
     /// Franka's URDF with its prismatic fingers (extra frames driven by an extra joint,
