@@ -70,9 +70,9 @@ struct LaneJoint {
     moves: usize,
     rotation: OriginRotation,
     motion: Motion,
-    /// For a signed-permutation origin and a principal-axis turn (nearly every arm joint),
-    /// `axis * 6 + ` the permutation's index in [`PERMUTATIONS`]: [`LaneJoint::apply`]
-    /// then runs a copy with the columns it reads fixed at compile time.
+    /// Set for a signed-permutation origin and a principal-axis turn (nearly every arm
+    /// joint): [`LaneJoint::apply`] then runs a copy with the columns it reads fixed at
+    /// compile time.
     turn: Option<Turn>,
     /// The origin's translation (zeros included), for [`LaneJoint::turn_frame`].
     translation: [f32; 3],
@@ -82,6 +82,7 @@ struct LaneJoint {
 /// What [`LaneJoint::turn_frame`] needs beyond its constants.
 #[derive(Clone, Copy, Debug)]
 struct Turn {
+    /// `axis * 6 +` the permutation's index in [`PERMUTATIONS`].
     code: u8,
     /// The origin's column signs.
     sign: [f32; 3],
