@@ -398,38 +398,23 @@ fn libm_sin_cos<V: Lanes8>(x: V) -> (V, V) {
     )
 }
 
-#[cfg_attr(not(debug_assertions), inline(always))]
-fn round<V: Lanes8>(x: V) -> V {
-    (x + ROUNDER) - ROUNDER
-}
-
-/// `(sin x, cos x)` per lane: one range reduction to [-pi/4, pi/4], two polynomials and a
-/// quadrant swap, all in plain vector arithmetic (no integer lanes).
+/// `(sin x, cos x)` per lane: one range reduction to [-pi/4, pi/4], two polynomials, and
+/// the quadrant's swap and signs taken from the bits of the rounded multiple of pi/2
+/// ([`Lanes8::quadrant`]: a few integer operations, where comparisons and selects cost
+/// three times as many instructions in the `F8` copy).
 #[cfg_attr(not(debug_assertions), inline(always))]
 fn sin_cos<V: Lanes8>(x: V) -> (V, V) {
     if V::any(x.abs().simd_gt(V::splat32(REDUCTION_LIMIT))) {
         return libm_sin_cos(x);
     }
-    sin_cos_reduced(x)
-}
-
-/// [`sin_cos`] for lanes known to lie within [`REDUCTION_LIMIT`] (or NaN).
-#[cfg_attr(not(debug_assertions), inline(always))]
-fn sin_cos_reduced<V: Lanes8>(x: V) -> (V, V) {
-    let k = round(x * std::f32::consts::FRAC_2_PI);
+    // `y - ROUNDER` is `x 2/pi` rounded to the nearest integer k, and `y`'s low bits are k's.
+    let y = x * std::f32::consts::FRAC_2_PI + ROUNDER;
+    let k = y - ROUNDER;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
     let s = r + r * z * (V::splat32(SIN[0]) + z * (V::splat32(SIN[1]) + z * SIN[2]));
     let c = V::ONE - z * 0.5 + z * z * (V::splat32(COS[0]) + z * (V::splat32(COS[1]) + z * COS[2]));
-    // Quadrant t = k mod 4; k / 4 - 0.375 is never a tie, so it rounds to floor(k / 4).
-    let t = k - round(k * 0.25 - 0.375) * 4.0;
-    let one = t.simd_eq(V::ONE);
-    let three = t.simd_eq(V::splat32(3.0));
-    let swap = one | three;
-    let (sin, cos) = (V::select(swap, c, s), V::select(swap, s, c));
-    let sin_neg = t.simd_ge(V::splat32(2.0));
-    let cos_neg = one | t.simd_eq(V::splat32(2.0));
-    (V::select(sin_neg, -sin, sin), V::select(cos_neg, -cos, cos))
+    V::quadrant(y, s, c)
 }
 
 /// Entry (k, j) of the rotation `I + s K + (1 - c) K^2` about the unit axis `a`.

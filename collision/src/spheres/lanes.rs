@@ -192,11 +192,23 @@ pub(crate) trait Lanes8:
     fn from_array(a: [f32; 8]) -> Self;
     fn to_array(self) -> [f32; 8];
     fn simd_gt(self, other: Self) -> Self::Mask;
-    fn simd_ge(self, other: Self) -> Self::Mask;
-    fn simd_eq(self, other: Self) -> Self::Mask;
-    /// `a` where `mask` is set, else `b`.
-    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
     fn any(mask: Self::Mask) -> bool;
+    /// `(sin x, cos x)` from the sine `s` and cosine `c` of `x - k pi/2` and from `y`,
+    /// the f32 `x 2/pi + 1.5 2^23`, whose two lowest bits are the quadrant `k mod 4`
+    /// (its unit in the last place is 1): the two swap where `k` is odd, and each changes
+    /// sign (its sign bit flipped, as negation does) in the quadrants where it is negative.
+    fn quadrant(y: Self, s: Self, c: Self) -> (Self, Self);
+}
+
+/// [`Lanes8::quadrant`] for one lane, on the bits.
+#[inline(always)]
+fn quadrant_bits(t: u32, s: u32, c: u32) -> (u32, u32) {
+    let swap = 0u32.wrapping_sub(t & 1);
+    let (sin, cos) = ((s & !swap) | (c & swap), (c & !swap) | (s & swap));
+    (
+        sin ^ ((t & 2) << 30),
+        cos ^ (((t.wrapping_add(1)) & 2) << 30),
+    )
 }
 
 impl Lanes8 for f32x8 {
@@ -220,20 +232,20 @@ impl Lanes8 for f32x8 {
         f32x8::simd_gt(self, other)
     }
     #[inline(always)]
-    fn simd_ge(self, other: Self) -> f32x8 {
-        f32x8::simd_ge(self, other)
-    }
-    #[inline(always)]
-    fn simd_eq(self, other: Self) -> f32x8 {
-        f32x8::simd_eq(self, other)
-    }
-    #[inline(always)]
-    fn select(mask: f32x8, a: Self, b: Self) -> Self {
-        mask.select(a, b)
-    }
-    #[inline(always)]
     fn any(mask: f32x8) -> bool {
         mask.any()
+    }
+    #[inline(always)]
+    fn quadrant(y: Self, s: Self, c: Self) -> (Self, Self) {
+        let (t, s, c) = (y.to_bits(), s.to_bits(), c.to_bits());
+        let (one, two) = (wide::u32x8::splat(1), wide::u32x8::splat(2));
+        let swap = wide::u32x8::ZERO - (t & one);
+        let keep = !swap;
+        let (sin, cos) = ((s & keep) | (c & swap), (c & keep) | (s & swap));
+        (
+            f32x8::from_bits(sin ^ ((t & two) << 30)),
+            f32x8::from_bits(cos ^ (((t + one) & two) << 30)),
+        )
     }
 }
 
@@ -258,20 +270,17 @@ impl Lanes8 for F8 {
         self.compare(other, |a, b| a > b)
     }
     #[inline(always)]
-    fn simd_ge(self, other: Self) -> M8 {
-        self.compare(other, |a, b| a >= b)
-    }
-    #[inline(always)]
-    fn simd_eq(self, other: Self) -> M8 {
-        self.compare(other, |a, b| a == b)
-    }
-    #[inline(always)]
-    fn select(mask: M8, a: Self, b: Self) -> Self {
-        mask.select(a, b)
-    }
-    #[inline(always)]
     fn any(mask: M8) -> bool {
         mask.bitmask() != 0
+    }
+    #[inline(always)]
+    fn quadrant(y: Self, s: Self, c: Self) -> (Self, Self) {
+        let (mut sin, mut cos) = ([0.0; 8], [0.0; 8]);
+        for i in 0..8 {
+            let (u, v) = quadrant_bits(y.0[i].to_bits(), s.0[i].to_bits(), c.0[i].to_bits());
+            (sin[i], cos[i]) = (f32::from_bits(u), f32::from_bits(v));
+        }
+        (F8(sin), F8(cos))
     }
 }
 
@@ -365,17 +374,6 @@ impl F8 {
 }
 
 impl M8 {
-    /// `a` where the mask is set, else `b`.
-    #[inline(always)]
-    pub(crate) fn select(self, a: F8, b: F8) -> F8 {
-        let mut out = [0.0; 8];
-        for i in 0..8 {
-            let bits = (self.0[i] & a.0[i].to_bits()) | (!self.0[i] & b.0[i].to_bits());
-            out[i] = f32::from_bits(bits);
-        }
-        F8(out)
-    }
-
     /// Bit i set where lane i is.
     #[inline(always)]
     pub(crate) fn bitmask(self) -> u32 {
