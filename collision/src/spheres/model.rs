@@ -94,7 +94,8 @@ pub(super) struct Poses<T> {
     group: Vec<P3<T>>,
     centres: Vec<P3<T>>,
     body_ready: Vec<bool>,
-    group_ready: Vec<bool>,
+    /// Per group, how many of its spheres (from the first) are placed.
+    group_placed: Vec<u32>,
     /// Lanes' box (low, high corner) of each cluster, and whether it is up to date.
     cluster_box: Vec<(P3<T>, P3<T>)>,
     cluster_ready: Vec<bool>,
@@ -108,7 +109,7 @@ impl<T: Lane> Poses<T> {
             group: vec![zero; model.groups.len()],
             centres: vec![zero; model.spheres.len()],
             body_ready: vec![false; model.bodies.len()],
-            group_ready: vec![false; model.groups.len()],
+            group_placed: vec![0; model.groups.len()],
             cluster_box: vec![(zero, zero); model.clusters.len()],
             cluster_ready: vec![false; model.clusters.len()],
         }
@@ -424,8 +425,17 @@ impl Model {
             {
                 continue;
             }
-            self.place_group(g, body.frame, q.frames, q.poses);
-            for s in self.groups[g].spheres.clone() {
+            // Spheres are placed as the loop reaches them: one that touches leaves the
+            // rest of its group unplaced.
+            let spheres = self.groups[g].spheres.clone();
+            let first = spheres.start;
+            for s in spheres {
+                let placed = &mut q.poses.group_placed[g];
+                if s - first >= *placed as usize {
+                    q.frames
+                        .transform(body.frame, self.spheres[s].0, &mut q.poses.centres[s]);
+                    *placed += 1;
+                }
                 let r = T::radius(q.radii.sphere[s]);
                 q.mask |= obstacle.excess(q.poses.centres[s], r).hit_mask();
                 if q.done() {
@@ -511,12 +521,13 @@ impl Model {
         let body = &self.bodies[b];
         for g in body.groups.clone() {
             frames.transform(body.frame, self.groups[g].bound.0, &mut poses.group[g]);
-            poses.group_ready[g] = false;
+            poses.group_placed[g] = 0;
         }
         poses.body_ready[b] = true;
     }
 
-    /// Transforms a group's spheres, once per query (after its body was placed).
+    /// Transforms those of a group's spheres not yet placed in this query (after its body
+    /// was placed).
     #[cfg_attr(not(debug_assertions), inline(always))]
     fn place_group<T: Lane, F: Frames<T> + ?Sized>(
         &self,
@@ -525,13 +536,12 @@ impl Model {
         frames: &F,
         poses: &mut Poses<T>,
     ) {
-        if poses.group_ready[g] {
-            return;
-        }
-        for s in self.groups[g].spheres.clone() {
+        let spheres = self.groups[g].spheres.clone();
+        let placed = spheres.start + poses.group_placed[g] as usize;
+        for s in placed..spheres.end {
             frames.transform(frame, self.spheres[s].0, &mut poses.centres[s]);
         }
-        poses.group_ready[g] = true;
+        poses.group_placed[g] = spheres.len() as u32;
     }
 
     /// Smallest clearance between the spheres and the enabled obstacles or checked pairs.
