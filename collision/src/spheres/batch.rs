@@ -259,24 +259,6 @@ impl LaneJoint {
                 out.t[row] += p.r[k][row] * o;
             }
         }
-        if let (
-            OriginRotation::Permutation { source, sign },
-            Motion::Principal { axis, sign: turn },
-        ) = (self.rotation, self.motion)
-        {
-            // The permutation and the turn in one pass: columns (u, v) after the axis,
-            // u = sign[a] p[source[a]] and v likewise, become (c u + s v, c v - s u).
-            let (a, b) = [(1, 2), (2, 0), (0, 1)][axis];
-            let (pa, pb, px) = (p.r[source[a]], p.r[source[b]], p.r[source[axis]]);
-            let s = s * turn;
-            let (ca, sa, cb, sb) = (c * sign[a], s * sign[a], c * sign[b], s * sign[b]);
-            for i in 0..3 {
-                out.r[a][i] = pa[i] * ca + pb[i] * sb;
-                out.r[b][i] = pb[i] * cb - pa[i] * sa;
-                out.r[axis][i] = px[i] * sign[axis];
-            }
-            return;
-        }
         match self.rotation {
             OriginRotation::Permutation { source, sign } => {
                 for col in 0..3 {
@@ -332,9 +314,11 @@ impl LaneJoint {
 impl LaneJoint {
     /// [`LaneJoint::apply`] for a signed-permutation origin (column `j` of the product is
     /// `sign[j]` times the parent's column `[P0, P1, P2][j]`) and a turn about principal
-    /// axis `AXIS`: the same operations in the same order as the general arm, with every
-    /// column index a constant, so no index is computed or checked at run time. The
-    /// origin's translation is added as all three terms (a zero term adds exactly zero).
+    /// axis `AXIS`, in one pass: columns (u, v) after the axis, u = sign[a] p[P_a] and v
+    /// likewise, become (c u + s v, c v - s u). Every column index is a constant, so none is
+    /// computed or checked at run time. The values are the general path's (a product by a
+    /// sign of 1 or -1 is exact in any order), and so is the translation, added as all
+    /// three terms (a zero term adds exactly zero).
     #[cfg_attr(not(debug_assertions), inline(always))]
     fn turn_frame<
         V: Lanes8,
