@@ -746,6 +746,12 @@ fn solve_once(
             return (sample, None);
         }
     };
+    // MBM_PLAN_ONLY: profiling the timed solve alone (no simplification, no dense check
+    // after it, no re-check), so a profiler sees only what the plan time measures.
+    if std::env::var_os("MBM_PLAN_ONLY").is_some() {
+        sample.length = [raw.length(); 2];
+        return (sample, None);
+    }
     let t1 = Instant::now();
     let mut path = raw.clone();
     let simplifier = &mut planner.simplifier;

@@ -10,6 +10,7 @@
 // Lanes read clearest as indices.
 #![allow(clippy::needless_range_loop)]
 
+use super::world::{Obstacle, World};
 use std::ops::{Add, AddAssign, BitOr, Mul, Neg, Sub};
 use wide::f32x8;
 
@@ -20,7 +21,15 @@ pub(crate) trait Lane:
     /// Added to every robot radius: zero in f64, and in f32 ten times the worst rounding
     /// of the FK and sphere tests (about 1e-6 m), so f32 lanes stay conservative.
     const MARGIN: f64;
+    /// How the obstacles' constants are stored for these lanes: `f64` for one
+    /// configuration, eight copies of the `f32` value for the lanes (splatted once, when
+    /// the scene is built, so a test reads each as one vector operand).
+    type Stored: Copy + std::fmt::Debug;
     fn splat(v: f64) -> Self;
+    /// The lanes of a stored constant: `splat(v)` of the `v` it was stored from.
+    fn load(s: Self::Stored) -> Self;
+    /// The scene's obstacles in this type's stored form.
+    fn obstacles(world: &World) -> &[Obstacle<Self::Stored>];
     /// A robot sphere's radius, grown by [`Lane::MARGIN`].
     #[inline(always)]
     fn radius(r: f64) -> Self {
@@ -43,9 +52,18 @@ pub(crate) trait Lane:
 
 impl Lane for f64 {
     const MARGIN: f64 = 0.0;
+    type Stored = f64;
     #[inline(always)]
     fn splat(v: f64) -> Self {
         v
+    }
+    #[inline(always)]
+    fn load(s: f64) -> Self {
+        s
+    }
+    #[inline(always)]
+    fn obstacles(world: &World) -> &[Obstacle] {
+        &world.obstacles
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
@@ -84,9 +102,18 @@ impl Lane for f64 {
 
 impl Lane for F8 {
     const MARGIN: f64 = 1e-5;
+    type Stored = F8;
     #[inline(always)]
     fn splat(v: f64) -> Self {
         F8([v as f32; 8])
+    }
+    #[inline(always)]
+    fn load(s: F8) -> Self {
+        s
+    }
+    #[inline(always)]
+    fn obstacles(world: &World) -> &[Obstacle<F8>] {
+        &world.lanes
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
@@ -131,9 +158,18 @@ impl Lane for F8 {
 
 impl Lane for f32x8 {
     const MARGIN: f64 = F8::MARGIN;
+    type Stored = F8;
     #[inline(always)]
     fn splat(v: f64) -> Self {
         f32x8::splat(v as f32)
+    }
+    #[inline(always)]
+    fn load(s: F8) -> Self {
+        f32x8::from(s.0)
+    }
+    #[inline(always)]
+    fn obstacles(world: &World) -> &[Obstacle<F8>] {
+        &world.lanes
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
@@ -316,6 +352,11 @@ pub(crate) fn dot3<T: Lane>(a: P3<T>, b: P3<T>) -> T {
 #[inline(always)]
 pub(crate) fn splat3<T: Lane>(v: [f64; 3]) -> P3<T> {
     [T::splat(v[0]), T::splat(v[1]), T::splat(v[2])]
+}
+
+#[inline(always)]
+pub(crate) fn load3<T: Lane>(v: [T::Stored; 3]) -> P3<T> {
+    [T::load(v[0]), T::load(v[1]), T::load(v[2])]
 }
 
 /// Whether a scalar excess means contact: `x <= 0`, NaN included (a configuration that produced NaN is reported as colliding).

@@ -407,7 +407,7 @@ impl Model {
         o: usize,
     ) -> bool {
         let body = &self.bodies[b];
-        let obstacle = &self.world.obstacles[o];
+        let obstacle = &T::obstacles(&self.world)[o];
         let near = obstacle
             .excess(q.poses.body[b], T::radius(q.radii.body[b]))
             .hit_mask();

@@ -2,7 +2,7 @@
 //! 4-wide bounding box tree over them, so a query touches few obstacles however many there
 //! are.
 
-use super::lanes::{Lane, P3, dot3, splat3, sub3};
+use super::lanes::{F8, Lane, P3, dot3, load3, splat3, sub3};
 use crate::cloud::PointCloud;
 use crate::scene::Scene;
 use crate::shape::Shape;
@@ -10,51 +10,52 @@ use nalgebra::{Isometry3, Vector3};
 use std::sync::Arc;
 use wide::f64x4;
 
-/// One obstacle, stored for the sphere tests.
+/// One obstacle, stored for the sphere tests: its constants in `f64` for the scalar check
+/// (`S = f64`), and splatted for the lanes ([`Lane::Stored`], [`Obstacle::splatted`]).
 #[derive(Clone, Debug)]
-pub(crate) enum Obstacle {
+pub(crate) enum Obstacle<S = f64> {
     Sphere {
-        c: [f64; 3],
-        r: f64,
+        c: [S; 3],
+        r: S,
     },
     /// A box whose axes are the frame's.
     AlignedBox {
-        c: [f64; 3],
-        h: [f64; 3],
+        c: [S; 3],
+        h: [S; 3],
     },
     /// A box turned about z only (MotionBenchMaker's are): `x` and `y` are the horizontal
     /// components of its first two axes, its third is +-z.
     YawBox {
-        c: [f64; 3],
-        x: [f64; 2],
-        y: [f64; 2],
-        h: [f64; 3],
+        c: [S; 3],
+        x: [S; 2],
+        y: [S; 2],
+        h: [S; 3],
     },
     /// A turned box: `axes[i]` is its i-th axis in the scene frame.
     Box {
-        c: [f64; 3],
-        axes: [[f64; 3]; 3],
-        h: [f64; 3],
+        c: [S; 3],
+        axes: [[S; 3]; 3],
+        h: [S; 3],
     },
     /// Segment from `a` along `ab`; `inv_len2` is 1 / |ab|^2 (0 for a point).
     Capsule {
-        a: [f64; 3],
-        ab: [f64; 3],
-        inv_len2: f64,
-        r: f64,
+        a: [S; 3],
+        ab: [S; 3],
+        inv_len2: S,
+        r: S,
     },
     /// A cylinder whose axis is +-z: centre, radius, half length.
     UprightCylinder {
-        c: [f64; 3],
-        r: f64,
-        h: f64,
+        c: [S; 3],
+        r: S,
+        h: S,
     },
     /// Centre, unit axis, radius, half length.
     Cylinder {
-        c: [f64; 3],
-        u: [f64; 3],
-        r: f64,
-        h: f64,
+        c: [S; 3],
+        u: [S; 3],
+        r: S,
+        h: S,
     },
     /// Balls about the points of a cloud, found through its grid.
     Cloud(Arc<PointCloud>),
@@ -124,67 +125,50 @@ impl Obstacle {
         }
     }
 
-    /// `dist(p, obstacle)^2 - r^2` or an equivalent whose sign is the same: at most zero
-    /// when the ball of radius `r` at `p` touches the obstacle.
-    #[cfg_attr(not(debug_assertions), inline(always))]
-    pub(crate) fn excess<T: Lane>(&self, p: P3<T>, r: T) -> T {
+    /// The same obstacle with every constant splatted for the lanes (`F8::splat`, so a lane
+    /// test reads the values the scalar `T::splat` would give).
+    pub(crate) fn splatted(&self) -> Obstacle<F8> {
+        let v = |x: f64| F8::splat(x);
+        let v2 = |a: [f64; 2]| a.map(v);
+        let v3 = |a: [f64; 3]| a.map(v);
         match self {
-            Obstacle::Sphere { c, r: rc } => {
-                let d = sub3(p, splat3(*c));
-                let reach = r + T::splat(*rc);
-                dot3(d, d) - reach * reach
-            }
-            Obstacle::AlignedBox { c, h } => {
-                let d = sub3(p, splat3(*c));
-                let out = |i: usize| (d[i].abs() - T::splat(h[i])).max(T::splat(0.0));
-                let (x, y, z) = (out(0), out(1), out(2));
-                x * x + y * y + z * z - r * r
-            }
-            Obstacle::YawBox { c, x, y, h } => {
-                let d = sub3(p, splat3(*c));
-                let out = |v: T, i: usize| (v.abs() - T::splat(h[i])).max(T::splat(0.0));
-                let along = |a: &[f64; 2]| d[0] * T::splat(a[0]) + d[1] * T::splat(a[1]);
-                let (x, y, z) = (out(along(x), 0), out(along(y), 1), out(d[2], 2));
-                x * x + y * y + z * z - r * r
-            }
-            Obstacle::Box { c, axes, h } => {
-                let d = sub3(p, splat3(*c));
-                let out =
-                    |i: usize| (dot3(d, splat3(axes[i])).abs() - T::splat(h[i])).max(T::splat(0.0));
-                let (x, y, z) = (out(0), out(1), out(2));
-                x * x + y * y + z * z - r * r
-            }
-            Obstacle::Capsule {
-                a,
-                ab,
-                inv_len2,
-                r: rc,
-            } => {
-                let (a, ab) = (splat3(*a), splat3(*ab));
-                let ap = sub3(p, a);
-                let t = (dot3(ap, ab) * T::splat(*inv_len2))
-                    .max(T::splat(0.0))
-                    .min(T::splat(1.0));
-                let d = [ap[0] - ab[0] * t, ap[1] - ab[1] * t, ap[2] - ab[2] * t];
-                let reach = r + T::splat(*rc);
-                dot3(d, d) - reach * reach
-            }
-            Obstacle::UprightCylinder { c, r: rc, h } => {
-                let d = sub3(p, splat3(*c));
-                let radial = (d[0] * d[0] + d[1] * d[1]).sqrt();
-                let dr = (radial - T::splat(*rc)).max(T::splat(0.0));
-                let dz = (d[2].abs() - T::splat(*h)).max(T::splat(0.0));
-                dr * dr + dz * dz - r * r
-            }
-            Obstacle::Cylinder { c, u, r: rc, h } => {
-                let d = sub3(p, splat3(*c));
-                let z = dot3(d, splat3(*u));
-                let radial = (dot3(d, d) - z * z).max(T::splat(0.0)).sqrt();
-                let dr = (radial - T::splat(*rc)).max(T::splat(0.0));
-                let dz = (z.abs() - T::splat(*h)).max(T::splat(0.0));
-                dr * dr + dz * dz - r * r
-            }
-            Obstacle::Cloud(cloud) => cloud_excess(cloud, p, r),
+            Obstacle::Sphere { c, r } => Obstacle::Sphere {
+                c: v3(*c),
+                r: v(*r),
+            },
+            Obstacle::AlignedBox { c, h } => Obstacle::AlignedBox {
+                c: v3(*c),
+                h: v3(*h),
+            },
+            Obstacle::YawBox { c, x, y, h } => Obstacle::YawBox {
+                c: v3(*c),
+                x: v2(*x),
+                y: v2(*y),
+                h: v3(*h),
+            },
+            Obstacle::Box { c, axes, h } => Obstacle::Box {
+                c: v3(*c),
+                axes: axes.map(v3),
+                h: v3(*h),
+            },
+            Obstacle::Capsule { a, ab, inv_len2, r } => Obstacle::Capsule {
+                a: v3(*a),
+                ab: v3(*ab),
+                inv_len2: v(*inv_len2),
+                r: v(*r),
+            },
+            Obstacle::UprightCylinder { c, r, h } => Obstacle::UprightCylinder {
+                c: v3(*c),
+                r: v(*r),
+                h: v(*h),
+            },
+            Obstacle::Cylinder { c, u, r, h } => Obstacle::Cylinder {
+                c: v3(*c),
+                u: v3(*u),
+                r: v(*r),
+                h: v(*h),
+            },
+            Obstacle::Cloud(cloud) => Obstacle::Cloud(Arc::clone(cloud)),
         }
     }
 
@@ -245,6 +229,72 @@ impl Obstacle {
     }
 }
 
+impl<S: Copy> Obstacle<S> {
+    /// `dist(p, obstacle)^2 - r^2` or an equivalent whose sign is the same: at most zero
+    /// when the ball of radius `r` at `p` touches the obstacle.
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    pub(crate) fn excess<T: Lane<Stored = S>>(&self, p: P3<T>, r: T) -> T {
+        match self {
+            Obstacle::Sphere { c, r: rc } => {
+                let d = sub3(p, load3(*c));
+                let reach = r + T::load(*rc);
+                dot3(d, d) - reach * reach
+            }
+            Obstacle::AlignedBox { c, h } => {
+                let d = sub3(p, load3(*c));
+                let out = |i: usize| (d[i].abs() - T::load(h[i])).max(T::splat(0.0));
+                let (x, y, z) = (out(0), out(1), out(2));
+                x * x + y * y + z * z - r * r
+            }
+            Obstacle::YawBox { c, x, y, h } => {
+                let d = sub3(p, load3(*c));
+                let out = |v: T, i: usize| (v.abs() - T::load(h[i])).max(T::splat(0.0));
+                let along = |a: &[S; 2]| d[0] * T::load(a[0]) + d[1] * T::load(a[1]);
+                let (x, y, z) = (out(along(x), 0), out(along(y), 1), out(d[2], 2));
+                x * x + y * y + z * z - r * r
+            }
+            Obstacle::Box { c, axes, h } => {
+                let d = sub3(p, load3(*c));
+                let out =
+                    |i: usize| (dot3(d, load3(axes[i])).abs() - T::load(h[i])).max(T::splat(0.0));
+                let (x, y, z) = (out(0), out(1), out(2));
+                x * x + y * y + z * z - r * r
+            }
+            Obstacle::Capsule {
+                a,
+                ab,
+                inv_len2,
+                r: rc,
+            } => {
+                let (a, ab) = (load3(*a), load3(*ab));
+                let ap = sub3(p, a);
+                let t = (dot3(ap, ab) * T::load(*inv_len2))
+                    .max(T::splat(0.0))
+                    .min(T::splat(1.0));
+                let d = [ap[0] - ab[0] * t, ap[1] - ab[1] * t, ap[2] - ab[2] * t];
+                let reach = r + T::load(*rc);
+                dot3(d, d) - reach * reach
+            }
+            Obstacle::UprightCylinder { c, r: rc, h } => {
+                let d = sub3(p, load3(*c));
+                let radial = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                let dr = (radial - T::load(*rc)).max(T::splat(0.0));
+                let dz = (d[2].abs() - T::load(*h)).max(T::splat(0.0));
+                dr * dr + dz * dz - r * r
+            }
+            Obstacle::Cylinder { c, u, r: rc, h } => {
+                let d = sub3(p, load3(*c));
+                let z = dot3(d, load3(*u));
+                let radial = (dot3(d, d) - z * z).max(T::splat(0.0)).sqrt();
+                let dr = (radial - T::load(*rc)).max(T::splat(0.0));
+                let dz = (z.abs() - T::load(*h)).max(T::splat(0.0));
+                dr * dr + dz * dz - r * r
+            }
+            Obstacle::Cloud(cloud) => cloud_excess(cloud, p, r),
+        }
+    }
+}
+
 /// `min over points q of |p - q|^2 - (r + r_cloud)^2`, lane by lane: the points come from
 /// the grid cells around every lane's ball, and the scan stops once every lane touches.
 #[cfg_attr(not(debug_assertions), inline(always))]
@@ -282,6 +332,8 @@ fn boxed(pose: &Isometry3<f64>, h: [f64; 3]) -> Obstacle {
 #[derive(Clone, Debug)]
 pub(crate) struct World {
     pub(crate) obstacles: Vec<Obstacle>,
+    /// The same obstacles splatted for the lanes ([`Obstacle::splatted`]).
+    pub(crate) lanes: Vec<Obstacle<F8>>,
     pub(crate) tree: Tree4,
 }
 
@@ -299,6 +351,7 @@ impl World {
         let boxes: Vec<_> = obstacles.iter().map(Obstacle::aabb).collect();
         World {
             tree: Tree4::new(&boxes),
+            lanes: obstacles.iter().map(Obstacle::splatted).collect(),
             obstacles,
         }
     }
@@ -559,6 +612,53 @@ mod tests {
             assert!((o.distance([0.8, 0.0, 0.0]) - 0.3).abs() < 1e-12, "{o:?}");
             assert!(o.excess([0.8, 0.0, 0.0], 0.31) < 0.0 && o.excess([0.8, 0.0, 0.0], 0.29) > 0.0);
             assert_eq!(o.distance([0.1, 0.1, 0.1]), 0.0);
+        }
+    }
+
+    #[test]
+    fn splatted_obstacles_answer_as_the_scalar_ones() {
+        use nalgebra::{Translation3, UnitQuaternion};
+        let turned = |roll: f64, yaw: f64| {
+            Isometry3::from_parts(
+                Translation3::new(0.2, -0.1, 0.3),
+                UnitQuaternion::from_euler_angles(roll, 0.0, yaw),
+            )
+        };
+        let shapes = [
+            (Shape::Sphere { radius: 0.2 }, turned(0.0, 0.0)),
+            (Shape::cuboid([0.1, 0.2, 0.3]).unwrap(), turned(0.0, 0.0)),
+            (Shape::cuboid([0.1, 0.2, 0.3]).unwrap(), turned(0.0, 0.7)),
+            (Shape::cuboid([0.1, 0.2, 0.3]).unwrap(), turned(0.4, 0.7)),
+            (Shape::capsule(0.1, 0.2).unwrap(), turned(0.4, 0.7)),
+            (Shape::cylinder(0.1, 0.2).unwrap(), turned(0.0, 0.7)),
+            (Shape::cylinder(0.1, 0.2).unwrap(), turned(0.4, 0.7)),
+        ];
+        let kinds: Vec<Obstacle> = shapes
+            .iter()
+            .map(|(s, pose)| Obstacle::from_shape(s, pose))
+            .collect();
+        // Every stored form is covered: aligned and turned boxes, upright and turned cylinders.
+        assert!(matches!(kinds[1], Obstacle::AlignedBox { .. }));
+        assert!(matches!(kinds[2], Obstacle::YawBox { .. }));
+        assert!(matches!(kinds[3], Obstacle::Box { .. }));
+        assert!(matches!(kinds[5], Obstacle::UprightCylinder { .. }));
+        assert!(matches!(kinds[6], Obstacle::Cylinder { .. }));
+        let point = |i: usize, k: usize| 0.25 + 0.6 * (((i * 7 + k * 3) % 11) as f64 / 10.0 - 0.5);
+        for o in &kinds {
+            let lanes = o.splatted();
+            for i in 0..40 {
+                let p: [f64; 3] = std::array::from_fn(|k| point(i, k));
+                let r = 0.02 + 0.01 * (i % 5) as f64;
+                let scalar = o.excess(p, r);
+                let lane = lanes.excess(splat3::<F8>(p), F8::splat(r));
+                for x in lane.0 {
+                    // The same answer in f32: equal signs wherever f32 rounding cannot flip one.
+                    assert!(
+                        (f64::from(x) - scalar).abs() <= 1e-5 * (1.0 + scalar.abs()),
+                        "{o:?} {p:?}"
+                    );
+                }
+            }
         }
     }
 }
