@@ -315,7 +315,7 @@ impl Model {
         let hi = [hi[0].lane_max(), hi[1].lane_max(), hi[2].lane_max()];
         let mut near = [0u32; CANDIDATES];
         let mut count = 0;
-        let overflow = self.world.tree.query(lo, hi, |o| {
+        let overflow = self.world.near(lo, hi, |o| {
             if !q.enabled.get(o).copied().unwrap_or(false) {
                 return false;
             }
@@ -392,7 +392,7 @@ impl Model {
         let reach = radius + T::MARGIN;
         let lo = std::array::from_fn(|k| centre[k].lane_min() - reach);
         let hi = std::array::from_fn(|k| centre[k].lane_max() + reach);
-        self.world.tree.query(lo, hi, |o| {
+        self.world.near(lo, hi, |o| {
             q.enabled.get(o).copied().unwrap_or(false) && self.obstacle_hits(q, b, o)
         })
     }

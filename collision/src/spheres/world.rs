@@ -334,8 +334,60 @@ pub(crate) struct World {
     pub(crate) obstacles: Vec<Obstacle>,
     /// The same obstacles splatted for the lanes ([`Obstacle::splatted`]).
     pub(crate) lanes: Vec<Obstacle<F8>>,
-    pub(crate) tree: Tree4,
+    tree: Tree4,
+    /// In a scene of at most [`FLAT`] obstacles, their boxes eight to a chunk: one pass
+    /// of vector compares over them all costs less than the tree's walk (and none of its
+    /// hard-to-predict branches). Empty in larger scenes.
+    flat: Vec<FlatBoxes>,
 }
+
+/// Scenes of at most this many obstacles are searched without the tree
+/// (MotionBenchMaker's have 7 to 12).
+const FLAT: usize = 32;
+
+/// The boxes of up to eight obstacles, lane `i` the `8 c + i`-th obstacle's, in `f32`
+/// rounded outwards so that no box shrinks; unused lanes hold empty boxes.
+#[derive(Clone, Debug)]
+struct FlatBoxes {
+    lo: [F8; 3],
+    hi: [F8; 3],
+}
+
+/// The largest `f32` at most `x` (NaN stays NaN).
+fn f32_down(x: f64) -> f32 {
+    let f = x as f32;
+    if f64::from(f) > x { f.next_down() } else { f }
+}
+
+/// The smallest `f32` at least `x` (NaN stays NaN).
+fn f32_up(x: f64) -> f32 {
+    let f = x as f32;
+    if f64::from(f) < x { f.next_up() } else { f }
+}
+
+impl FlatBoxes {
+    fn new(boxes: &[Aabb]) -> Vec<FlatBoxes> {
+        boxes
+            .chunks(LANES)
+            .map(|chunk| {
+                let mut flat = FlatBoxes {
+                    lo: [F8([f32::INFINITY; LANES]); 3],
+                    hi: [F8([f32::NEG_INFINITY; LANES]); 3],
+                };
+                for (i, (lo, hi)) in chunk.iter().enumerate() {
+                    for k in 0..3 {
+                        flat.lo[k].0[i] = f32_down(lo[k]);
+                        flat.hi[k].0[i] = f32_up(hi[k]);
+                    }
+                }
+                flat
+            })
+            .collect()
+    }
+}
+
+/// Obstacles a chunk of [`FlatBoxes`] holds.
+const LANES: usize = 8;
 
 impl World {
     pub(crate) fn new(scene: &Scene) -> World {
@@ -351,9 +403,51 @@ impl World {
         let boxes: Vec<_> = obstacles.iter().map(Obstacle::aabb).collect();
         World {
             tree: Tree4::new(&boxes),
+            flat: match boxes.len() <= FLAT {
+                true => FlatBoxes::new(&boxes),
+                false => Vec::new(),
+            },
             lanes: obstacles.iter().map(Obstacle::splatted).collect(),
             obstacles,
         }
+    }
+}
+
+impl World {
+    /// Calls `visit` with every obstacle whose box meets the box `lo..hi` (and perhaps one
+    /// that misses it by less than `f32` rounding), until it returns true; returns whether
+    /// it did. A NaN bound does not filter on its axis (as in the tree).
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    pub(crate) fn near(
+        &self,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        mut visit: impl FnMut(usize) -> bool,
+    ) -> bool {
+        if self.flat.is_empty() {
+            return self.tree.query(lo, hi, visit);
+        }
+        let (qlo, qhi) = (
+            lo.map(|v| F8([f32_down(v); LANES])),
+            hi.map(|v| F8([f32_up(v); LANES])),
+        );
+        for (c, chunk) in self.flat.iter().enumerate() {
+            // Apart where, on some axis, one box lies beyond the other (false for NaN).
+            let mut apart = qhi[0].simd_lt(chunk.lo[0]) | chunk.hi[0].simd_lt(qlo[0]);
+            for k in 1..3 {
+                apart = apart | qhi[k].simd_lt(chunk.lo[k]) | chunk.hi[k].simd_lt(qlo[k]);
+            }
+            let mut bits = !apart.bitmask() & 0xff;
+            while bits != 0 {
+                let i = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let o = c * LANES + i;
+                if o < self.obstacles.len() && visit(o) {
+                    return true;
+                }
+            }
+        }
+        false
     }
 }
 
@@ -503,6 +597,55 @@ fn sort_along_widest_axis(boxes: &[Aabb], items: &mut [usize]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn flat_boxes_find_exactly_the_overlapping_boxes() {
+        use std::cmp::Ordering;
+        // Boxes and queries on a grid of 1/64 m, exact in f32, so "exactly" is exact.
+        let mut scene = Scene::new();
+        for i in 0..13 {
+            let x = f64::from(i) / 8.0;
+            let shape = Shape::cuboid([1.0 / 64.0; 3]).unwrap();
+            scene
+                .add(
+                    &format!("box {i}"),
+                    crate::Primitive::at(shape, [x, 0.0, 0.0]),
+                )
+                .unwrap();
+        }
+        let world = World::new(&scene);
+        assert_eq!(world.flat.len(), 2);
+        for (lo, hi) in [
+            ([0.25, -1.0, -1.0], [0.75, 1.0, 1.0]),
+            (
+                [0.25 + 1.0 / 64.0, 0.0, 0.0],
+                [0.375 - 1.0 / 32.0, 0.0, 0.0],
+            ),
+            ([-1.0, -1.0, -1.0], [-0.5, 0.0, 0.0]),
+            ([1.4, 0.0, f64::NAN], [1.6, 0.0, 0.0]),
+        ] {
+            let mut found = Vec::new();
+            world.near(lo, hi, |i| {
+                found.push(i);
+                false
+            });
+            let expected: Vec<usize> = (0..13)
+                .filter(|&i| {
+                    let (l, h) = world.obstacles[i].aabb();
+                    // A NaN bound filters nothing: it is never beyond a box.
+                    let beyond = |a: f64, b: f64| a.partial_cmp(&b) == Some(Ordering::Greater);
+                    (0..3).all(|k| !beyond(l[k], hi[k]) && !beyond(lo[k], h[k]))
+                })
+                .collect();
+            assert_eq!(found, expected, "{lo:?} {hi:?}");
+        }
+        let mut first = None;
+        assert!(world.near([0.0; 3], [2.0; 3], |i| {
+            first = Some(i);
+            true
+        }));
+        assert_eq!(first, Some(0));
+    }
 
     #[test]
     fn tree_finds_exactly_the_overlapping_boxes() {
