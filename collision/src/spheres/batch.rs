@@ -171,9 +171,8 @@ impl<V: Lanes8> Frame8<V> {
 
 impl<V: Lanes8> Frames<V> for [Frame8<V>] {
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn transform(&self, frame: usize, p: [f64; 3], out: &mut P3<V>) {
+    fn transform(&self, frame: usize, _: [f64; 3], p: [f32; 3], out: &mut P3<V>) {
         let f = &self[frame];
-        let p = [p[0] as f32, p[1] as f32, p[2] as f32];
         // Written out, not `array::from_fn`: its closure is not always inlined, and this
         // must be inlined all the way into the AVX2 copy.
         for row in 0..3 {

@@ -35,6 +35,9 @@ pub(crate) trait Lane:
     fn radius(r: f64) -> Self {
         Self::splat(r + Self::MARGIN)
     }
+    /// [`Lane::radius`] of a radius `r`, given also as `r32`, the lanes' `(r + MARGIN) as
+    /// f32`: the scalar reads `r`, the lanes broadcast `r32`.
+    fn ball_radius(r: impl FnOnce() -> f64, r32: impl FnOnce() -> f32) -> Self;
     fn max(self, other: Self) -> Self;
     fn min(self, other: Self) -> Self;
     fn abs(self) -> Self;
@@ -64,6 +67,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn obstacles(world: &World) -> &[Obstacle] {
         &world.obstacles
+    }
+    #[inline(always)]
+    fn ball_radius(r: impl FnOnce() -> f64, _: impl FnOnce() -> f32) -> Self {
+        r()
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
@@ -114,6 +121,10 @@ impl Lane for F8 {
     #[inline(always)]
     fn obstacles(world: &World) -> &[Obstacle<F8>] {
         &world.lanes
+    }
+    #[inline(always)]
+    fn ball_radius(_: impl FnOnce() -> f64, r32: impl FnOnce() -> f32) -> Self {
+        Self::splat32(r32())
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
@@ -170,6 +181,10 @@ impl Lane for f32x8 {
     #[inline(always)]
     fn obstacles(world: &World) -> &[Obstacle<F8>] {
         &world.lanes
+    }
+    #[inline(always)]
+    fn ball_radius(_: impl FnOnce() -> f64, r32: impl FnOnce() -> f32) -> Self {
+        Self::splat32(r32())
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {

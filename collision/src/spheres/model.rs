@@ -3,7 +3,7 @@
 
 use super::SphereOptions;
 use super::cover::{self, Ball};
-use super::lanes::{Lane, P3, dot3, sub3};
+use super::lanes::{F8, Lane, P3, dot3, sub3};
 use super::world::World;
 use crate::error::{CollisionError, non_negative, positive};
 use crate::geometry::{ResolvedBody, RobotGeometry};
@@ -20,6 +20,8 @@ pub(super) struct SphereBody {
     pub(super) groups: Range<usize>,
     pub(super) spheres: Range<usize>,
     pub(super) bound: Ball,
+    /// The bound's centre in `f32`, as the lanes transform it.
+    bound32: [f32; 3],
 }
 
 /// Bodies on a few consecutive frames, tested as one box before their bodies are: most of
@@ -50,6 +52,8 @@ const CANDIDATES: usize = 32;
 pub(super) struct Group {
     pub(super) spheres: Range<usize>,
     bound: Ball,
+    /// The bound's centre in `f32`, as the lanes transform it.
+    bound32: [f32; 3],
 }
 
 /// The radii the tests use: of every body's ball, group's ball and sphere. The model's own
@@ -62,7 +66,39 @@ pub(super) struct Radii {
     /// Per self pair `(a, b)`, added to every ball of `a` and of `b` in that pair's tests:
     /// zero for the model's own; for a stretch, what each may move relative to the other.
     pub(super) pair: Vec<[f64; 2]>,
+    /// `body`, `group` and `sphere` as the lanes test them, grown by their margin and in
+    /// `f32` ([`Radii::update_lanes`]), so a test reads each without converting it.
+    lanes: [Vec<f32>; 3],
 }
+
+impl Radii {
+    /// Brings the lanes' copies of the radii up to date.
+    pub(super) fn update_lanes(&mut self) {
+        for (out, radii) in self
+            .lanes
+            .iter_mut()
+            .zip([&self.body, &self.group, &self.sphere])
+        {
+            out.clear();
+            // What `F8::radius(r)` would compute from the `f64` radius.
+            out.extend(radii.iter().map(|r| (r + F8::MARGIN) as f32));
+        }
+    }
+
+    /// Radius `i` of `kind` (0 body, 1 group, 2 sphere) as lanes of `T`: `T::radius` of the
+    /// `f64` radius, read from the lanes' copy where `T` has lanes.
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn ball<T: Lane>(&self, kind: usize, i: usize) -> T {
+        let f64s = [&self.body, &self.group, &self.sphere][kind];
+        // Closures: only the copy the type reads is indexed (and bounds-checked).
+        T::ball_radius(|| f64s[i], || self.lanes[kind][i])
+    }
+}
+
+/// [`Radii::ball`]'s kinds.
+const BODY: usize = 0;
+const GROUP: usize = 1;
+const SPHERE: usize = 2;
 
 /// Everything fixed once built.
 #[derive(Clone, Debug)]
@@ -71,6 +107,8 @@ pub(super) struct Model {
     pub(super) groups: Vec<Group>,
     /// Centre (in the body's frame) and padded radius of every sphere.
     pub(super) spheres: Vec<Ball>,
+    /// The spheres' centres in `f32`, as the lanes transform them.
+    centres32: Vec<[f32; 3]>,
     world: World,
     /// Clusters farthest from the base first: in manipulation the hand is the likeliest
     /// to hit something, so the checks exit early.
@@ -121,12 +159,18 @@ pub(super) trait Frames<T: Lane> {
     /// Writes the point `p` of frame `frame` in world coordinates into `out`, coordinate
     /// by coordinate: returned whole, an eight-lane point is moved as a 96-byte aggregate,
     /// which LLVM copies in 16-byte pieces and then computes in 4-lane halves.
-    fn transform(&self, frame: usize, p: [f64; 3], out: &mut P3<T>);
+    /// `p32` is `p` in `f32` (stored so, the lanes need no conversion).
+    fn transform(&self, frame: usize, p: [f64; 3], p32: [f32; 3], out: &mut P3<T>);
+}
+
+/// A point in `f32`, as the lanes read the model's centres.
+fn to_f32(p: [f64; 3]) -> [f32; 3] {
+    p.map(|v| v as f32)
 }
 
 impl Frames<f64> for [IsometryMatrix3<f64>] {
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn transform(&self, frame: usize, p: [f64; 3], out: &mut P3<f64>) {
+    fn transform(&self, frame: usize, p: [f64; 3], _: [f32; 3], out: &mut P3<f64>) {
         let w = self[frame] * Point3::from(p);
         *out = [w.x, w.y, w.z];
     }
@@ -184,18 +228,21 @@ impl Model {
         let blocks = pair_blocks(&clusters, &mut self_pairs);
         let frames_needed = bodies.iter().map(|b| b.frame + 1).max().unwrap_or(0);
         let world = World::new(scene);
-        let radii = Radii {
+        let mut radii = Radii {
             body: bodies.iter().map(|b| b.bound.1).collect(),
             group: groups.iter().map(|g| g.bound.1).collect(),
             sphere: spheres.iter().map(|s| s.1).collect(),
             pair: vec![[0.0; 2]; self_pairs.len()],
+            lanes: Default::default(),
         };
+        radii.update_lanes();
         let rates = super::sweep::sphere_rates(chain, &bodies, &spheres, &self_pairs);
         Ok(Model {
             radii,
             rates,
             bodies,
             groups,
+            centres32: spheres.iter().map(|s| to_f32(s.0)).collect(),
             spheres,
             world,
             clusters,
@@ -278,10 +325,14 @@ impl Model {
         let members = &self.clusters[c].bodies;
         for (i, &b) in members.iter().enumerate() {
             let centre = &mut q.poses.body[b];
-            q.frames
-                .transform(self.bodies[b].frame, self.bodies[b].bound.0, centre);
+            q.frames.transform(
+                self.bodies[b].frame,
+                self.bodies[b].bound.0,
+                self.bodies[b].bound32,
+                centre,
+            );
             q.mask |= (centre[0] + centre[1] + centre[2]).non_finite_mask();
-            let r = T::radius(q.radii.body[b]);
+            let r = q.radii.ball::<T>(BODY, b);
             for k in 0..3 {
                 let (l, h) = (centre[k] - r, centre[k] + r);
                 (lo[k], hi[k]) = if i == 0 {
@@ -409,16 +460,15 @@ impl Model {
         let body = &self.bodies[b];
         let obstacle = &T::obstacles(&self.world)[o];
         let near = obstacle
-            .excess(q.poses.body[b], T::radius(q.radii.body[b]))
+            .excess(q.poses.body[b], q.radii.ball(BODY, b))
             .hit_mask();
         if near & !q.mask == 0 {
             return false;
         }
         self.place_body(b, q.frames, q.poses);
         for g in body.groups.clone() {
-            let bound = q.radii.group[g];
             if obstacle
-                .excess(q.poses.group[g], T::radius(bound))
+                .excess(q.poses.group[g], q.radii.ball(GROUP, g))
                 .hit_mask()
                 & !q.mask
                 == 0
@@ -432,11 +482,15 @@ impl Model {
             for s in spheres {
                 let placed = &mut q.poses.group_placed[g];
                 if s - first >= *placed as usize {
-                    q.frames
-                        .transform(body.frame, self.spheres[s].0, &mut q.poses.centres[s]);
+                    q.frames.transform(
+                        body.frame,
+                        self.spheres[s].0,
+                        self.centres32[s],
+                        &mut q.poses.centres[s],
+                    );
                     *placed += 1;
                 }
-                let r = T::radius(q.radii.sphere[s]);
+                let r = q.radii.ball(SPHERE, s);
                 q.mask |= obstacle.excess(q.poses.centres[s], r).hit_mask();
                 if q.done() {
                     return true;
@@ -520,7 +574,13 @@ impl Model {
         }
         let body = &self.bodies[b];
         for g in body.groups.clone() {
-            frames.transform(body.frame, self.groups[g].bound.0, &mut poses.group[g]);
+            let group = &self.groups[g];
+            frames.transform(
+                body.frame,
+                group.bound.0,
+                group.bound32,
+                &mut poses.group[g],
+            );
             poses.group_placed[g] = 0;
         }
         poses.body_ready[b] = true;
@@ -539,7 +599,12 @@ impl Model {
         let spheres = self.groups[g].spheres.clone();
         let placed = spheres.start + poses.group_placed[g] as usize;
         for s in placed..spheres.end {
-            frames.transform(frame, self.spheres[s].0, &mut poses.centres[s]);
+            frames.transform(
+                frame,
+                self.spheres[s].0,
+                self.centres32[s],
+                &mut poses.centres[s],
+            );
         }
         poses.group_placed[g] = spheres.len() as u32;
     }
@@ -754,9 +819,11 @@ fn covers(
         for balls in sets {
             let start = spheres.len();
             spheres.extend(balls.into_iter().map(|(c, r)| (c, r + options.padding)));
+            let bound = bounding_ball(&spheres[start..]);
             groups.push(Group {
                 spheres: start..spheres.len(),
-                bound: bounding_ball(&spheres[start..]),
+                bound32: to_f32(bound.0),
+                bound,
             });
         }
         bodies.push(SphereBody {
@@ -764,6 +831,7 @@ fn covers(
             frame: body.frame,
             groups: first_group..groups.len(),
             spheres: first_sphere..spheres.len(),
+            bound32: to_f32(bounding_ball(&spheres[first_sphere..]).0),
             bound: bounding_ball(&spheres[first_sphere..]),
         });
     }

@@ -223,6 +223,7 @@ impl Sweep {
         );
         grow(&mut self.radii.group, &model.radii.group, &self.speed.group);
         grow(&mut self.radii.body, &model.radii.body, &self.speed.body);
+        self.radii.update_lanes();
         self.radii.pair.clear();
         let Some(rates) = &model.rates else {
             return;
