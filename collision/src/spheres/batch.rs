@@ -76,7 +76,8 @@ struct LaneJoint {
     turn: Option<Turn>,
     /// The origin's translation (zeros included), for [`LaneJoint::turn_frame`].
     translation: [f32; 3],
-    offset: f64,
+    /// The joint's offset in `f32`, as the lanes add it.
+    offset: f32,
 }
 
 /// What [`LaneJoint::turn_frame`] needs beyond its constants.
@@ -134,7 +135,7 @@ impl LaneJoint {
             motion,
             turn,
             translation,
-            offset,
+            offset: offset as f32,
         }
     }
 }
@@ -708,12 +709,13 @@ impl LaneChain {
         // All sines and cosines first: they are independent, so they pipeline, while the
         // frame products below form one dependent chain.
         for ((q, joint), sc) in g.q.iter().zip(&self.joints).zip(&mut g.sin_cos) {
-            *sc = sin_cos(*q + joint.offset as f32);
+            *sc = sin_cos(*q + joint.offset);
         }
-        for (i, joint) in self.joints.iter().enumerate() {
-            let (done, rest) = g.frames.split_at_mut(i + 1);
-            let value = g.q[i] + joint.offset as f32;
-            joint.apply(&done[i], &mut rest[0], value, g.sin_cos[i]);
+        let values = g.q.iter().zip(&g.sin_cos);
+        for (i, (joint, (&q, &sc))) in self.joints.iter().zip(values).enumerate() {
+            if let [done, next, ..] = &mut g.frames[i..] {
+                joint.apply(done, next, q + joint.offset, sc);
+            }
         }
         if !self.extras.is_empty() {
             self.extra_frames(g);
