@@ -445,11 +445,27 @@ impl JointSpace {
     /// # Ok::<(), reach_planning::PlanError>(())
     /// ```
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
-        for ((o, &lo), &hi) in out.iter_mut().zip(&self.lower).zip(&self.upper) {
-            // `random::<f64>()` is in [0, 1); scaling never panics, even for a locked joint
-            // (`random_range` would on an empty range).
-            let u: f64 = rng.random();
-            *o = lo + u * (hi - lo);
+        let n = out.len().min(self.lower.len());
+        if n > SAMPLE_WORDS {
+            for ((o, &lo), &hi) in out.iter_mut().zip(&self.lower).zip(&self.upper) {
+                // `random::<f64>()` is in [0, 1); scaling never panics, even for a locked
+                // joint (`random_range` would on an empty range).
+                let u: f64 = rng.random();
+                *o = lo + u * (hi - lo);
+            }
+            return;
+        }
+        // One call for the whole state (through `dyn Rng`, a call a joint cost more than
+        // the generator): `fill_bytes` hands out the words `next_u64` would, in order, and
+        // each becomes the `f64` that `random::<f64>()` makes of it, so the samples are
+        // those of a call a joint.
+        let mut bytes = [0u8; 8 * SAMPLE_WORDS];
+        rng.fill_bytes(&mut bytes[..8 * n]);
+        let bounds = self.lower.iter().zip(&self.upper);
+        for ((o, (&lo, &hi)), word) in out.iter_mut().zip(bounds).zip(bytes.chunks_exact(8)) {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(word);
+            *o = lo + unit_f64(u64::from_le_bytes(w)) * (hi - lo);
         }
     }
 
@@ -586,6 +602,15 @@ pub(crate) fn wrap(d: f64) -> f64 {
     d - TAU * (d / TAU).round()
 }
 
+/// States of at most this many joints are sampled with one call to the generator.
+const SAMPLE_WORDS: usize = 16;
+
+/// The `f64` in [0, 1) that `rand`'s `random::<f64>()` makes of the word `x`: its top 53
+/// bits over 2^53.
+fn unit_f64(x: u64) -> f64 {
+    (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
 pub(crate) fn lerp_into(a: &[f64], b: &[f64], t: f64, out: &mut [f64]) {
     for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
         // This form is exact at t = 0 and t = 1, unlike `x + t * (y - x)` at t = 1.
@@ -609,5 +634,44 @@ pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), PlanErro
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(PlanError::NonFinite { what, index }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// `sample` draws what one `random::<f64>()` a joint would, from either generator, also
+    /// after a 32-bit draw and across the generators' blocks.
+    #[test]
+    fn one_call_samples_equal_a_call_a_joint() {
+        fn check(rng_a: &mut dyn Rng, rng_b: &mut dyn Rng, dof: usize) {
+            let space = JointSpace::new(vec![-2.0; dof], vec![3.0; dof]).unwrap();
+            let mut q = vec![0.0; dof];
+            for round in 0..100 {
+                if round == 37 {
+                    rng_a.next_u32();
+                    rng_b.next_u32();
+                }
+                space.sample(rng_a, &mut q);
+                let expected: Vec<f64> = (0..dof)
+                    .map(|_| -2.0 + rng_b.random::<f64>() * 5.0)
+                    .collect();
+                assert_eq!(q, expected, "dof {dof}, round {round}");
+            }
+        }
+        for dof in [1, 7, SAMPLE_WORDS, SAMPLE_WORDS + 3] {
+            check(
+                &mut rand_chacha::ChaCha8Rng::seed_from_u64(3),
+                &mut rand_chacha::ChaCha8Rng::seed_from_u64(3),
+                dof,
+            );
+            check(
+                &mut crate::BatchRng::seed_from_u64(3),
+                &mut crate::BatchRng::seed_from_u64(3),
+                dof,
+            );
+        }
     }
 }
