@@ -107,6 +107,21 @@ impl Lane for f64 {
     }
 }
 
+/// The [`Lane`] items both eight-lane types share: obstacles read splatted, ball radii
+/// from the lanes' `f32` copies.
+macro_rules! eight_lane_storage {
+    () => {
+        #[inline(always)]
+        fn obstacles(world: &World) -> &[Obstacle<F8>] {
+            &world.lanes
+        }
+        #[inline(always)]
+        fn ball_radius(_: impl FnOnce() -> f64, r32: impl FnOnce() -> f32) -> Self {
+            Self::splat32(r32())
+        }
+    };
+}
+
 impl Lane for F8 {
     const MARGIN: f64 = 1e-5;
     type Stored = F8;
@@ -118,14 +133,7 @@ impl Lane for F8 {
     fn load(s: F8) -> Self {
         s
     }
-    #[inline(always)]
-    fn obstacles(world: &World) -> &[Obstacle<F8>] {
-        &world.lanes
-    }
-    #[inline(always)]
-    fn ball_radius(_: impl FnOnce() -> f64, r32: impl FnOnce() -> f32) -> Self {
-        Self::splat32(r32())
-    }
+    eight_lane_storage!();
     #[inline(always)]
     fn max(self, other: Self) -> Self {
         // One `maxps` a half, no NaN fix-ups (a NaN in `self` gives `other`): lanes with
@@ -178,14 +186,7 @@ impl Lane for f32x8 {
     fn load(s: F8) -> Self {
         f32x8::from(s.0)
     }
-    #[inline(always)]
-    fn obstacles(world: &World) -> &[Obstacle<F8>] {
-        &world.lanes
-    }
-    #[inline(always)]
-    fn ball_radius(_: impl FnOnce() -> f64, r32: impl FnOnce() -> f32) -> Self {
-        Self::splat32(r32())
-    }
+    eight_lane_storage!();
     #[inline(always)]
     fn max(self, other: Self) -> Self {
         // The fast forms skip NaN fix-ups: lanes with NaN poses are flagged as colliding
