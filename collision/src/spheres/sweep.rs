@@ -167,6 +167,8 @@ pub(super) struct Sweep {
 
 impl Sweep {
     /// Sets each ball's speed along the edge `from` -> `to`, and returns the fastest.
+    /// Inlined into the batch's AVX2 copy, where its sums and maxima run four to a vector.
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(super) fn set_edge(
         &mut self,
         model: &Model,
@@ -245,16 +247,20 @@ impl Sweep {
 
 /// The largest of `values` (0 if none; all are finite and non-negative), in four
 /// independent running maxima, so it does not wait on one chain of comparisons.
+#[cfg_attr(not(debug_assertions), inline(always))]
 fn most(values: &[f64]) -> f64 {
+    // A plain comparison, not `f64::max`: without NaN to handle it is one `maxpd` for two
+    // values, where `f64::max`'s NaN rule cost three instructions a value.
+    let max = |a: f64, b: f64| if b > a { b } else { a };
     let mut acc = [0.0f64; 4];
     let mut chunks = values.chunks_exact(4);
     for c in &mut chunks {
         for k in 0..4 {
-            acc[k] = acc[k].max(c[k]);
+            acc[k] = max(acc[k], c[k]);
         }
     }
-    let rest = chunks.remainder().iter().copied().fold(0.0, f64::max);
-    acc.iter().copied().fold(rest, f64::max)
+    let rest = chunks.remainder().iter().copied().fold(0.0, max);
+    acc.iter().copied().fold(rest, max)
 }
 
 /// The longest stretch (states, a power of [`SPLIT`] times [`MIN_STRETCH`]) of an edge of
