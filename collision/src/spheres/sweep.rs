@@ -182,18 +182,32 @@ impl Sweep {
         self.moves
             .extend(from.iter().zip(to).map(|(a, b)| (b - a).abs()));
         let speed = &mut self.speed;
-        speed.sphere.clear();
-        speed.sphere.resize(count, 0.0);
-        self.after.clear();
-        self.after.resize(model.bodies.len() * (dof + 1), 0.0);
+        // Every entry is written below (the last joint's products first), so the buffers
+        // are zeroed only when their sizes change: `after`'s entries `dof` stay zero.
+        if speed.sphere.len() != count || dof == 0 {
+            speed.sphere.clear();
+            speed.sphere.resize(count, 0.0);
+        }
+        let after = model.bodies.len() * (dof + 1);
+        if self.after.len() != after {
+            self.after.clear();
+            self.after.resize(after, 0.0);
+        }
         // Joint by joint, last first, over all spheres at once: after joint `j`, a
         // sphere's running sum is its speed through joints `j..` (its share of each
         // body's `after[j]`), and after joint 0 its speed.
         for j in (0..dof).rev() {
             let m = self.moves[j];
             let column = &rates.sphere[j * count..(j + 1) * count];
-            for (v, r) in speed.sphere.iter_mut().zip(column) {
-                *v += r * m;
+            if j + 1 == dof {
+                // The first term: `0 + r m` is `r m` exactly (both are non-negative).
+                for (v, r) in speed.sphere.iter_mut().zip(column) {
+                    *v = r * m;
+                }
+            } else {
+                for (v, r) in speed.sphere.iter_mut().zip(column) {
+                    *v += r * m;
+                }
             }
             for (b, body) in model.bodies.iter().enumerate() {
                 self.after[b * (dof + 1) + j] = most(&speed.sphere[body.spheres.clone()]);
