@@ -131,12 +131,16 @@ pub(super) struct Poses<T> {
     body: Vec<P3<T>>,
     group: Vec<P3<T>>,
     centres: Vec<P3<T>>,
-    body_ready: Vec<bool>,
+    /// Per body and per cluster, the query that placed it ([`Poses::query`] while it is
+    /// placed in this one): a new query starts by counting up, not by clearing flags.
+    body_ready: Vec<u32>,
     /// Per group, how many of its spheres (from the first) are placed.
     group_placed: Vec<u32>,
     /// Lanes' box (low, high corner) of each cluster, and whether it is up to date.
     cluster_box: Vec<(P3<T>, P3<T>)>,
-    cluster_ready: Vec<bool>,
+    cluster_ready: Vec<u32>,
+    /// The current query's number, from 1 (0 marks nothing placed).
+    query: u32,
 }
 
 impl<T: Lane> Poses<T> {
@@ -146,10 +150,23 @@ impl<T: Lane> Poses<T> {
             body: vec![zero; model.bodies.len()],
             group: vec![zero; model.groups.len()],
             centres: vec![zero; model.spheres.len()],
-            body_ready: vec![false; model.bodies.len()],
+            body_ready: vec![0; model.bodies.len()],
             group_placed: vec![0; model.groups.len()],
             cluster_box: vec![(zero, zero); model.clusters.len()],
-            cluster_ready: vec![false; model.clusters.len()],
+            cluster_ready: vec![0; model.clusters.len()],
+            query: 0,
+        }
+    }
+
+    /// Starts a query: every body and cluster unplaced.
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn next_query(&mut self) {
+        self.query = self.query.wrapping_add(1);
+        if self.query == 0 {
+            // Wrapped after 2^32 queries: clear the marks once and count from 1 again.
+            self.body_ready.fill(0);
+            self.cluster_ready.fill(0);
+            self.query = 1;
         }
     }
 }
@@ -293,8 +310,7 @@ impl Model {
         };
         // Bodies are placed a cluster at a time, when first needed: a contact found in the
         // first cluster tested (the hand's, mostly) leaves the others' untouched.
-        q.poses.body_ready.iter_mut().for_each(|r| *r = false);
-        q.poses.cluster_ready.iter_mut().for_each(|r| *r = false);
+        q.poses.next_query();
         for c in 0..self.clusters.len() {
             if self.cluster_world_hits(&mut q, c) {
                 return q.mask;
@@ -318,7 +334,7 @@ impl Model {
     /// the mask: a collision, never a free pass.
     #[cfg_attr(not(debug_assertions), inline(always))]
     fn place_cluster<T: Lane, F: Frames<T> + ?Sized>(&self, q: &mut Query<'_, T, F>, c: usize) {
-        if q.poses.cluster_ready[c] {
+        if q.poses.cluster_ready[c] == q.poses.query {
             return;
         }
         let (lo, hi) = &mut q.poses.cluster_box[c];
@@ -342,7 +358,7 @@ impl Model {
                 };
             }
         }
-        q.poses.cluster_ready[c] = true;
+        q.poses.cluster_ready[c] = q.poses.query;
     }
 
     /// Tests the bodies of cluster `c` against the enabled obstacles whose boxes meet the
@@ -569,7 +585,7 @@ impl Model {
         frames: &F,
         poses: &mut Poses<T>,
     ) {
-        if poses.body_ready[b] {
+        if poses.body_ready[b] == poses.query {
             return;
         }
         let body = &self.bodies[b];
@@ -583,7 +599,7 @@ impl Model {
             );
             poses.group_placed[g] = 0;
         }
-        poses.body_ready[b] = true;
+        poses.body_ready[b] = poses.query;
     }
 
     /// Transforms those of a group's spheres not yet placed in this query (after its body
@@ -616,8 +632,8 @@ impl Model {
         frames: &[IsometryMatrix3<f64>],
         poses: &mut Poses<f64>,
     ) -> f64 {
+        poses.next_query();
         for (b, body) in self.bodies.iter().enumerate() {
-            poses.body_ready[b] = false;
             self.place_body(b, frames, poses);
             for g in body.groups.clone() {
                 self.place_group(g, body.frame, frames, poses);
@@ -1034,5 +1050,30 @@ mod tests {
                 .iter()
                 .all(|p| resolved.self_pairs.contains(p))
         );
+    }
+
+    /// Queries are told apart by their number: answers stay right across its wrap.
+    #[test]
+    fn queries_stay_apart_across_the_count_wrapping() {
+        let chain = reach_kinematics::robots::panda();
+        let geometry = crate::panda::geometry(&Default::default()).unwrap();
+        let scene = crate::stacking_scene();
+        let model = Model::build(&chain, &geometry, &scene, &Default::default()).unwrap();
+        let mut poses = Poses::<f64>::new(&model);
+        let mut data = chain.new_data();
+        let mut check = |q: &[f64], poses: &mut Poses<f64>| {
+            chain.update_frames(q, &mut data).unwrap();
+            let enabled = vec![true; scene.objects().len()];
+            model.collisions(&enabled, data.frames(), poses, Stop::Any, 1) != 0
+        };
+        let free = reach_kinematics::robots::PANDA_NEUTRAL;
+        let blocked = [0.0, 1.7, 0.0, -0.3, 0.0, 2.0, 0.0]; // the hand in the table
+        poses.query = u32::MAX - 2;
+        for _ in 0..3 {
+            assert!(check(&blocked, &mut poses));
+            assert!(!check(&free, &mut poses));
+        }
+        assert!(poses.query < 10, "{}", poses.query);
+        assert!((model.distance(&[true; 0], data.frames(), &mut poses)).is_finite());
     }
 }
