@@ -21,7 +21,7 @@
 // Rows and columns of 3 x 3 frames read clearest as indices.
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::{F8, Lanes8, P3};
+use super::lanes::{F8, LANE_BITS, LANES, Lanes8, P3};
 use super::model::{Frames, Model, Poses, Radii, Stop};
 use super::sweep::{self, Sweep};
 use nalgebra::IsometryMatrix3;
@@ -31,8 +31,7 @@ use reach_kinematics::{Chain, JointKind, JointSource};
 type Narrow = wide::f32x8;
 /// The lane type of the AVX2 copy: element loops, one 256-bit instruction an op there.
 type Wide = F8;
-const LANES: usize = 8;
-const ALL: u32 = (1 << LANES) - 1;
+const ALL: u32 = LANE_BITS;
 /// Edges of at most this many groups are checked in groups spread along the whole edge
 /// (a short edge that collides is found in the first group or two); longer ones in
 /// groups of consecutive states.

@@ -336,8 +336,11 @@ impl Lanes8 for F8 {
     }
 }
 
+/// Lanes of a vector: configurations a group checks, obstacles a flat chunk holds.
+pub(crate) const LANES: usize = 8;
+
 /// The mask of all eight lanes.
-const LANE_BITS: u32 = 0xff;
+pub(crate) const LANE_BITS: u32 = (1 << LANES) - 1;
 
 /// `op` over eight NaN-free values as a tree of depth three (a fold would be a chain of
 /// seven dependent steps, each with NaN fix-ups).

@@ -2,7 +2,7 @@
 //! 4-wide bounding box tree over them, so a query touches few obstacles however many there
 //! are.
 
-use super::lanes::{F8, Lane, P3, dot3, load3, splat3, sub3};
+use super::lanes::{F8, LANE_BITS, LANES, Lane, P3, dot3, load3, splat3, sub3};
 use crate::cloud::PointCloud;
 use crate::scene::Scene;
 use crate::shape::Shape;
@@ -386,9 +386,6 @@ impl FlatBoxes {
     }
 }
 
-/// Obstacles a chunk of [`FlatBoxes`] holds.
-const LANES: usize = 8;
-
 impl World {
     pub(crate) fn new(scene: &Scene) -> World {
         let obstacles: Vec<Obstacle> = scene
@@ -437,7 +434,7 @@ impl World {
             for k in 1..3 {
                 apart = apart | qhi[k].simd_lt(chunk.lo[k]) | chunk.hi[k].simd_lt(qlo[k]);
             }
-            let mut bits = !apart.bitmask() & 0xff;
+            let mut bits = !apart.bitmask() & LANE_BITS;
             while bits != 0 {
                 let i = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
