@@ -136,14 +136,14 @@ impl Lane for F8 {
     eight_lane_storage!();
     #[inline(always)]
     fn max(self, other: Self) -> Self {
-        // One `maxps` a half, no NaN fix-ups (a NaN in `self` gives `other`): lanes with
-        // NaN poses are flagged as colliding before any test, and obstacles are validated
-        // finite.
-        self.zip(other, f32::max)
+        // One `maxps`, no NaN fix-ups (a NaN in either gives `other`, as `maxps` does; an
+        // `f32::max` would cost a compare and a blend more): lanes with NaN poses are
+        // flagged as colliding before any test, and obstacles are validated finite.
+        self.zip(other, |a, b| if a > b { a } else { b })
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {
-        self.zip(other, f32::min)
+        self.zip(other, |a, b| if a < b { a } else { b })
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -166,12 +166,12 @@ impl Lane for F8 {
     #[inline(always)]
     fn lane_min(self) -> f64 {
         let a = self.map(|x| if x.is_nan() { f32::INFINITY } else { x });
-        f64::from(reduce(a.0, |x, y| if y < x { y } else { x }))
+        f64::from(a.fold(|x, y| if y < x { y } else { x }))
     }
     #[inline(always)]
     fn lane_max(self) -> f64 {
         let a = self.map(|x| if x.is_nan() { f32::NEG_INFINITY } else { x });
-        f64::from(reduce(a.0, |x, y| if y > x { y } else { x }))
+        f64::from(a.fold(|x, y| if y > x { y } else { x }))
     }
 }
 
@@ -412,6 +412,24 @@ impl F8 {
             out[i] = f(self.0[i], other.0[i]);
         }
         F8(out)
+    }
+
+    /// `op` over the lanes in three halvings of whole vectors (lane i against lane i ^ 4,
+    /// then i ^ 2, then i ^ 1), so each is one shuffle and one vector op, not a scalar
+    /// chain; `reduce`'s order, so the same answer.
+    #[inline(always)]
+    fn fold(self, op: impl Fn(f32, f32) -> f32) -> f32 {
+        let mut v = self.0;
+        for k in [4, 2, 1] {
+            let mut swapped = [0.0; 8];
+            for i in 0..8 {
+                swapped[i] = v[i ^ k];
+            }
+            for i in 0..8 {
+                v[i] = op(v[i], swapped[i]);
+            }
+        }
+        v[0]
     }
 
     #[inline(always)]
