@@ -85,6 +85,14 @@ impl Radii {
         }
     }
 
+    /// Radii `range` of `kind` ([`Radii::ball`]'s), in `f64` and as the lanes read them:
+    /// two slices of the same length.
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn balls(&self, kind: usize, range: Range<usize>) -> (&[f64], &[f32]) {
+        let f64s = [&self.body, &self.group, &self.sphere][kind];
+        (&f64s[range.clone()], &self.lanes[kind][range])
+    }
+
     /// Radius `i` of `kind` (0 body, 1 group, 2 sphere) as lanes of `T`: `T::radius` of the
     /// `f64` radius, read from the lanes' copy where `T` has lanes.
     #[cfg_attr(not(debug_assertions), inline(always))]
@@ -218,10 +226,18 @@ struct Query<'q, T, F: ?Sized> {
 impl<T, F: ?Sized> Query<'_, T, F> {
     #[cfg_attr(not(debug_assertions), inline(always))]
     fn done(&self) -> bool {
-        match self.stop {
-            Stop::Any => self.mask != 0,
-            Stop::First => self.mask & 1 != 0 || self.mask == self.lanes,
-            Stop::All => self.mask == self.lanes,
+        self.stop.done(self.mask, self.lanes)
+    }
+}
+
+impl Stop {
+    /// Whether a query over `lanes` may stop with `mask` found colliding.
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn done(self, mask: u32, lanes: u32) -> bool {
+        match self {
+            Stop::Any => mask != 0,
+            Stop::First => mask & 1 != 0 || mask == lanes,
+            Stop::All => mask == lanes,
         }
     }
 }
@@ -492,23 +508,26 @@ impl Model {
                 continue;
             }
             // Spheres are placed as the loop reaches them: one that touches leaves the
-            // rest of its group unplaced.
-            let spheres = self.groups[g].spheres.clone();
-            let first = spheres.start;
-            for s in spheres {
-                let placed = &mut q.poses.group_placed[g];
-                if s - first >= *placed as usize {
-                    q.frames.transform(
-                        body.frame,
-                        self.spheres[s].0,
-                        self.centres32[s],
-                        &mut q.poses.centres[s],
-                    );
+            // rest of its group unplaced. The group's slices are cut once (all the same
+            // length), so the loop indexes nothing.
+            let range = self.groups[g].spheres.clone();
+            let (r64, r32) = q.radii.balls(SPHERE, range.clone());
+            let model = self.spheres[range.clone()]
+                .iter()
+                .zip(&self.centres32[range.clone()]);
+            let poses = q.poses.centres[range].iter_mut();
+            let placed = &mut q.poses.group_placed[g];
+            let (stop, lanes) = (q.stop, q.lanes);
+            for (i, (((ball, c32), pose), (r64, r32))) in
+                model.zip(poses).zip(r64.iter().zip(r32)).enumerate()
+            {
+                if i >= *placed as usize {
+                    q.frames.transform(body.frame, ball.0, *c32, pose);
                     *placed += 1;
                 }
-                let r = q.radii.ball(SPHERE, s);
-                q.mask |= obstacle.excess(q.poses.centres[s], r).hit_mask();
-                if q.done() {
+                let r = T::ball_radius(|| *r64, || *r32);
+                q.mask |= obstacle.excess(*pose, r).hit_mask();
+                if stop.done(q.mask, lanes) {
                     return true;
                 }
             }
@@ -564,12 +583,17 @@ impl Model {
         }
         self.place_group(ga, fa, q.frames, q.poses);
         self.place_group(gb, fb, q.frames, q.poses);
-        for i in a.spheres.clone() {
-            for j in b.spheres.clone() {
-                let (ci, cj) = (q.poses.centres[i], q.poses.centres[j]);
-                let (ri, rj) = (self.radii.sphere[i] + grow_a, self.radii.sphere[j] + grow_b);
-                q.mask |= ball_excess(ci, ri, cj, rj).hit_mask();
-                if q.done() {
+        // Slices cut once, so the loops index nothing; each radius is put in lanes once.
+        let sphere = |g: &Group| {
+            let r = g.spheres.clone();
+            q.poses.centres[r.clone()].iter().zip(&self.radii.sphere[r])
+        };
+        let (stop, lanes) = (q.stop, q.lanes);
+        for (ci, &ri) in sphere(a) {
+            let ri = T::radius(ri + grow_a);
+            for (cj, &rj) in sphere(b) {
+                q.mask |= lane_ball_excess(*ci, ri, *cj, T::radius(rj + grow_b)).hit_mask();
+                if stop.done(q.mask, lanes) {
                     return true;
                 }
             }
@@ -668,8 +692,14 @@ impl Model {
 /// `|a - b|^2 - (ra + rb)^2`: at most zero when the balls touch.
 #[cfg_attr(not(debug_assertions), inline(always))]
 fn ball_excess<T: Lane>(a: P3<T>, ra: f64, b: P3<T>, rb: f64) -> T {
+    lane_ball_excess(a, T::radius(ra), b, T::radius(rb))
+}
+
+/// [`ball_excess`] with the radii already in lanes.
+#[cfg_attr(not(debug_assertions), inline(always))]
+fn lane_ball_excess<T: Lane>(a: P3<T>, ra: T, b: P3<T>, rb: T) -> T {
     let d = sub3(a, b);
-    let reach = T::radius(ra) + T::radius(rb);
+    let reach = ra + rb;
     dot3(d, d) - reach * reach
 }
 
