@@ -353,9 +353,13 @@ impl Model {
         if q.poses.cluster_ready[c] == q.poses.query {
             return;
         }
-        let (lo, hi) = &mut q.poses.cluster_box[c];
-        let members = &self.clusters[c].bodies;
-        for (i, &b) in members.iter().enumerate() {
+        // The box grows in locals and is stored once. From +-infinity, the first body's
+        // min and max are its own bounds (NaN included).
+        let (mut lo, mut hi) = (
+            [T::splat(f64::INFINITY); 3],
+            [T::splat(f64::NEG_INFINITY); 3],
+        );
+        for &b in &self.clusters[c].bodies {
             let centre = &mut q.poses.body[b];
             q.frames.transform(
                 self.bodies[b].frame,
@@ -366,14 +370,11 @@ impl Model {
             q.mask |= (centre[0] + centre[1] + centre[2]).non_finite_mask();
             let r = q.radii.ball::<T>(BODY, b);
             for k in 0..3 {
-                let (l, h) = (centre[k] - r, centre[k] + r);
-                (lo[k], hi[k]) = if i == 0 {
-                    (l, h)
-                } else {
-                    (lo[k].min(l), hi[k].max(h))
-                };
+                lo[k] = lo[k].min(centre[k] - r);
+                hi[k] = hi[k].max(centre[k] + r);
             }
         }
+        q.poses.cluster_box[c] = (lo, hi);
         q.poses.cluster_ready[c] = q.poses.query;
     }
 
