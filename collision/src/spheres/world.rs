@@ -240,24 +240,29 @@ impl<S: Copy> Obstacle<S> {
                 let reach = r + T::load(*rc);
                 dot3(d, d) - reach * reach
             }
+            // Functions, not closures, for the per-axis terms: a closure can be left out of
+            // line, and then it runs without the batch's AVX2.
             Obstacle::AlignedBox { c, h } => {
                 let d = sub3(p, load3(*c));
-                let out = |i: usize| (d[i].abs() - T::load(h[i])).max(T::splat(0.0));
-                let (x, y, z) = (out(0), out(1), out(2));
+                let (x, y, z) = (beyond(d[0], h[0]), beyond(d[1], h[1]), beyond(d[2], h[2]));
                 x * x + y * y + z * z - r * r
             }
             Obstacle::YawBox { c, x, y, h } => {
                 let d = sub3(p, load3(*c));
-                let out = |v: T, i: usize| (v.abs() - T::load(h[i])).max(T::splat(0.0));
-                let along = |a: &[S; 2]| d[0] * T::load(a[0]) + d[1] * T::load(a[1]);
-                let (x, y, z) = (out(along(x), 0), out(along(y), 1), out(d[2], 2));
+                let (u, v) = (
+                    d[0] * T::load(x[0]) + d[1] * T::load(x[1]),
+                    d[0] * T::load(y[0]) + d[1] * T::load(y[1]),
+                );
+                let (x, y, z) = (beyond(u, h[0]), beyond(v, h[1]), beyond(d[2], h[2]));
                 x * x + y * y + z * z - r * r
             }
             Obstacle::Box { c, axes, h } => {
                 let d = sub3(p, load3(*c));
-                let out =
-                    |i: usize| (dot3(d, load3(axes[i])).abs() - T::load(h[i])).max(T::splat(0.0));
-                let (x, y, z) = (out(0), out(1), out(2));
+                let (x, y, z) = (
+                    beyond(dot3(d, load3(axes[0])), h[0]),
+                    beyond(dot3(d, load3(axes[1])), h[1]),
+                    beyond(dot3(d, load3(axes[2])), h[2]),
+                );
                 x * x + y * y + z * z - r * r
             }
             Obstacle::Capsule {
@@ -293,6 +298,12 @@ impl<S: Copy> Obstacle<S> {
             Obstacle::Cloud(cloud) => cloud_excess(cloud, p, r),
         }
     }
+}
+
+/// How far `v` lies beyond the half extent `h` (zero within it).
+#[cfg_attr(not(debug_assertions), inline(always))]
+fn beyond<T: Lane>(v: T, h: T::Stored) -> T {
+    (v.abs() - T::load(h)).max(T::splat(0.0))
 }
 
 /// `min over points q of |p - q|^2 - (r + r_cloud)^2`, lane by lane: the points come from
