@@ -217,12 +217,12 @@ impl Lane for f32x8 {
     #[inline(always)]
     fn lane_min(self) -> f64 {
         let a = self.is_nan().select(f32x8::splat(f32::INFINITY), self);
-        f64::from(reduce(a.to_array(), |x, y| if y < x { y } else { x }))
+        f64::from(F8(a.to_array()).fold(|x, y| if y < x { y } else { x }))
     }
     #[inline(always)]
     fn lane_max(self) -> f64 {
         let a = self.is_nan().select(f32x8::splat(f32::NEG_INFINITY), self);
-        f64::from(reduce(a.to_array(), |x, y| if y > x { y } else { x }))
+        f64::from(F8(a.to_array()).fold(|x, y| if y > x { y } else { x }))
     }
 }
 
@@ -342,19 +342,6 @@ pub(crate) const LANES: usize = 8;
 /// The mask of all eight lanes.
 pub(crate) const LANE_BITS: u32 = (1 << LANES) - 1;
 
-/// `op` over eight NaN-free values as a tree of depth three (a fold would be a chain of
-/// seven dependent steps, each with NaN fix-ups).
-#[inline(always)]
-fn reduce(a: [f32; 8], op: impl Fn(f32, f32) -> f32) -> f32 {
-    let b = [
-        op(a[0], a[4]),
-        op(a[1], a[5]),
-        op(a[2], a[6]),
-        op(a[3], a[7]),
-    ];
-    op(op(b[0], b[2]), op(b[1], b[3]))
-}
-
 /// A point of lanes.
 pub(crate) type P3<T> = [T; 3];
 
@@ -414,9 +401,9 @@ impl F8 {
         F8(out)
     }
 
-    /// `op` over the lanes in three halvings of whole vectors (lane i against lane i ^ 4,
-    /// then i ^ 2, then i ^ 1), so each is one shuffle and one vector op, not a scalar
-    /// chain; `reduce`'s order, so the same answer.
+    /// `op` over eight NaN-free lanes in three halvings (lane i against lane i ^ 4, then
+    /// i ^ 2, then i ^ 1), written on whole vectors so LLVM can emit each as a shuffle and
+    /// a vector op (it emits them two lanes at a time here, still fewer than a chain).
     #[inline(always)]
     fn fold(self, op: impl Fn(f32, f32) -> f32) -> f32 {
         let mut v = self.0;
