@@ -335,14 +335,15 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
-    /// An edge's check in lanes (spread groups up to 32 states, consecutive ones beyond)
-    /// answers as the same states listed one after another, in the stacking scene with an
-    /// obstacle of every kind near the hand.
+    /// An edge's check in lanes (one group spread along the edge, then neighbouring
+    /// states: the rest in order up to 32 states, runs of eight beyond) answers as the same
+    /// states listed one after another, in the stacking scene with an obstacle of every
+    /// kind near the hand.
     #[test]
     fn edge_check_equals_its_states(
         a in config(),
         b in config(),
-        n in prop::sample::select(vec![1usize, 7, 32, 33, 100, 257]),
+        n in prop::sample::select(vec![1usize, 7, 12, 20, 25, 32, 33, 100, 257]),
         offset in prop::array::uniform3(-0.3..0.3f64),
         kind in 0u8..8,
     ) {

@@ -32,9 +32,10 @@ type Narrow = wide::f32x8;
 /// The lane type of the AVX2 copy: element loops, one 256-bit instruction an op there.
 type Wide = F8;
 const ALL: u32 = LANE_BITS;
-/// Edges of at most this many groups are checked in groups spread along the whole edge
-/// (a short edge that collides is found in the first group or two); longer ones in
-/// groups of consecutive states.
+/// Edges of at most this many groups are checked as one group spread along the whole edge
+/// (which finds nearly every blocked edge), then the rest of their states in order, eight
+/// at a time; longer ones as one spread group, then groups of consecutive states coarse to
+/// fine along the edge.
 const SPREAD_GROUPS: usize = 4;
 /// Entries this close to 0 or 1 make a rotation a signed permutation (URDF's `rpy` of
 /// multiples of pi/2 leave ~6e-17 residues).
@@ -821,17 +822,36 @@ impl LaneChain {
         let groups = n.div_ceil(LANES);
         let fraction = |k: usize| (k.min(n - 1) + 1) as f64 / n as f64;
         if groups <= SPREAD_GROUPS {
-            // Group k holds states k + l * groups (0-based): each group samples the whole
-            // edge, and the last group, checked first, holds `to`. Loops, not
-            // `Iterator::all`: a closure around the group check would not be inlined
-            // into the AVX2 copy, so it would run without AVX2.
-            for k in (0..groups).rev() {
-                let t = lane_fractions(|l| fraction(k + l * groups));
-                if !self.states_free(g, model, enabled, from, to, t) {
-                    return false;
+            // First the states k + l * groups (0-based) for k = groups - 1: eight states
+            // spread along the whole edge, `to` among them, which find nearly every
+            // blocked edge. Then the others in order, eight at a time: neighbouring
+            // states, whose lanes' boxes stay small. Loops, not `Iterator::all`: a
+            // closure around the group check would not be inlined into the AVX2 copy, so
+            // it would run without AVX2.
+            let last = groups - 1;
+            let t = lane_fractions(|l| fraction(last + l * groups));
+            if !self.states_free(g, model, enabled, from, to, t) {
+                return false;
+            }
+            let mut t = [0.0; LANES];
+            let mut filled = 0;
+            for k in (0..n).filter(|k| k % groups != last) {
+                t[filled] = fraction(k);
+                filled += 1;
+                if filled == LANES {
+                    if !self.states_free(g, model, enabled, from, to, t) {
+                        return false;
+                    }
+                    filled = 0;
                 }
             }
-            return true;
+            if filled == 0 {
+                return true;
+            }
+            for l in filled..LANES {
+                t[l] = t[filled - 1];
+            }
+            return self.states_free(g, model, enabled, from, to, t);
         }
         // A long edge: first eight states spread along it (the last is `to`), then groups of
         // eight consecutive states (8 g + 1 ..= 8 g + 8), close configurations whose lanes'

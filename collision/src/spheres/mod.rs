@@ -205,11 +205,12 @@ impl SphereChecker {
     /// to `to` are all free: state `k` (1..=`states`) is `from + k / states * (to - from)`,
     /// so `to` is checked and `from` is not. The states are checked eight at a time in f32
     /// lanes (as in [`SphereChecker::first_collision`]); the first group holds `to` and
-    /// seven states an eighth of the edge apart. Up to 32 states, every group is spread
-    /// along the whole edge so; beyond, the other groups hold eight consecutive states
-    /// (their lanes' bounds stay tight, so a free edge costs less), visited coarse to fine
-    /// along the edge. The check stops at the first collision. End points of the wrong
-    /// length or with non-finite values make it answer `false`.
+    /// seven states an eighth of the edge apart, which find nearly every blocked edge. The
+    /// other groups hold neighbouring states (their lanes' bounds stay tight, so a free
+    /// edge costs less): up to 32 states, the rest of the edge's states in order, eight at
+    /// a time; beyond, eight consecutive states a group, visited coarse to fine along the
+    /// edge. The check stops at the first collision. End points of the wrong length or with
+    /// non-finite values make it answer `false`.
     ///
     /// Dense edges (states close enough that a sphere moves at most 3 cm over a stretch of
     /// four) are proven free a stretch at a time: each sphere is grown by what it can move
