@@ -853,16 +853,27 @@ impl LaneChain {
             }
             return self.states_free(g, model, enabled, from, to, t);
         }
-        // A long edge: first eight states spread along it (the last is `to`), then groups of
-        // eight consecutive states (8 g + 1 ..= 8 g + 8), close configurations whose lanes'
-        // boxes stay small, so few obstacles and body pairs come near them; coarse to fine
-        // along the edge, so a collision anywhere is found after few groups.
-        let spread = lane_fractions(|l| fraction(((l + 1) * n).div_ceil(LANES) - 1));
-        if !self.states_free(g, model, enabled, from, to, spread) {
+        // A long edge: first eight states spread along it (the last is `to`), then the
+        // others in groups of eight consecutive ones (skipping the spread states), close
+        // configurations whose lanes' boxes stay small, so few obstacles and body pairs
+        // come near them; coarse to fine along the edge, so a collision anywhere is found
+        // after few groups.
+        let spread: [usize; LANES] = std::array::from_fn(|l| ((l + 1) * n).div_ceil(LANES) - 1);
+        let t = lane_fractions(|l| fraction(spread[l]));
+        if !self.states_free(g, model, enabled, from, to, t) {
             return false;
         }
-        for k in coarse_to_fine(groups) {
-            let t = lane_fractions(|l| fraction(k * LANES + l));
+        // The state of the j-th of the others (the spread indices are increasing).
+        let other = |j: usize| {
+            let mut k = j;
+            for &s in &spread {
+                k += usize::from(s <= k);
+            }
+            k
+        };
+        let rest = n - LANES;
+        for c in coarse_to_fine(rest.div_ceil(LANES)) {
+            let t = lane_fractions(|l| fraction(other((c * LANES + l).min(rest - 1))));
             if !self.states_free(g, model, enabled, from, to, t) {
                 return false;
             }
