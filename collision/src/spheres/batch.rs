@@ -835,7 +835,15 @@ impl LaneChain {
             }
             let mut t = [0.0; LANES];
             let mut filled = 0;
-            for k in (0..n).filter(|k| k % groups != last) {
+            // `k % groups`, counted rather than divided (a division a state costs more
+            // cycles than the rest of the loop).
+            let mut r = 0;
+            for k in 0..n {
+                let spread = r == last;
+                r = if r == last { 0 } else { r + 1 };
+                if spread {
+                    continue;
+                }
                 t[filled] = fraction(k);
                 filled += 1;
                 if filled == LANES {
