@@ -72,16 +72,20 @@ pub(super) struct Radii {
 }
 
 impl Radii {
-    /// Brings the lanes' copies of the radii up to date.
+    /// Brings the lanes' copies of the radii up to date (loops over slices sized once, so
+    /// that they inline into the batch's AVX2 copy with [`Sweep::grow`](super::sweep::Sweep::grow)).
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(super) fn update_lanes(&mut self) {
         for (out, radii) in self
             .lanes
             .iter_mut()
             .zip([&self.body, &self.group, &self.sphere])
         {
-            out.clear();
-            // What `F8::radius(r)` would compute from the `f64` radius.
-            out.extend(radii.iter().map(|r| (r + F8::MARGIN) as f32));
+            out.resize(radii.len(), 0.0);
+            for (o, r) in out.iter_mut().zip(radii) {
+                // What `F8::radius(r)` would compute from the `f64` radius.
+                *o = (r + F8::MARGIN) as f32;
+            }
         }
     }
 

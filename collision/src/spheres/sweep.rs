@@ -45,6 +45,7 @@ pub(super) struct Rates {
 impl Rates {
     /// A bound on every sphere's speed along the edge `from` -> `to`; summed last joint
     /// first, as [`Sweep::set_edge`] sums each sphere's, so it holds in floating point too.
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(super) fn fastest_bound(&self, from: &[f64], to: &[f64]) -> f64 {
         let moves = from.iter().zip(to).map(|(a, b)| (b - a).abs());
         self.most.iter().zip(moves).rev().map(|(r, m)| r * m).sum()
@@ -213,49 +214,68 @@ impl Sweep {
                 self.after[b * (dof + 1) + j] = most(&speed.sphere[body.spheres.clone()]);
             }
         }
-        let fastest = |range: std::ops::Range<usize>| most(&speed.sphere[range]);
-        speed.group.clear();
-        speed
-            .group
-            .extend(model.groups.iter().map(|g| fastest(g.spheres.clone())));
-        speed.body.clear();
-        speed
-            .body
-            .extend(model.bodies.iter().map(|b| fastest(b.spheres.clone())));
-        fastest(0..speed.sphere.len())
+        // Loops over slices sized once, not `extend` over a `map`: LLVM left that out of
+        // line, compiled without AVX2.
+        speed.group.resize(model.groups.len(), 0.0);
+        for (v, g) in speed.group.iter_mut().zip(&model.groups) {
+            *v = most(&speed.sphere[g.spheres.clone()]);
+        }
+        speed.body.resize(model.bodies.len(), 0.0);
+        for (v, b) in speed.body.iter_mut().zip(&model.bodies) {
+            *v = most(&speed.sphere[b.spheres.clone()]);
+        }
+        most(&speed.sphere)
     }
 
     /// Grows the model's radii by `half_width` (in the edge's parameter) times each ball's
-    /// speed.
+    /// speed. Loops over slices sized once, not `extend` over a `map` (LLVM left those out
+    /// of line, compiled without AVX2), inlined into the batch's AVX2 copy.
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(super) fn grow(&mut self, model: &Model, half_width: f64) {
-        let grow = |out: &mut Vec<f64>, base: &[f64], speed: &[f64]| {
-            out.clear();
-            out.extend(base.iter().zip(speed).map(|(r, v)| r + half_width * v));
-        };
-        grow(
-            &mut self.radii.sphere,
+        let (radii, speed) = (&mut self.radii, &self.speed);
+        grown(
+            &mut radii.sphere,
             &model.radii.sphere,
-            &self.speed.sphere,
+            &speed.sphere,
+            half_width,
         );
-        grow(&mut self.radii.group, &model.radii.group, &self.speed.group);
-        grow(&mut self.radii.body, &model.radii.body, &self.speed.body);
-        self.radii.update_lanes();
-        self.radii.pair.clear();
+        grown(
+            &mut radii.group,
+            &model.radii.group,
+            &speed.group,
+            half_width,
+        );
+        grown(&mut radii.body, &model.radii.body, &speed.body, half_width);
+        radii.update_lanes();
         let Some(rates) = &model.rates else {
+            radii.pair.clear();
             return;
         };
         let stride = rates.most.len() + 1;
-        let after = |b: usize, d: usize| half_width * self.after[b * stride + d];
-        let grown = model
-            .self_pairs
-            .iter()
-            .zip(&rates.pairs)
-            .map(|(&(a, b), how)| match how {
-                Some((0, d)) => [after(a, *d), 0.0],
-                Some((_, d)) => [0.0, after(b, *d)],
-                None => [after(a, 0), after(b, 0)],
-            });
-        self.radii.pair.extend(grown);
+        let after = &self.after;
+        radii
+            .pair
+            .resize(model.self_pairs.len().min(rates.pairs.len()), [0.0; 2]);
+        let pairs = model.self_pairs.iter().zip(&rates.pairs);
+        for (out, (&(a, b), how)) in radii.pair.iter_mut().zip(pairs) {
+            *out = match *how {
+                Some((0, d)) => [half_width * after[a * stride + d], 0.0],
+                Some((_, d)) => [0.0, half_width * after[b * stride + d]],
+                None => [
+                    half_width * after[a * stride],
+                    half_width * after[b * stride],
+                ],
+            };
+        }
+    }
+}
+
+/// `out[i] = base[i] + half_width * speed[i]`, as many as both have.
+#[cfg_attr(not(debug_assertions), inline(always))]
+fn grown(out: &mut Vec<f64>, base: &[f64], speed: &[f64], half_width: f64) {
+    out.resize(base.len().min(speed.len()), 0.0);
+    for ((o, r), v) in out.iter_mut().zip(base).zip(speed) {
+        *o = r + half_width * v;
     }
 }
 
