@@ -833,8 +833,7 @@ impl LaneChain {
             if !self.states_free(g, model, enabled, from, to, t) {
                 return false;
             }
-            let mut t = [0.0; LANES];
-            let mut filled = 0;
+            let mut gather = Gather::default();
             // `k % groups`, counted rather than divided (a division a state costs more
             // cycles than the rest of the loop).
             let mut r = 0;
@@ -844,22 +843,16 @@ impl LaneChain {
                 if spread {
                     continue;
                 }
-                t[filled] = fraction(k);
-                filled += 1;
-                if filled == LANES {
-                    if !self.states_free(g, model, enabled, from, to, t) {
-                        return false;
-                    }
-                    filled = 0;
+                if let Some(t) = gather.push(fraction(k))
+                    && !self.states_free(g, model, enabled, from, to, t)
+                {
+                    return false;
                 }
             }
-            if filled == 0 {
-                return true;
-            }
-            for l in filled..LANES {
-                t[l] = t[filled - 1];
-            }
-            return self.states_free(g, model, enabled, from, to, t);
+            return match gather.rest() {
+                Some(t) => self.states_free(g, model, enabled, from, to, t),
+                None => true,
+            };
         }
         // A long edge: first eight states spread along it (the last is `to`), then the
         // others in groups of eight consecutive ones (skipping the spread states), close
@@ -1000,27 +993,49 @@ impl LaneChain {
         stretches: &[(u32, u32)],
         n: usize,
     ) -> bool {
-        let mut t = [0.0; LANES];
-        let mut filled = 0;
+        let mut gather = Gather::default();
         for &(a, b) in stretches {
             for k in a..=b {
-                t[filled] = f64::from(k) / n as f64;
-                filled += 1;
-                if filled == LANES {
-                    if !self.states_free(g, model, enabled, from, to, t) {
-                        return false;
-                    }
-                    filled = 0;
+                if let Some(t) = gather.push(f64::from(k) / n as f64)
+                    && !self.states_free(g, model, enabled, from, to, t)
+                {
+                    return false;
                 }
             }
         }
-        if filled == 0 {
-            return true;
+        match gather.rest() {
+            Some(t) => self.states_free(g, model, enabled, from, to, t),
+            None => true,
         }
-        for l in filled..LANES {
-            t[l] = t[filled - 1];
+    }
+}
+
+/// Fractions along an edge gathered eight at a time, a group of lanes each.
+#[derive(Default)]
+struct Gather {
+    t: [f64; LANES],
+    filled: usize,
+}
+
+impl Gather {
+    /// Adds `f`; the eight fractions when they fill a group.
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn push(&mut self, f: f64) -> Option<[f64; LANES]> {
+        self.t[self.filled] = f;
+        self.filled += 1;
+        if self.filled < LANES {
+            return None;
         }
-        self.states_free(g, model, enabled, from, to, t)
+        self.filled = 0;
+        Some(self.t)
+    }
+
+    /// The last group, filled out with copies of its last fraction (`None` if empty).
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn rest(mut self) -> Option<[f64; LANES]> {
+        let last = *self.t.get(self.filled.checked_sub(1)?)?;
+        self.t[self.filled..].fill(last);
+        Some(self.t)
     }
 }
 
