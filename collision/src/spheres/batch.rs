@@ -176,8 +176,9 @@ impl<V: Lanes8> Frames<V> for [Frame8<V>] {
         let f = &self[frame];
         // Written out, not `array::from_fn`: its closure is not always inlined, and this
         // must be inlined all the way into the AVX2 copy.
+        let p = p.map(V::splat32);
         for row in 0..3 {
-            out[row] = f.t[row] + f.r[0][row] * p[0] + f.r[1][row] * p[1] + f.r[2][row] * p[2];
+            out[row] = column_sum(&f.r, row, p, f.t[row]);
         }
     }
 }
@@ -255,8 +256,9 @@ impl LaneJoint {
         }
         out.t = p.t;
         for &(k, o) in &self.terms[..self.moves] {
+            let o = V::splat32(o);
             for row in 0..3 {
-                out.t[row] += p.r[k][row] * o;
+                out.t[row] = p.r[k][row].mul_add(o, out.t[row]);
             }
         }
         match self.rotation {
@@ -269,10 +271,10 @@ impl LaneJoint {
             }
             OriginRotation::General(m) => {
                 for col in 0..3 {
+                    let m = [m[0][col], m[1][col], m[2][col]].map(V::splat32);
                     for row in 0..3 {
-                        out.r[col][row] = p.r[0][row] * m[0][col]
-                            + p.r[1][row] * m[1][col]
-                            + p.r[2][row] * m[2][col];
+                        out.r[col][row] = p.r[2][row]
+                            .mul_add(m[2], p.r[1][row].mul_add(m[1], p.r[0][row] * m[0]));
                     }
                 }
             }
@@ -296,7 +298,8 @@ impl LaneJoint {
                         rodrigues(a, s, c, 2, col),
                     ];
                     for row in 0..3 {
-                        out.r[col][row] = r[0][row] * m[0] + r[1][row] * m[1] + r[2][row] * m[2];
+                        out.r[col][row] =
+                            r[2][row].mul_add(m[2], r[1][row].mul_add(m[1], r[0][row] * m[0]));
                     }
                 }
             }
@@ -335,16 +338,16 @@ impl LaneJoint {
     ) {
         let source = [P0, P1, P2];
         let (a, b) = [(1, 2), (2, 0), (0, 1)][AXIS];
-        let o = self.translation;
+        let o = self.translation.map(V::splat32);
         for row in 0..3 {
-            out.t[row] = p.t[row] + p.r[0][row] * o[0] + p.r[1][row] * o[1] + p.r[2][row] * o[2];
+            out.t[row] = column_sum(&p.r, row, o, p.t[row]);
         }
         let (pa, pb, px) = (p.r[source[a]], p.r[source[b]], p.r[source[AXIS]]);
         let s = s * turn;
         let (ca, sa, cb, sb) = (c * sign[a], s * sign[a], c * sign[b], s * sign[b]);
         for i in 0..3 {
-            out.r[a][i] = pa[i] * ca + pb[i] * sb;
-            out.r[b][i] = pb[i] * cb - pa[i] * sa;
+            out.r[a][i] = pa[i].mul_add(ca, pb[i] * sb);
+            out.r[b][i] = (-pa[i]).mul_add(sa, pb[i] * cb);
             out.r[AXIS][i] = px[i] * sign[AXIS];
         }
     }
@@ -354,9 +357,16 @@ impl LaneJoint {
 fn mix<V: Lanes8, const A: usize, const B: usize>(r: &mut [[V; 3]; 3], s: V, c: V) {
     let (ca, cb) = (r[A], r[B]);
     for i in 0..3 {
-        r[A][i] = ca[i] * c + cb[i] * s;
-        r[B][i] = cb[i] * c - ca[i] * s;
+        r[A][i] = ca[i].mul_add(c, cb[i] * s);
+        r[B][i] = (-ca[i]).mul_add(s, cb[i] * c);
     }
+}
+
+/// `t + r[0][row] p[0] + r[1][row] p[1] + r[2][row] p[2]` (row `row` of `t + r p`), in
+/// fused steps where the lanes have them.
+#[cfg_attr(not(debug_assertions), inline(always))]
+fn column_sum<V: Lanes8>(r: &[[V; 3]; 3], row: usize, p: [V; 3], t: V) -> V {
+    r[2][row].mul_add(p[2], r[1][row].mul_add(p[1], r[0][row].mul_add(p[0], t)))
 }
 
 // pi/2 in three f32 parts (Cody and Waite): `x - k pi/2` keeps about 1e-9 rad for |k|
@@ -392,12 +402,23 @@ fn sin_cos<V: Lanes8>(x: V) -> (V, V) {
         return libm_sin_cos(x);
     }
     // `y - ROUNDER` is `x 2/pi` rounded to the nearest integer k, and `y`'s low bits are k's.
-    let y = x * std::f32::consts::FRAC_2_PI + ROUNDER;
+    let c32 = V::splat32;
+    let y = x.mul_add(c32(std::f32::consts::FRAC_2_PI), c32(ROUNDER));
     let k = y - ROUNDER;
-    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let minus_k = -k;
+    let r = minus_k.mul_add(
+        c32(PIO2_3),
+        minus_k.mul_add(c32(PIO2_2), minus_k.mul_add(c32(PIO2_1), x)),
+    );
     let z = r * r;
-    let s = r + r * z * (V::splat32(SIN[0]) + z * (V::splat32(SIN[1]) + z * SIN[2]));
-    let c = V::ONE - z * 0.5 + z * z * (V::splat32(COS[0]) + z * (V::splat32(COS[1]) + z * COS[2]));
+    let s = (r * z).mul_add(
+        z.mul_add(z.mul_add(c32(SIN[2]), c32(SIN[1])), c32(SIN[0])),
+        r,
+    );
+    let c = (z * z).mul_add(
+        z.mul_add(z.mul_add(c32(COS[2]), c32(COS[1])), c32(COS[0])),
+        z.mul_add(c32(-0.5), V::ONE),
+    );
     V::quadrant(y, s, c)
 }
 

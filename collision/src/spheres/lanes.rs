@@ -38,6 +38,10 @@ pub(crate) trait Lane:
     /// [`Lane::radius`] of a radius `r`, given also as `r32`, the lanes' `(r + MARGIN) as
     /// f32`: the scalar reads `r`, the lanes broadcast `r32`.
     fn ball_radius(r: impl FnOnce() -> f64, r32: impl FnOnce() -> f32) -> Self;
+    /// `self * m + a`. In `f64`, the product and the sum are rounded as written (the scalar
+    /// check keeps its values); the lanes round once (a fused multiply-add) where they run
+    /// with FMA, in the batch's AVX2 copy: fewer instructions and less rounding.
+    fn mul_add(self, m: Self, a: Self) -> Self;
     fn max(self, other: Self) -> Self;
     fn min(self, other: Self) -> Self;
     fn abs(self) -> Self;
@@ -71,6 +75,11 @@ impl Lane for f64 {
     #[inline(always)]
     fn ball_radius(r: impl FnOnce() -> f64, _: impl FnOnce() -> f32) -> Self {
         r()
+    }
+    #[inline(always)]
+    fn mul_add(self, m: Self, a: Self) -> Self {
+        // Not f64::mul_add: a library call where the build has no FMA.
+        self * m + a
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
@@ -135,6 +144,16 @@ impl Lane for F8 {
     }
     eight_lane_storage!();
     #[inline(always)]
+    fn mul_add(self, m: Self, a: Self) -> Self {
+        // One `vfmadd` in the AVX2 copy (compiled with FMA); elsewhere the library's
+        // correctly rounded `fmaf`, so both give the same lanes.
+        let mut out = [0.0; 8];
+        for i in 0..8 {
+            out[i] = self.0[i].mul_add(m.0[i], a.0[i]);
+        }
+        F8(out)
+    }
+    #[inline(always)]
     fn max(self, other: Self) -> Self {
         // One `maxps`, no NaN fix-ups (a NaN in either gives `other`, as `maxps` does; an
         // `f32::max` would cost a compare and a blend more): lanes with NaN poses are
@@ -187,6 +206,11 @@ impl Lane for f32x8 {
         f32x8::from(s.0)
     }
     eight_lane_storage!();
+    #[inline(always)]
+    fn mul_add(self, m: Self, a: Self) -> Self {
+        // Fused where the build has FMA (`-C target-cpu`), a product and a sum otherwise.
+        f32x8::mul_add(self, m, a)
+    }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
         // The fast forms skip NaN fix-ups: lanes with NaN poses are flagged as colliding
@@ -352,7 +376,8 @@ pub(crate) fn sub3<T: Lane>(a: P3<T>, b: P3<T>) -> P3<T> {
 
 #[inline(always)]
 pub(crate) fn dot3<T: Lane>(a: P3<T>, b: P3<T>) -> T {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    // (a0 b0 + a1 b1) + a2 b2, as `f64` rounds it.
+    a[2].mul_add(b[2], a[1].mul_add(b[1], a[0] * b[0]))
 }
 
 #[inline(always)]

@@ -704,8 +704,7 @@ fn ball_excess<T: Lane>(a: P3<T>, ra: f64, b: P3<T>, rb: f64) -> T {
 #[cfg_attr(not(debug_assertions), inline(always))]
 fn lane_ball_excess<T: Lane>(a: P3<T>, ra: T, b: P3<T>, rb: T) -> T {
     let d = sub3(a, b);
-    let reach = ra + rb;
-    dot3(d, d) - reach * reach
+    super::world::excess_of(dot3(d, d), ra + rb)
 }
 
 /// A ball containing all of `balls` (centre of their bounding box, radius to the farthest).

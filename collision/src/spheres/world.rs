@@ -238,23 +238,23 @@ impl<S: Copy> Obstacle<S> {
             Obstacle::Sphere { c, r: rc } => {
                 let d = sub3(p, load3(*c));
                 let reach = r + T::load(*rc);
-                dot3(d, d) - reach * reach
+                excess_of(dot3(d, d), reach)
             }
             // Functions, not closures, for the per-axis terms: a closure can be left out of
             // line, and then it runs without the batch's AVX2.
             Obstacle::AlignedBox { c, h } => {
                 let d = sub3(p, load3(*c));
                 let (x, y, z) = (beyond(d[0], h[0]), beyond(d[1], h[1]), beyond(d[2], h[2]));
-                x * x + y * y + z * z - r * r
+                excess_of(dot3([x, y, z], [x, y, z]), r)
             }
             Obstacle::YawBox { c, x, y, h } => {
                 let d = sub3(p, load3(*c));
                 let (u, v) = (
-                    d[0] * T::load(x[0]) + d[1] * T::load(x[1]),
-                    d[0] * T::load(y[0]) + d[1] * T::load(y[1]),
+                    d[1].mul_add(T::load(x[1]), d[0] * T::load(x[0])),
+                    d[1].mul_add(T::load(y[1]), d[0] * T::load(y[0])),
                 );
                 let (x, y, z) = (beyond(u, h[0]), beyond(v, h[1]), beyond(d[2], h[2]));
-                x * x + y * y + z * z - r * r
+                excess_of(dot3([x, y, z], [x, y, z]), r)
             }
             Obstacle::Box { c, axes, h } => {
                 let d = sub3(p, load3(*c));
@@ -263,7 +263,7 @@ impl<S: Copy> Obstacle<S> {
                     beyond(dot3(d, load3(axes[1])), h[1]),
                     beyond(dot3(d, load3(axes[2])), h[2]),
                 );
-                x * x + y * y + z * z - r * r
+                excess_of(dot3([x, y, z], [x, y, z]), r)
             }
             Obstacle::Capsule {
                 a,
@@ -276,28 +276,39 @@ impl<S: Copy> Obstacle<S> {
                 let t = (dot3(ap, ab) * T::load(*inv_len2))
                     .max(T::splat(0.0))
                     .min(T::splat(1.0));
-                let d = [ap[0] - ab[0] * t, ap[1] - ab[1] * t, ap[2] - ab[2] * t];
+                let d = [
+                    (-ab[0]).mul_add(t, ap[0]),
+                    (-ab[1]).mul_add(t, ap[1]),
+                    (-ab[2]).mul_add(t, ap[2]),
+                ];
                 let reach = r + T::load(*rc);
-                dot3(d, d) - reach * reach
+                excess_of(dot3(d, d), reach)
             }
             Obstacle::UprightCylinder { c, r: rc, h } => {
                 let d = sub3(p, load3(*c));
-                let radial = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                let radial = d[1].mul_add(d[1], d[0] * d[0]).sqrt();
                 let dr = (radial - T::load(*rc)).max(T::splat(0.0));
                 let dz = (d[2].abs() - T::load(*h)).max(T::splat(0.0));
-                dr * dr + dz * dz - r * r
+                excess_of(dz.mul_add(dz, dr * dr), r)
             }
             Obstacle::Cylinder { c, u, r: rc, h } => {
                 let d = sub3(p, load3(*c));
                 let z = dot3(d, load3(*u));
-                let radial = (dot3(d, d) - z * z).max(T::splat(0.0)).sqrt();
+                let radial = (-z).mul_add(z, dot3(d, d)).max(T::splat(0.0)).sqrt();
                 let dr = (radial - T::load(*rc)).max(T::splat(0.0));
                 let dz = (z.abs() - T::load(*h)).max(T::splat(0.0));
-                dr * dr + dz * dz - r * r
+                excess_of(dz.mul_add(dz, dr * dr), r)
             }
             Obstacle::Cloud(cloud) => cloud_excess(cloud, p, r),
         }
     }
+}
+
+/// `d2 - r^2`: how far a squared distance `d2` exceeds the squared reach `r` (in `f64`,
+/// rounded as `d2 - r * r` is).
+#[cfg_attr(not(debug_assertions), inline(always))]
+pub(crate) fn excess_of<T: Lane>(d2: T, r: T) -> T {
+    (-r).mul_add(r, d2)
 }
 
 /// How far `v` lies beyond the half extent `h` (zero within it).
@@ -319,7 +330,7 @@ fn cloud_excess<T: Lane>(cloud: &PointCloud, p: P3<T>, r: T) -> T {
     let mut best = T::splat(1e30);
     cloud.visit_box(lo, hi, |q| {
         let d = sub3(p, splat3(*q));
-        best = best.min(dot3(d, d) - reach * reach);
+        best = best.min(excess_of(dot3(d, d), reach));
         best.hit_mask() == all
     });
     best
