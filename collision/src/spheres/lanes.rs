@@ -12,7 +12,7 @@
 
 use super::world::{Obstacle, World};
 use std::ops::{Add, AddAssign, BitOr, Mul, Neg, Sub};
-use wide::f32x8;
+use wide::{f32x4, f32x8};
 
 /// A scalar or a SIMD vector of independent lanes.
 pub(crate) trait Lane:
@@ -185,12 +185,12 @@ impl Lane for F8 {
     #[inline(always)]
     fn lane_min(self) -> f64 {
         let a = self.map(|x| if x.is_nan() { f32::INFINITY } else { x });
-        f64::from(a.fold(|x, y| if y < x { y } else { x }))
+        f64::from(a.reduce(f32x4::fast_min))
     }
     #[inline(always)]
     fn lane_max(self) -> f64 {
         let a = self.map(|x| if x.is_nan() { f32::NEG_INFINITY } else { x });
-        f64::from(a.fold(|x, y| if y > x { y } else { x }))
+        f64::from(a.reduce(f32x4::fast_max))
     }
 }
 
@@ -241,12 +241,12 @@ impl Lane for f32x8 {
     #[inline(always)]
     fn lane_min(self) -> f64 {
         let a = self.is_nan().select(f32x8::splat(f32::INFINITY), self);
-        f64::from(F8(a.to_array()).fold(|x, y| if y < x { y } else { x }))
+        f64::from(F8(a.to_array()).reduce(f32x4::fast_min))
     }
     #[inline(always)]
     fn lane_max(self) -> f64 {
         let a = self.is_nan().select(f32x8::splat(f32::NEG_INFINITY), self);
-        f64::from(F8(a.to_array()).fold(|x, y| if y > x { y } else { x }))
+        f64::from(F8(a.to_array()).reduce(f32x4::fast_max))
     }
 }
 
@@ -426,22 +426,21 @@ impl F8 {
         F8(out)
     }
 
-    /// `op` over eight NaN-free lanes in three halvings (lane i against lane i ^ 4, then
-    /// i ^ 2, then i ^ 1), written on whole vectors so LLVM can emit each as a shuffle and
-    /// a vector op (it emits them two lanes at a time here, still fewer than a chain).
+    /// `op` (`f32x4`'s `fast_min` or `fast_max`) over eight NaN-free lanes in three
+    /// halvings: lanes 0..4 against 4..8, then the pairs, then the two left. On `wide`'s
+    /// 128-bit vectors, so each step is one shuffle and one `minps` or `maxps`: LLVM splits
+    /// the same steps written as element loops into pieces of two lanes.
     #[inline(always)]
-    fn fold(self, op: impl Fn(f32, f32) -> f32) -> f32 {
-        let mut v = self.0;
-        for k in [4, 2, 1] {
-            let mut swapped = [0.0; 8];
-            for i in 0..8 {
-                swapped[i] = v[i ^ k];
-            }
-            for i in 0..8 {
-                v[i] = op(v[i], swapped[i]);
-            }
-        }
-        v[0]
+    fn reduce(self, op: impl Fn(f32x4, f32x4) -> f32x4) -> f32 {
+        let v = self.0;
+        let half = |a: [f32; 4]| f32x4::new(a);
+        let m = op(
+            half([v[0], v[1], v[2], v[3]]),
+            half([v[4], v[5], v[6], v[7]]),
+        )
+        .to_array();
+        let m = op(half(m), half([m[2], m[3], m[2], m[3]])).to_array();
+        op(half(m), half([m[1]; 4])).to_array()[0]
     }
 
     #[inline(always)]
@@ -524,5 +523,52 @@ impl Neg for F8 {
     #[inline(always)]
     fn neg(self) -> F8 {
         self.map(|a| -a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A lane value: mostly finite, sometimes NaN or infinite.
+    fn lane() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            8 => -1e3f32..1e3,
+            1 => Just(f32::NAN),
+            1 => prop_oneof![Just(f32::INFINITY), Just(f32::NEG_INFINITY)],
+        ]
+    }
+
+    proptest! {
+        /// The lanes' smallest and largest values are those of the finite and infinite
+        /// lanes, NaN ones ignored (all NaN: the empty min and max, +inf and -inf), in both
+        /// eight-lane types.
+        #[test]
+        fn lane_min_and_max_skip_nan(v in prop::array::uniform8(lane())) {
+            let kept = v.iter().copied().filter(|x| !x.is_nan());
+            let min = kept.clone().fold(f32::INFINITY, f32::min);
+            let max = kept.fold(f32::NEG_INFINITY, f32::max);
+            prop_assert_eq!(F8(v).lane_min(), f64::from(min));
+            prop_assert_eq!(F8(v).lane_max(), f64::from(max));
+            prop_assert_eq!(f32x8::from(v).lane_min(), f64::from(min));
+            prop_assert_eq!(f32x8::from(v).lane_max(), f64::from(max));
+        }
+
+        /// `F8`'s multiply-add rounds once, lane by lane; `f64`'s is the product and the sum
+        /// rounded as written.
+        #[test]
+        fn mul_add_rounds_as_documented(
+            a in prop::array::uniform8(-1e3f32..1e3),
+            b in prop::array::uniform8(-1e3f32..1e3),
+            c in prop::array::uniform8(-1e3f32..1e3),
+        ) {
+            let fused = F8(a).mul_add(F8(b), F8(c));
+            for i in 0..8 {
+                prop_assert_eq!(fused.0[i], a[i].mul_add(b[i], c[i]));
+                let (x, y, z) = (f64::from(a[i]), f64::from(b[i]), f64::from(c[i]));
+                prop_assert_eq!(Lane::mul_add(x, y, z), x * y + z);
+            }
+        }
     }
 }
