@@ -460,9 +460,12 @@ impl Model {
                 return false;
             }
         }
-        // A loop, not a closure: everything must inline into the batch's AVX2 copy.
-        for p in block.pairs.clone() {
-            if self.pair_hits(q, p) {
+        // A loop, not a closure: everything must inline into the batch's AVX2 copy. The
+        // pairs and their growths are sliced once, so the loop indexes neither.
+        let radii = q.radii;
+        let pairs = &self.self_pairs[block.pairs.clone()];
+        for (&pair, &grow) in pairs.iter().zip(&radii.pair[block.pairs.clone()]) {
+            if self.pair_hits(q, pair, grow) {
                 return true;
             }
         }
@@ -540,13 +543,16 @@ impl Model {
         false
     }
 
-    /// Tests bodies `a` and `b` against each other; true when the query may stop.
-    /// Self pairs are tested with the model's own radii grown by the pair's
-    /// [`Radii::pair`]: a stretch grows each body by what it moves relative to the other.
+    /// Tests the bodies of a self pair `(a, b)` against each other; true when the query may
+    /// stop. They are tested with the model's own radii grown by the pair's `grow` (its
+    /// [`Radii::pair`]): a stretch grows each body by what it moves relative to the other.
     #[cfg_attr(not(debug_assertions), inline(always))]
-    fn pair_hits<T: Lane, F: Frames<T> + ?Sized>(&self, q: &mut Query<'_, T, F>, p: usize) -> bool {
-        let (a, b) = self.self_pairs[p];
-        let [grow_a, grow_b] = q.radii.pair[p];
+    fn pair_hits<T: Lane, F: Frames<T> + ?Sized>(
+        &self,
+        q: &mut Query<'_, T, F>,
+        (a, b): (usize, usize),
+        [grow_a, grow_b]: [f64; 2],
+    ) -> bool {
         let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
         let near = ball_excess(
             q.poses.body[a],
