@@ -273,8 +273,7 @@ impl LaneJoint {
                 for col in 0..3 {
                     let m = [m[0][col], m[1][col], m[2][col]].map(V::splat32);
                     for row in 0..3 {
-                        out.r[col][row] = p.r[2][row]
-                            .mul_add(m[2], p.r[1][row].mul_add(m[1], p.r[0][row] * m[0]));
+                        out.r[col][row] = row_times(&p.r, row, m);
                     }
                 }
             }
@@ -298,8 +297,7 @@ impl LaneJoint {
                         rodrigues(a, s, c, 2, col),
                     ];
                     for row in 0..3 {
-                        out.r[col][row] =
-                            r[2][row].mul_add(m[2], r[1][row].mul_add(m[1], r[0][row] * m[0]));
+                        out.r[col][row] = row_times(&r, row, m);
                     }
                 }
             }
@@ -362,11 +360,17 @@ fn mix<V: Lanes8, const A: usize, const B: usize>(r: &mut [[V; 3]; 3], s: V, c: 
     }
 }
 
-/// `t + r[0][row] p[0] + r[1][row] p[1] + r[2][row] p[2]` (row `row` of `t + r p`), in
-/// fused steps where the lanes have them.
+/// `t + r[0][row] p[0] + r[1][row] p[1] + r[2][row] p[2]` (row `row` of `t + r p`, `r`
+/// by columns), in fused steps where the lanes have them.
 #[cfg_attr(not(debug_assertions), inline(always))]
 fn column_sum<V: Lanes8>(r: &[[V; 3]; 3], row: usize, p: [V; 3], t: V) -> V {
     r[2][row].mul_add(p[2], r[1][row].mul_add(p[1], r[0][row].mul_add(p[0], t)))
+}
+
+/// Row `row` of `r p` (`r` by columns): [`column_sum`] without the `t`.
+#[cfg_attr(not(debug_assertions), inline(always))]
+fn row_times<V: Lanes8>(r: &[[V; 3]; 3], row: usize, p: [V; 3]) -> V {
+    r[2][row].mul_add(p[2], r[1][row].mul_add(p[1], r[0][row] * p[0]))
 }
 
 // pi/2 in three f32 parts (Cody and Waite): `x - k pi/2` keeps about 1e-9 rad for |k|

@@ -433,14 +433,14 @@ impl F8 {
     #[inline(always)]
     fn reduce(self, op: impl Fn(f32x4, f32x4) -> f32x4) -> f32 {
         let v = self.0;
-        let half = |a: [f32; 4]| f32x4::new(a);
+        let lanes = f32x4::new;
         let m = op(
-            half([v[0], v[1], v[2], v[3]]),
-            half([v[4], v[5], v[6], v[7]]),
+            lanes([v[0], v[1], v[2], v[3]]),
+            lanes([v[4], v[5], v[6], v[7]]),
         )
         .to_array();
-        let m = op(half(m), half([m[2], m[3], m[2], m[3]])).to_array();
-        op(half(m), half([m[1]; 4])).to_array()[0]
+        let m = op(lanes(m), lanes([m[2], m[3], m[2], m[3]])).to_array();
+        op(lanes(m), lanes([m[1]; 4])).to_array()[0]
     }
 
     #[inline(always)]
