@@ -185,14 +185,61 @@ impl PointCloud {
 
     /// Calls `visit` with every point whose grid cell meets the box `lo..hi` (a superset
     /// of the points inside it), until it returns true; returns whether it did.
-    #[inline]
-    pub(crate) fn visit_box(
+    fn visit_box(
         &self,
         lo: [f64; 3],
         hi: [f64; 3],
-        visit: impl FnMut(&[f64; 3]) -> bool,
+        mut visit: impl FnMut(&[f64; 3]) -> bool,
     ) -> bool {
-        self.grid.visit_box(lo, hi, visit)
+        self.rows(lo, hi).any(|row| row.iter().any(&mut visit))
+    }
+
+    /// The points whose grid cells meet the box `lo..hi` (a superset of the points inside
+    /// it), one run of consecutive cells at a time. An iterator, not a visitor closure:
+    /// the sphere checker's loops over it must inline into its AVX2 copy.
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    pub(crate) fn rows(&self, lo: [f64; 3], hi: [f64; 3]) -> Rows<'_> {
+        let g = &self.grid;
+        let outside = (0..3).any(|k| hi[k] < g.origin[k] || lo[k] > g.top[k]);
+        let a: [usize; 3] = std::array::from_fn(|k| g.axis_cell(lo[k], k));
+        let b: [usize; 3] = std::array::from_fn(|k| g.axis_cell(hi[k], k));
+        Rows {
+            grid: g,
+            a,
+            b,
+            next: (!outside).then_some((a[0], a[1])),
+        }
+    }
+}
+
+/// The runs of points of [`PointCloud::rows`]: per cell column `(i, j)` of the box, the
+/// points of its cells `a[2]..=b[2]` along z, which are consecutive.
+pub(crate) struct Rows<'a> {
+    grid: &'a Grid,
+    a: [usize; 3],
+    b: [usize; 3],
+    /// The next column, `None` once done.
+    next: Option<(usize, usize)>,
+}
+
+impl<'a> Iterator for Rows<'a> {
+    type Item = &'a [[f64; 3]];
+
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn next(&mut self) -> Option<&'a [[f64; 3]]> {
+        let (i, j) = self.next?;
+        self.next = match (j < self.b[1], i < self.b[0]) {
+            (true, _) => Some((i, j + 1)),
+            (false, true) => Some((i + 1, self.a[1])),
+            (false, false) => None,
+        };
+        let g = self.grid;
+        let row = (i * g.dims[1] + j) * g.dims[2];
+        let (s, e) = (
+            g.start[row + self.a[2]] as usize,
+            g.start[row + self.b[2] + 1] as usize,
+        );
+        Some(&g.sorted[s..e])
     }
 }
 
@@ -256,33 +303,5 @@ impl Grid {
     fn cell_of(&self, p: [f64; 3]) -> usize {
         let [i, j, k] = std::array::from_fn(|a| self.axis_cell(p[a], a));
         (i * self.dims[1] + j) * self.dims[2] + k
-    }
-
-    #[inline]
-    fn visit_box(
-        &self,
-        lo: [f64; 3],
-        hi: [f64; 3],
-        mut visit: impl FnMut(&[f64; 3]) -> bool,
-    ) -> bool {
-        if (0..3).any(|k| hi[k] < self.origin[k] || lo[k] > self.top[k]) {
-            return false;
-        }
-        let a: [usize; 3] = std::array::from_fn(|k| self.axis_cell(lo[k], k));
-        let b: [usize; 3] = std::array::from_fn(|k| self.axis_cell(hi[k], k));
-        for i in a[0]..=b[0] {
-            for j in a[1]..=b[1] {
-                // Cells along z are consecutive: one run of points per (i, j).
-                let row = (i * self.dims[1] + j) * self.dims[2];
-                let (s, e) = (
-                    self.start[row + a[2]] as usize,
-                    self.start[row + b[2] + 1] as usize,
-                );
-                if self.sorted[s..e].iter().any(&mut visit) {
-                    return true;
-                }
-            }
-        }
-        false
     }
 }

@@ -5,23 +5,27 @@
 //! robot radius by `Lane::MARGIN` (1e-5 m) in these lanes.
 //!
 //! Two copies of the same generic code: `wide::f32x8` lanes in the default build (two SSE2
-//! halves an op; `wide` fixes its width at compile time), and [`F8`] lanes inside a
-//! `#[target_feature(enable = "avx2,fma")]` function, chosen once per `Batch` when the CPU
-//! has AVX2 and FMA. Everything below that function is `#[inline(always)]` in optimised
-//! builds and closure-free where it matters, so it is all compiled with AVX2 (a function or
-//! closure left out of line would be compiled for SSE2). The check of one group, the bulk
-//! of the code, is the exception: one out-of-line copy per lane type ([`GroupCheck`]),
-//! the AVX2 one its own `#[target_feature]` function, which the loops call. Builds with debug assertions (the
-//! dev and test profiles) leave the larger of those functions to the compiler's own
-//! inlining: forced into both copies, they made this crate's opt-level 1 build 11x slower
-//! (13 s against 2 min 26 s, without incremental compilation as in CI), and the answers
-//! do not depend on it. Both copies do the same IEEE operations in the same
-//! order (no fused multiply-adds), so they give the same answers bit for bit.
+//! halves an op; `wide` fixes its width at compile time), and `A8` lanes
+//! (one AVX register, each op one instruction) inside a `#[target_feature(enable =
+//! "avx2,fma")]` function, chosen once per `Batch` when the CPU has AVX2 and FMA. Everything
+//! below that function is `#[inline(always)]` in optimised builds and closure-free where it
+//! matters, so it is all compiled with AVX2 (a function or closure left out of line would be
+//! compiled for SSE2, and would call `A8`'s instructions one function call each). The check
+//! of one group, the bulk of the code, is the exception: one out-of-line copy per lane type
+//! ([`GroupCheck`]), the AVX2 one its own `#[target_feature]` function, which the loops call.
+//! Builds with debug assertions (the dev and test profiles) leave the larger of those
+//! functions to the compiler's own inlining: forced into both copies, they made this crate's
+//! opt-level 1 build 11x slower (13 s against 2 min 26 s, without incremental compilation as
+//! in CI), and the answers do not depend on it. Both copies do the same IEEE operations in
+//! the same order, except that the AVX2 one fuses each multiply-add (`Lane::mul_add`:
+//! one rounding where the default build has two), well within the lanes' margin.
 
 // Rows and columns of 3 x 3 frames read clearest as indices.
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::{F8, LANE_BITS, LANES, Lanes8, P3};
+#[cfg(not(target_arch = "x86_64"))]
+use super::lanes::F8;
+use super::lanes::{LANE_BITS, LANES, Lanes8, P3};
 use super::model::{Frames, Model, Poses, Radii, Stop};
 use super::sweep::{self, Sweep};
 use nalgebra::IsometryMatrix3;
@@ -29,7 +33,11 @@ use reach_kinematics::{Chain, JointKind, JointSource};
 
 /// The lane type of the default (SSE2) path: `wide`'s, two 128-bit halves an op.
 type Narrow = wide::f32x8;
-/// The lane type of the AVX2 copy: element loops, one 256-bit instruction an op there.
+/// The lane type of the AVX2 copy: one AVX register, an instruction an op.
+#[cfg(target_arch = "x86_64")]
+type Wide = super::avx::A8;
+/// Other architectures have no AVX2 copy (the batch's `wide` buffers go unused there).
+#[cfg(not(target_arch = "x86_64"))]
 type Wide = F8;
 const ALL: u32 = LANE_BITS;
 /// Edges of at most this many groups are checked as one group spread along the whole edge
@@ -642,6 +650,7 @@ impl GroupCheck for Narrow {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 impl GroupCheck for Wide {
     // The one unsafe operation: calling the AVX2 copy after the CPU check.
     #[allow(unsafe_code)]
@@ -654,18 +663,35 @@ impl GroupCheck for Wide {
         enabled: &[bool],
         stop: Stop,
     ) -> u32 {
-        #[cfg(target_arch = "x86_64")]
-        if avx2_fma_detected() {
-            // SAFETY: the running CPU was just found to have AVX2 and FMA, all the copy
-            // needs (the answer is cached by the standard library: a load and a test).
-            return unsafe { check_avx2(chain, g, model, radii, enabled, stop) };
-        }
+        // `A8` lanes are only ever checked inside the AVX2 copies, which the batch enters
+        // after finding AVX2 and FMA (`Batch::avx2`): no other copy can run them.
+        assert!(
+            avx2_fma_detected(),
+            "AVX2 lanes checked on a CPU without AVX2"
+        );
+        // SAFETY: the running CPU has AVX2 and FMA, all the copy needs (the answer is
+        // cached by the standard library: a load and a test).
+        unsafe { check_avx2(chain, g, model, radii, enabled, stop) }
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl GroupCheck for Wide {
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    fn check(
+        chain: &LaneChain,
+        g: &mut Group<Wide>,
+        model: &Model,
+        radii: &Radii,
+        enabled: &[bool],
+        stop: Stop,
+    ) -> u32 {
         check_plain(chain, g, model, radii, enabled, stop)
     }
 }
 
-/// [`LaneChain::check_group`] out of line, as the AVX2 copy is, for the default lanes and
-/// for `F8` lanes without AVX2 (a CPU without it, or another architecture).
+/// [`LaneChain::check_group`] out of line, as the AVX2 copy is, for the default lanes (and
+/// for `F8` lanes on other architectures, where nothing runs them).
 #[inline(never)]
 fn check_plain<V: Lanes8>(
     chain: &LaneChain,
@@ -1357,7 +1383,8 @@ mod tests {
 
 #[cfg(test)]
 mod sin_cos_tests {
-    use super::{F8, Lanes8, Narrow};
+    use super::super::lanes::F8;
+    use super::{Lanes8, Narrow};
 
     fn check<V: Lanes8>() {
         let mut worst: f64 = 0.0;
@@ -1392,5 +1419,9 @@ mod sin_cos_tests {
     fn lane_sin_cos_matches_libm() {
         check::<Narrow>();
         check::<F8>();
+        #[cfg(target_arch = "x86_64")]
+        if super::super::avx::supported() {
+            check::<super::Wide>();
+        }
     }
 }

@@ -1,11 +1,11 @@
-//! One numeric interface over `f64` and eight `f32` lanes ([`F8`]), so every sphere test is
-//! written once and runs both on one configuration and on eight at a time.
+//! One numeric interface over `f64` and eight `f32` lanes, so every sphere test is written
+//! once and runs both on one configuration and on eight at a time.
 //!
-//! [`F8`] is plain arrays with element loops that LLVM turns into vector instructions for
-//! whatever the code is compiled for: two 128-bit halves in the default x86-64 (SSE2) build,
-//! one 256-bit register inside the batch's `#[target_feature(enable = "avx2,fma")]` copy,
-//! into which every op here is inlined. (`wide`'s types fix their width when the crate is
-//! compiled, so they would stay 128-bit there.)
+//! The eight-lane types: `wide`'s `f32x8` in the default build (two SSE2 halves an op: `wide`
+//! fixes its width when the crate is compiled), `A8` (`super::avx`, one AVX register) inside
+//! the batch's `#[target_feature(enable = "avx2,fma")]` copy, and [`F8`], plain arrays with
+//! element loops, in which the obstacles' constants are stored for both (and which stands
+//! for `A8` on other architectures).
 
 // Lanes read clearest as indices.
 #![allow(clippy::needless_range_loop)]
@@ -116,7 +116,7 @@ impl Lane for f64 {
     }
 }
 
-/// The [`Lane`] items both eight-lane types share: obstacles read splatted, ball radii
+/// The [`Lane`] items the eight-lane types share: obstacles read splatted, ball radii
 /// from the lanes' `f32` copies.
 macro_rules! eight_lane_storage {
     () => {
@@ -130,6 +130,7 @@ macro_rules! eight_lane_storage {
         }
     };
 }
+pub(crate) use eight_lane_storage;
 
 impl Lane for F8 {
     const MARGIN: f64 = 1e-5;
@@ -145,8 +146,8 @@ impl Lane for F8 {
     eight_lane_storage!();
     #[inline(always)]
     fn mul_add(self, m: Self, a: Self) -> Self {
-        // One `vfmadd` in the AVX2 copy (compiled with FMA); elsewhere the library's
-        // correctly rounded `fmaf`, so both give the same lanes.
+        // One `vfmadd` where compiled with FMA; elsewhere the library's correctly rounded
+        // `fmaf`, so both give the same lanes (and `A8`'s).
         let mut out = [0.0; 8];
         for i in 0..8 {
             out[i] = self.0[i].mul_add(m.0[i], a.0[i]);
@@ -251,7 +252,7 @@ impl Lane for f32x8 {
 }
 
 /// Eight `f32` lanes with what the batch's forward kinematics needs beyond [`Lane`]: `wide`'s
-/// `f32x8` on the default path, [`F8`] in the AVX2 copy.
+/// `f32x8` on the default path, `A8` in the AVX2 copy.
 pub(crate) trait Lanes8:
     Lane
     + std::fmt::Debug

@@ -1,6 +1,8 @@
 //! The sphere model: every body covered by spheres, the world as boxes, spheres, capsules and
 //! cylinders; the fastest backend, with a SIMD batch query for whole edges.
 
+#[cfg(target_arch = "x86_64")]
+mod avx;
 mod batch;
 mod cover;
 mod fit;

@@ -153,6 +153,8 @@ pub(super) struct Poses<T> {
     cluster_ready: Vec<u32>,
     /// The current query's number, from 1 (0 marks nothing placed).
     query: u32,
+    /// The obstacles near a body, gathered where a cluster has too many near it to list.
+    near: Vec<u32>,
 }
 
 impl<T: Lane> Poses<T> {
@@ -167,6 +169,7 @@ impl<T: Lane> Poses<T> {
             cluster_box: vec![(zero, zero); model.clusters.len()],
             cluster_ready: vec![0; model.clusters.len()],
             query: 0,
+            near: Vec::new(),
         }
     }
 
@@ -483,9 +486,26 @@ impl Model {
         let reach = radius + T::MARGIN;
         let lo = std::array::from_fn(|k| centre[k].lane_min() - reach);
         let hi = std::array::from_fn(|k| centre[k].lane_max() + reach);
+        // Gathered, then tested in a loop: a closure around the tests is too big to be
+        // inlined, and everything must inline into the batch's AVX2 copy.
+        let mut near = std::mem::take(&mut q.poses.near);
+        near.clear();
+        let enabled = q.enabled;
         self.world.near(lo, hi, |o| {
-            q.enabled.get(o).copied().unwrap_or(false) && self.obstacle_hits(q, b, o)
-        })
+            if enabled.get(o).copied().unwrap_or(false) {
+                near.push(o as u32);
+            }
+            false
+        });
+        let mut hit = false;
+        for &o in &near {
+            if self.obstacle_hits(q, b, o as usize) {
+                hit = true;
+                break;
+            }
+        }
+        q.poses.near = near;
+        hit
     }
 
     /// Tests body `b` against obstacle `o`: its ball, then its groups' balls, then their

@@ -328,11 +328,16 @@ fn cloud_excess<T: Lane>(cloud: &PointCloud, p: P3<T>, r: T) -> T {
     let all = T::splat(-1.0).hit_mask();
     // Far beyond any scene, and finite in f32.
     let mut best = T::splat(1e30);
-    cloud.visit_box(lo, hi, |q| {
-        let d = sub3(p, splat3(*q));
-        best = best.min(excess_of(dot3(d, d), reach));
-        best.hit_mask() == all
-    });
+    // Loops, not a visitor closure: everything must inline into the batch's AVX2 copy.
+    for row in cloud.rows(lo, hi) {
+        for q in row {
+            let d = sub3(p, splat3(*q));
+            best = best.min(excess_of(dot3(d, d), reach));
+            if best.hit_mask() == all {
+                return best;
+            }
+        }
+    }
     best
 }
 
@@ -551,8 +556,14 @@ impl Tree4 {
             return false;
         }
         if self.depth > MAX_DEPTH {
-            // Too deep for the fixed stack (millions of obstacles): visit them all.
-            return (0..self.leaves).any(visit);
+            // Too deep for the fixed stack (millions of obstacles): visit them all (a loop,
+            // not `Iterator::any`, whose closure would stay out of the AVX2 copy).
+            for o in 0..self.leaves {
+                if visit(o) {
+                    return true;
+                }
+            }
+            return false;
         }
         let (qlo, qhi) = (lo.map(f64x4::splat), hi.map(f64x4::splat));
         let mut stack = [0u32; STACK];
