@@ -58,6 +58,15 @@ impl A8 {
         avx!(_mm256_movemask_ps(self.0)) as u32
     }
 
+    /// The mask of the lanes where `x < y` (false for NaN), from stored lanes.
+    #[inline(always)]
+    fn below(x: F8, y: F8) -> A8 {
+        avx!(A8(_mm256_cmp_ps::<_CMP_LT_OQ>(
+            A8::load(x).0,
+            A8::load(y).0
+        )))
+    }
+
     /// Lane i of `self` where lane i of `mask` is true (its sign bit set), else of `other`.
     #[inline(always)]
     fn select(mask: A8, yes: A8, no: A8) -> A8 {
@@ -166,6 +175,15 @@ impl Lane for A8 {
         let nan = avx!(A8(_mm256_cmp_ps::<_CMP_UNORD_Q>(self.0, self.0)));
         let a = A8::select(nan, A8::splat32(f32::NEG_INFINITY), self);
         f64::from(a.reduce(false))
+    }
+    #[inline(always)]
+    fn apart_bits(a: ([F8; 3], [F8; 3]), b: (&[F8; 3], &[F8; 3])) -> u32 {
+        let ((alo, ahi), (blo, bhi)) = (a, b);
+        let mut apart = A8::below(ahi[0], blo[0]) | A8::below(bhi[0], alo[0]);
+        for k in 1..3 {
+            apart = apart | A8::below(ahi[k], blo[k]) | A8::below(bhi[k], alo[k]);
+        }
+        apart.sign_bits()
     }
 }
 
@@ -321,6 +339,12 @@ mod tests {
             prop_assert_eq!(fa.lane_min().to_bits(), xa.lane_min().to_bits());
             prop_assert_eq!(fa.lane_max().to_bits(), xa.lane_max().to_bits());
             prop_assert!(fa.hit_mask() <= LANE_BITS);
+            let boxes = ([fa, fb, fc], [fb, fc, fa]);
+            let query = ([F8([s; 8]), fb, fc], [F8([-s; 8]), fc, fa]);
+            prop_assert_eq!(
+                <F8 as Lane>::apart_bits(query, (&boxes.0, &boxes.1)),
+                A8::apart_bits(query, (&boxes.0, &boxes.1))
+            );
         }
 
         /// The quadrant step swaps and signs as `F8`'s does, for every quadrant's bits.

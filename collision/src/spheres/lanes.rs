@@ -55,6 +55,13 @@ pub(crate) trait Lane:
     fn lane_min(self) -> f64;
     /// Largest lane (NaN lanes ignored).
     fn lane_max(self) -> f64;
+    /// Bit i set where box `a` (the same box in every lane) and the `i`-th of the eight
+    /// boxes `b` lie apart on some axis (false for NaN), in whatever lanes run fastest
+    /// where `Self` runs.
+    #[inline(always)]
+    fn apart_bits(a: ([F8; 3], [F8; 3]), b: (&[F8; 3], &[F8; 3])) -> u32 {
+        super::world::apart_bits(a, b)
+    }
 }
 
 impl Lane for f64 {

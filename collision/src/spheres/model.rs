@@ -406,7 +406,7 @@ impl Model {
         let hi = [hi[0].lane_max(), hi[1].lane_max(), hi[2].lane_max()];
         let mut near = [0u32; CANDIDATES];
         let mut count = 0;
-        let overflow = self.world.near(lo, hi, |o| {
+        let overflow = self.world.near::<T>(lo, hi, |o| {
             if !q.enabled.get(o).copied().unwrap_or(false) {
                 return false;
             }
@@ -491,7 +491,7 @@ impl Model {
         let mut near = std::mem::take(&mut q.poses.near);
         near.clear();
         let enabled = q.enabled;
-        self.world.near(lo, hi, |o| {
+        self.world.near::<T>(lo, hi, |o| {
             if enabled.get(o).copied().unwrap_or(false) {
                 near.push(o as u32);
             }

@@ -380,6 +380,19 @@ struct FlatBoxes {
     hi: [F8; 3],
 }
 
+/// Bit i set where box `a` (the same box in every lane) and the `i`-th box of `b` lie
+/// apart: on some axis, one lies beyond the other (false for NaN). [`Lane::apart_bits`]'s
+/// element loops.
+#[cfg_attr(not(debug_assertions), inline(always))]
+pub(crate) fn apart_bits(a: ([F8; 3], [F8; 3]), b: (&[F8; 3], &[F8; 3])) -> u32 {
+    let ((alo, ahi), (blo, bhi)) = (a, b);
+    let mut apart = ahi[0].simd_lt(blo[0]) | bhi[0].simd_lt(alo[0]);
+    for k in 1..3 {
+        apart = apart | ahi[k].simd_lt(blo[k]) | bhi[k].simd_lt(alo[k]);
+    }
+    apart.bitmask()
+}
+
 /// The largest `f32` at most `x` (NaN stays NaN).
 fn f32_down(x: f64) -> f32 {
     let f = x as f32;
@@ -441,8 +454,10 @@ impl World {
     /// Calls `visit` with every obstacle whose box meets the box `lo..hi` (and perhaps one
     /// that misses it by less than `f32` rounding), until it returns true; returns whether
     /// it did. A NaN bound does not filter on its axis (as in the tree).
+    /// The lanes `T` of the caller run the flat scenes' box tests (in the batch's AVX2 copy,
+    /// its AVX registers).
     #[cfg_attr(not(debug_assertions), inline(always))]
-    pub(crate) fn near(
+    pub(crate) fn near<T: Lane>(
         &self,
         lo: [f64; 3],
         hi: [f64; 3],
@@ -456,12 +471,7 @@ impl World {
             hi.map(|v| F8([f32_up(v); LANES])),
         );
         for (c, chunk) in self.flat.iter().enumerate() {
-            // Apart where, on some axis, one box lies beyond the other (false for NaN).
-            let mut apart = qhi[0].simd_lt(chunk.lo[0]) | chunk.hi[0].simd_lt(qlo[0]);
-            for k in 1..3 {
-                apart = apart | qhi[k].simd_lt(chunk.lo[k]) | chunk.hi[k].simd_lt(qlo[k]);
-            }
-            let mut bits = !apart.bitmask() & LANE_BITS;
+            let mut bits = !T::apart_bits((qlo, qhi), (&chunk.lo, &chunk.hi)) & LANE_BITS;
             while bits != 0 {
                 let i = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
@@ -655,7 +665,7 @@ mod tests {
             ([1.4, 0.0, f64::NAN], [1.6, 0.0, 0.0]),
         ] {
             let mut found = Vec::new();
-            world.near(lo, hi, |i| {
+            world.near::<f64>(lo, hi, |i| {
                 found.push(i);
                 false
             });
@@ -670,7 +680,7 @@ mod tests {
             assert_eq!(found, expected, "{lo:?} {hi:?}");
         }
         let mut first = None;
-        assert!(world.near([0.0; 3], [2.0; 3], |i| {
+        assert!(world.near::<f64>([0.0; 3], [2.0; 3], |i| {
             first = Some(i);
             true
         }));
