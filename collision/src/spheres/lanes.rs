@@ -137,6 +137,8 @@ macro_rules! eight_lane_storage {
         }
     };
 }
+// Used by `super::avx`, which only x86-64 has.
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_imports))]
 pub(crate) use eight_lane_storage;
 
 impl Lane for F8 {
