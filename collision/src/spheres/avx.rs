@@ -282,18 +282,9 @@ pub(crate) fn supported() -> bool {
 #[cfg(test)]
 mod tests {
     use super::super::lanes::LANE_BITS;
+    use super::super::lanes::tests::lane;
     use super::*;
     use proptest::prelude::*;
-
-    /// A lane value: mostly finite, sometimes NaN, infinite or a signed zero.
-    fn lane() -> impl Strategy<Value = f32> {
-        prop_oneof![
-            8 => -1e3f32..1e3,
-            1 => Just(f32::NAN),
-            1 => prop_oneof![Just(f32::INFINITY), Just(f32::NEG_INFINITY)],
-            1 => prop_oneof![Just(0.0f32), Just(-0.0f32)],
-        ]
-    }
 
     /// The bits of each lane, so that NaN lanes compare equal.
     fn bits(v: [f32; 8]) -> [u32; 8] {

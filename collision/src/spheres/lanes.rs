@@ -537,16 +537,17 @@ impl Neg for F8 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// A lane value: mostly finite, sometimes NaN or infinite.
-    fn lane() -> impl Strategy<Value = f32> {
+    /// A lane value: mostly finite, sometimes NaN, infinite or a signed zero.
+    pub(in super::super) fn lane() -> impl Strategy<Value = f32> {
         prop_oneof![
             8 => -1e3f32..1e3,
             1 => Just(f32::NAN),
             1 => prop_oneof![Just(f32::INFINITY), Just(f32::NEG_INFINITY)],
+            1 => prop_oneof![Just(0.0f32), Just(-0.0f32)],
         ]
     }
 
