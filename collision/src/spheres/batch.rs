@@ -650,7 +650,6 @@ impl GroupCheck for Narrow {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
 impl GroupCheck for Wide {
     // The one unsafe operation: calling the AVX2 copy after the CPU check.
     #[allow(unsafe_code)]
@@ -665,27 +664,18 @@ impl GroupCheck for Wide {
     ) -> u32 {
         // `A8` lanes are only ever checked inside the AVX2 copies, which the batch enters
         // after finding AVX2 and FMA (`Batch::avx2`): no other copy can run them.
-        assert!(
-            avx2_fma_detected(),
-            "AVX2 lanes checked on a CPU without AVX2"
-        );
-        // SAFETY: the running CPU has AVX2 and FMA, all the copy needs (the answer is
-        // cached by the standard library: a load and a test).
-        unsafe { check_avx2(chain, g, model, radii, enabled, stop) }
-    }
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-impl GroupCheck for Wide {
-    #[cfg_attr(not(debug_assertions), inline(always))]
-    fn check(
-        chain: &LaneChain,
-        g: &mut Group<Wide>,
-        model: &Model,
-        radii: &Radii,
-        enabled: &[bool],
-        stop: Stop,
-    ) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            assert!(
+                avx2_fma_detected(),
+                "AVX2 lanes checked on a CPU without AVX2"
+            );
+            // SAFETY: the running CPU has AVX2 and FMA, all the copy needs (the answer is
+            // cached by the standard library: a load and a test).
+            unsafe { check_avx2(chain, g, model, radii, enabled, stop) }
+        }
+        // Elsewhere `F8` lanes, which nothing runs (there is no AVX2 copy).
+        #[cfg(not(target_arch = "x86_64"))]
         check_plain(chain, g, model, radii, enabled, stop)
     }
 }
