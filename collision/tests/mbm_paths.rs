@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use reach_collision::{ParryChecker, RobotChecker, Scene, SphereChecker, panda};
 use reach_kinematics::robots;
 use reach_planning::{
-    DiscreteMotionValidator, JointSpace, Planner, Problem, RrtConnect, RrtConnectOptions,
+    DiscreteMotionValidator, JointSpace, LineBias, Planner, Problem, RrtConnect, RrtConnectOptions,
     Termination,
 };
 
@@ -45,9 +45,11 @@ fn mbm_paths_hold_when_rechecked_densely_by_parry() {
         let query = &v["queries"][0];
         let (start, goal) = (numbers(&query["start"]), numbers(&query["goal"]));
         let problem = Problem::new(space, start.clone(), goal.clone()).unwrap();
-        // The benchmark's planner: steps of at most 1 rad (VAMP's range).
+        // The benchmark's planner: steps of at most 1 rad (VAMP's range), samples near
+        // the start-goal line.
         let options = RrtConnectOptions {
             range: Some(1.0),
+            line_bias: Some(LineBias::default()),
             ..Default::default()
         };
         let mut planner = RrtConnect::new(options)

@@ -23,7 +23,7 @@ pub use planners::birrt::{BiRrt, BiRrtOptions};
 pub use planners::hybrid::{Hybrid, HybridOptions};
 pub use planners::linear::LinearPlanner;
 pub use planners::rrt::{Rrt, RrtOptions};
-pub use planners::rrt_connect::{DynamicDomain, RrtConnect, RrtConnectOptions};
+pub use planners::rrt_connect::{DynamicDomain, LineBias, RrtConnect, RrtConnectOptions};
 pub use problem::{GOAL_SAMPLE_ATTEMPTS, Goal, GoalRegion, GoalSet, GoalTolerance, Problem};
 pub use simplify::Simplifier;
 pub use space::JointSpace;

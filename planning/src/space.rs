@@ -469,6 +469,59 @@ impl JointSpace {
         }
     }
 
+    /// A state drawn near the straight segment `a` -> `b` (the short way round for
+    /// continuous joints), written into `out`: the segment's point at a parameter drawn
+    /// uniformly from [0, 1), moved along each joint by an offset drawn uniformly from
+    /// [-`spread`, `spread`], then brought into the bounds (clamped; a continuous joint's
+    /// angle wrapped into [-pi, pi]). One call to the generator for up to 15 joints.
+    ///
+    /// With `spread` 0 every state lies on the segment; a NaN entry (from a NaN `spread`
+    /// or end) becomes the lower bound, as in [`clamp`](Self::clamp).
+    ///
+    /// ```
+    /// use rand::SeedableRng;
+    /// let space = reach_planning::JointSpace::new(vec![-2.0; 2], vec![2.0; 2])?;
+    /// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    /// let mut q = [0.0; 2];
+    /// space.sample_near_segment(&mut rng, &[-1.0, 0.0], &[1.0, 0.0], 0.25, &mut q);
+    /// assert!(q[0] >= -1.25 && q[0] <= 1.25 && q[1].abs() <= 0.25);
+    /// # Ok::<(), reach_planning::PlanError>(())
+    /// ```
+    pub fn sample_near_segment<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        a: &[f64],
+        b: &[f64],
+        spread: f64,
+        out: &mut [f64],
+    ) {
+        let n = out.len().min(self.lower.len());
+        let mut bytes = [0u8; 8 * SAMPLE_WORDS];
+        let words = if n < SAMPLE_WORDS {
+            rng.fill_bytes(&mut bytes[..8 * (n + 1)]);
+            &bytes[..8 * (n + 1)]
+        } else {
+            &[]
+        };
+        let mut word = |k: usize| match words.get(8 * k..8 * k + 8) {
+            Some(w) => {
+                let mut x = [0u8; 8];
+                x.copy_from_slice(w);
+                unit_f64(u64::from_le_bytes(x))
+            }
+            None => rng.random::<f64>(),
+        };
+        let t = word(0);
+        self.interpolate(a, b, t, &mut out[..n]);
+        for (j, o) in out[..n].iter_mut().enumerate() {
+            *o += spread * (2.0 * word(j + 1) - 1.0);
+            if self.is_continuous(j) && o.is_finite() {
+                *o = wrap(*o);
+            }
+        }
+        self.clamp(&mut out[..n]);
+    }
+
     /// Whether `q` has `dof` finite entries inside the bounds.
     ///
     /// ```
@@ -640,6 +693,7 @@ pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), PlanErro
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
     use rand::{RngExt, SeedableRng};
 
     /// `sample` draws what one `random::<f64>()` a joint would, from either generator, also
@@ -673,5 +727,66 @@ mod tests {
                 dof,
             );
         }
+    }
+
+    /// A state near a segment is the segment's point at the first word's parameter, moved
+    /// by one word a joint, clamped: drawn with one call, and inside the bounds.
+    #[test]
+    fn near_segment_samples_follow_their_words_and_stay_inside() {
+        let mut runner = proptest::test_runner::TestRunner::default();
+        let strategy = (1usize..=SAMPLE_WORDS + 3, 0.0..2.0f64, any::<u64>());
+        runner
+            .run(&strategy, |(dof, spread, seed)| {
+                let lower: Vec<f64> = (0..dof).map(|j| -1.0 - 0.1 * j as f64).collect();
+                let upper: Vec<f64> = (0..dof).map(|j| 1.5 + 0.2 * j as f64).collect();
+                let space = JointSpace::new(lower.clone(), upper.clone()).unwrap();
+                let mut draw = crate::BatchRng::seed_from_u64(seed);
+                let (mut a, mut b) = (vec![0.0; dof], vec![0.0; dof]);
+                space.sample(&mut draw, &mut a);
+                space.sample(&mut draw, &mut b);
+                let mut rng = crate::BatchRng::seed_from_u64(seed ^ 1);
+                let mut words = crate::BatchRng::seed_from_u64(seed ^ 1);
+                let mut q = vec![0.0; dof];
+                for _ in 0..20 {
+                    space.sample_near_segment(&mut rng, &a, &b, spread, &mut q);
+                    let t: f64 = words.random();
+                    for j in 0..dof {
+                        let point = (1.0 - t) * a[j] + t * b[j];
+                        let offset = spread * (2.0 * words.random::<f64>() - 1.0);
+                        let expected = (point + offset).clamp(lower[j], upper[j]);
+                        prop_assert_eq!(q[j], expected, "joint {}", j);
+                        let (lo, hi) = (a[j].min(b[j]), a[j].max(b[j]));
+                        prop_assert!(q[j] >= lo - spread && q[j] <= hi + spread);
+                    }
+                    prop_assert!(space.contains(&q));
+                }
+                Ok(())
+            })
+            .unwrap();
+    }
+
+    /// Across the seam, the states lie near the short arc; with no spread, on it.
+    #[test]
+    fn near_segment_samples_take_the_short_way_round() {
+        let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])
+            .unwrap()
+            .with_continuous(vec![true, false])
+            .unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut q = [0.0; 2];
+        for spread in [0.0, 0.1] {
+            for _ in 0..200 {
+                space.sample_near_segment(&mut rng, &[3.0, 0.5], &[-3.0, 0.5], spread, &mut q);
+                // The short arc from 3 to -3 passes pi: within 0.14 of it.
+                let from_pi = wrap(q[0] - PI).abs();
+                assert!(from_pi <= PI - 3.0 + spread + 1e-12, "{q:?}");
+                assert!((-PI..=PI).contains(&q[0]), "{q:?}");
+                assert!((q[1] - 0.5).abs() <= spread + 1e-12, "{q:?}");
+                assert!(space.contains(&q));
+            }
+        }
+        // NaN ends or spreads come out at the lower bound, not NaN.
+        space.sample_near_segment(&mut rng, &[0.0, 0.0], &[0.0, 0.0], f64::NAN, &mut q);
+        assert_eq!(q, [-PI, -1.0]);
     }
 }

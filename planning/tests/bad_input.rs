@@ -153,6 +153,32 @@ fn options_are_checked_when_planners_are_built() {
         })
         .is_err()
     );
+    for (probability, spread) in [
+        (1.5, 1.0),
+        (-0.1, 1.0),
+        (f64::NAN, 1.0),
+        (0.5, -1.0),
+        (0.5, f64::INFINITY),
+        (0.5, f64::NAN),
+    ] {
+        let r = RrtConnect::new(RrtConnectOptions {
+            line_bias: Some(reach_planning::LineBias {
+                probability,
+                spread,
+            }),
+            ..Default::default()
+        });
+        let name = match r {
+            Err(PlanError::InvalidParameter { name, .. }) => name,
+            other => panic!("({probability}, {spread}): {other:?}"),
+        };
+        let expected = if (0.0..=1.0).contains(&probability) {
+            "line_bias.spread"
+        } else {
+            "line_bias.probability"
+        };
+        assert_eq!(name, expected);
+    }
     assert!(
         Hybrid::new(HybridOptions {
             end_fraction: 0.0,

@@ -14,9 +14,9 @@ use reach_collision::{
     ParryChecker, Primitive, RobotChecker, Scene, Shape, SphereChecker, SphereOptions,
 };
 use reach_planning::{
-    BiRrt, DiscreteMotionValidator, Hybrid, JointSpace, LinearPlanner, Path, PlanError, Planner,
-    PotentialField, PotentialFieldOptions, Problem, Rrt, RrtConnect, RrtConnectOptions, Simplifier,
-    Termination, Trajectory,
+    BiRrt, DiscreteMotionValidator, Hybrid, JointSpace, LineBias, LinearPlanner, Path, PlanError,
+    Planner, PotentialField, PotentialFieldOptions, Problem, Rrt, RrtConnect, RrtConnectOptions,
+    Simplifier, Termination, Trajectory,
 };
 use std::f64::consts::{PI, TAU};
 
@@ -320,38 +320,42 @@ fn gen3_plans_through_the_seam() {
 
     let problem = Problem::new(space, start.to_vec(), goal.to_vec()).unwrap();
     let motion = DiscreteMotionValidator::new(resolution).unwrap();
-    let options = RrtConnectOptions {
-        shortcut_attempts: 50,
-        ..Default::default()
-    };
-    let mut planner = RrtConnect::new(options)
-        .unwrap()
-        .with_motion_validator(motion);
-    for seed in 0..3 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut valid = |q: &[f64]| spheres.is_free(q);
-        let path = planner
-            .solve(
-                &problem,
-                &mut valid,
-                &mut rng,
-                &mut Termination::iterations(20_000),
-            )
-            .unwrap();
-        assert_eq!(path.first(), Some(&start[..]));
-        assert!(problem.is_goal(path.last().unwrap()));
-        // Unwrapped: joint 1 runs from 2.6 on past pi to 2 pi - 2.6.
-        assert!((path.last().unwrap()[0] - (TAU - 2.6)).abs() < 1e-9);
-        // Well under the long way round (5.2 rad of joint 1 alone): joint 1 turns little
-        // more than the short 1.08 rad.
-        let turn: f64 = path.segments().map(|(a, b)| (b[0] - a[0]).abs()).sum();
-        assert!(turn < 0.4 * LONG_WAY, "joint 1 turns {turn}");
-        assert!(path.length() < LONG_WAY, "length {}", path.length());
-        let fine = path.resample(0.005).unwrap();
-        let bad = fine.waypoints().filter(|q| !exact.is_free(q)).count();
-        assert_eq!(bad, 0, "seed {seed}: {bad} states in collision");
-        let trajectory = Trajectory::new(&path, &arms::VELOCITY, &arms::ACCELERATION).unwrap();
-        let end = trajectory.sample(trajectory.duration()).position;
-        assert!(problem.is_goal(&end));
+    // Uniform samples, and samples near the line through the seam (its short way).
+    for line_bias in [None, Some(LineBias::default())] {
+        let options = RrtConnectOptions {
+            shortcut_attempts: 50,
+            line_bias,
+            ..Default::default()
+        };
+        let mut planner = RrtConnect::new(options)
+            .unwrap()
+            .with_motion_validator(motion.clone());
+        for seed in 0..3 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut valid = |q: &[f64]| spheres.is_free(q);
+            let path = planner
+                .solve(
+                    &problem,
+                    &mut valid,
+                    &mut rng,
+                    &mut Termination::iterations(20_000),
+                )
+                .unwrap();
+            assert_eq!(path.first(), Some(&start[..]));
+            assert!(problem.is_goal(path.last().unwrap()));
+            // Unwrapped: joint 1 runs from 2.6 on past pi to 2 pi - 2.6.
+            assert!((path.last().unwrap()[0] - (TAU - 2.6)).abs() < 1e-9);
+            // Well under the long way round (5.2 rad of joint 1 alone): joint 1 turns little
+            // more than the short 1.08 rad.
+            let turn: f64 = path.segments().map(|(a, b)| (b[0] - a[0]).abs()).sum();
+            assert!(turn < 0.4 * LONG_WAY, "joint 1 turns {turn}");
+            assert!(path.length() < LONG_WAY, "length {}", path.length());
+            let fine = path.resample(0.005).unwrap();
+            let bad = fine.waypoints().filter(|q| !exact.is_free(q)).count();
+            assert_eq!(bad, 0, "seed {seed}: {bad} states in collision");
+            let trajectory = Trajectory::new(&path, &arms::VELOCITY, &arms::ACCELERATION).unwrap();
+            let end = trajectory.sample(trajectory.duration()).position;
+            assert!(problem.is_goal(&end));
+        }
     }
 }

@@ -18,7 +18,7 @@ use rand::SeedableRng;
 use reach_collision::{ParryChecker, RobotChecker, SphereChecker};
 use reach_planning::{
     BatchBudget, DiscreteMotionValidator, JointSpace, Path, Planner, Problem, RrtConnect,
-    RrtConnectOptions, Simplifier, StateValidityChecker, Termination, solve_batch_each,
+    LineBias, RrtConnectOptions, Simplifier, StateValidityChecker, Termination, solve_batch_each,
 };
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
@@ -365,8 +365,12 @@ impl MbmPlanner {
         let mut options = RrtConnectOptions {
             simplify: false,
             range,
+            line_bias: Some(LineBias::default()),
             ..Default::default()
         };
+        if std::env::var_os("MBM_NO_LINE_BIAS").is_some() {
+            options.line_bias = None;
+        }
         if std::env::var_os("MBM_NO_DD").is_some() {
             options.dynamic_domain = None;
         }

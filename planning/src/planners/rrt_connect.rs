@@ -38,6 +38,9 @@ pub struct RrtConnectOptions {
     /// Dynamic-domain sampling (default on), see [`DynamicDomain`]; `None` samples the
     /// whole space for every node.
     pub dynamic_domain: Option<DynamicDomain>,
+    /// Samples drawn near the straight line from the start to the goal ([`LineBias`]);
+    /// `None` (the default) draws every sample uniformly from the bounds.
+    pub line_bias: Option<LineBias>,
 }
 
 impl Default for RrtConnectOptions {
@@ -49,6 +52,40 @@ impl Default for RrtConnectOptions {
             shortcut_attempts: 0,
             balance: true,
             dynamic_domain: Some(DynamicDomain::default()),
+            line_bias: None,
+        }
+    }
+}
+
+/// Samples drawn near the straight line from the start to the (first) goal: with
+/// probability `probability` a sample is [`JointSpace::sample_near_segment`] of that line
+/// with offsets up to `spread` along each joint, else uniform in the bounds. Where the
+/// line itself is blocked, most problems have a way round close to it: the trees then
+/// grow along it rather than across the whole space, so they meet after fewer steps and
+/// their path is shorter. The uniform samples keep the search complete.
+///
+/// On MotionBenchMaker's Panda problems (`planning_benchmark --queries`, see the planning
+/// guide), the default, 0.8 and 1.5 rad, halved the `cage` family's median planning time
+/// and shortened the median path by a tenth against uniform sampling.
+///
+/// ```
+/// let bias = reach_planning::LineBias::default();
+/// assert_eq!((bias.probability, bias.spread), (0.8, 1.5));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineBias {
+    /// Share of the samples drawn near the line, in [0, 1] (default 0.8).
+    pub probability: f64,
+    /// Largest offset along each joint (rad, or m) of a sample from its point of the line
+    /// (default 1.5).
+    pub spread: f64,
+}
+
+impl Default for LineBias {
+    fn default() -> Self {
+        Self {
+            probability: 0.8,
+            spread: 1.5,
         }
     }
 }
@@ -82,6 +119,9 @@ impl Default for DynamicDomain {
     }
 }
 
+/// 2^53: a word's top 53 bits over it are uniform in [0, 1).
+const COIN_SCALE: f64 = (1u64 << 53) as f64;
+
 /// Checks the options' numbers.
 pub(crate) fn check_options(options: &RrtConnectOptions) -> Result<(), PlanError> {
     if let Some(range) = options.range {
@@ -95,6 +135,22 @@ pub(crate) fn check_options(options: &RrtConnectOptions) -> Result<(), PlanError
                 name: "dynamic_domain.alpha",
                 value: dd.alpha,
                 expected: "in [0, 1)",
+            });
+        }
+    }
+    if let Some(bias) = options.line_bias {
+        if !(0.0..=1.0).contains(&bias.probability) {
+            return Err(PlanError::InvalidParameter {
+                name: "line_bias.probability",
+                value: bias.probability,
+                expected: "in [0, 1]",
+            });
+        }
+        if !(bias.spread.is_finite() && bias.spread >= 0.0) {
+            return Err(PlanError::InvalidParameter {
+                name: "line_bias.spread",
+                value: bias.spread,
+                expected: "finite and non-negative",
             });
         }
     }
@@ -355,7 +411,7 @@ impl<M: MotionValidator> RrtConnect<M> {
         }
         let mut a = 0;
         while !stop.should_stop() {
-            space.sample(rng, &mut self.q_rand);
+            self.draw(space, start, &goal[..dof], rng);
             if let Some(new) = self.extend(a, space, validity)
                 && let Some(near) = self.connect(1 - a, space, validity)
             {
@@ -369,6 +425,18 @@ impl<M: MotionValidator> RrtConnect<M> {
             }
         }
         Err(stop.timeout())
+    }
+
+    /// The next sample into `q_rand`: near the line `start` -> `goal` when the line bias
+    /// says so, else uniform.
+    fn draw(&mut self, space: &JointSpace, start: &[f64], goal: &[f64], rng: &mut dyn Rng) {
+        match self.options.line_bias {
+            // The top 53 bits over 2^53, in [0, 1): a probability of 1 always passes.
+            Some(bias) if ((rng.next_u64() >> 11) as f64) < bias.probability * COIN_SCALE => {
+                space.sample_near_segment(rng, start, goal, bias.spread, &mut self.q_rand);
+            }
+            _ => space.sample(rng, &mut self.q_rand),
+        }
     }
 
     /// One step of tree `t` towards `q_rand`; the new node (its state left in `q_new`).

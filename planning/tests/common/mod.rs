@@ -5,8 +5,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use reach_kinematics::robots::{PANDA_LOWER, PANDA_UPPER};
 use reach_planning::{
-    BiRrt, Hybrid, JointSpace, LinearPlanner, Path, Planner, PotentialField, PotentialFieldOptions,
-    Problem, Rrt, RrtConnect, Termination,
+    BiRrt, Hybrid, JointSpace, LineBias, LinearPlanner, Path, Planner, PotentialField,
+    PotentialFieldOptions, Problem, Rrt, RrtConnect, RrtConnectOptions, Termination,
 };
 
 /// The resolution of the independent re-check (radians).
@@ -225,6 +225,14 @@ pub fn tree_planners() -> Vec<Box<dyn Planner>> {
         Box::new(Rrt::default()),
         Box::new(BiRrt::default()),
         Box::new(RrtConnect::default()),
+        // Samples near the start-goal line (the MBM benchmark's planner).
+        Box::new(
+            RrtConnect::new(RrtConnectOptions {
+                line_bias: Some(LineBias::default()),
+                ..Default::default()
+            })
+            .expect("valid options"),
+        ),
         Box::new(Hybrid::default()),
     ]
 }
