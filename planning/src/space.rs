@@ -496,30 +496,36 @@ impl JointSpace {
         out: &mut [f64],
     ) {
         let n = out.len().min(self.lower.len());
-        let mut bytes = [0u8; 8 * SAMPLE_WORDS];
-        let words = if n < SAMPLE_WORDS {
-            rng.fill_bytes(&mut bytes[..8 * (n + 1)]);
-            &bytes[..8 * (n + 1)]
-        } else {
-            &[]
-        };
-        let mut word = |k: usize| match words.get(8 * k..8 * k + 8) {
-            Some(w) => {
-                let mut x = [0u8; 8];
-                x.copy_from_slice(w);
-                unit_f64(u64::from_le_bytes(x))
+        if n >= SAMPLE_WORDS || self.wraps {
+            // A word a call, and the continuous joints' wrapping.
+            let t: f64 = rng.random();
+            self.interpolate(a, b, t, &mut out[..n]);
+            for (j, o) in out[..n].iter_mut().enumerate() {
+                *o += spread * (2.0 * rng.random::<f64>() - 1.0);
+                if self.is_continuous(j) && o.is_finite() {
+                    *o = wrap(*o);
+                }
             }
-            None => rng.random::<f64>(),
-        };
-        let t = word(0);
-        self.interpolate(a, b, t, &mut out[..n]);
-        for (j, o) in out[..n].iter_mut().enumerate() {
-            *o += spread * (2.0 * word(j + 1) - 1.0);
-            if self.is_continuous(j) && o.is_finite() {
-                *o = wrap(*o);
-            }
+            self.clamp(&mut out[..n]);
+            return;
         }
-        self.clamp(&mut out[..n]);
+        // One call for the parameter and every offset, the words in `random::<f64>()`'s
+        // order; `max` before `min` also takes a NaN to the lower bound.
+        let mut bytes = [0u8; 8 * SAMPLE_WORDS];
+        rng.fill_bytes(&mut bytes[..8 * (n + 1)]);
+        let mut words = bytes.chunks_exact(8).map(|w| {
+            let mut x = [0u8; 8];
+            x.copy_from_slice(w);
+            unit_f64(u64::from_le_bytes(x))
+        });
+        let t = words.next().unwrap_or(0.0);
+        let bounds = self.lower.iter().zip(&self.upper);
+        for ((o, (&lo, &hi)), (u, (&x, &y))) in
+            out.iter_mut().zip(bounds).zip(words.zip(a.iter().zip(b)))
+        {
+            let q = (1.0 - t) * x + t * y + spread * (2.0 * u - 1.0);
+            *o = q.max(lo).min(hi);
+        }
     }
 
     /// Whether `q` has `dof` finite entries inside the bounds.
