@@ -64,17 +64,32 @@ impl Default for RrtConnectOptions {
 /// grow along it rather than across the whole space, so they meet after fewer steps and
 /// their path is shorter. The uniform samples keep the search complete.
 ///
-/// On MotionBenchMaker's Panda problems (`planning_benchmark --queries`, see the planning
-/// guide), the default, 0.8 and 1.5 rad, halved the `cage` family's median planning time
-/// and shortened the median path by a tenth against uniform sampling.
+/// The defaults, 0.9 and 1.5 rad, were the fastest of those tried on MotionBenchMaker's
+/// Panda problems (`planning_benchmark --queries`); against uniform sampling they cut the
+/// `cage` family's median planning time to about a third and the p95 by more than half.
+/// The planning guide gives the figures and the command.
 ///
 /// ```
-/// let bias = reach_planning::LineBias::default();
-/// assert_eq!((bias.probability, bias.spread), (0.8, 1.5));
+/// use rand::SeedableRng;
+/// use reach_planning::{JointSpace, LineBias, Planner, Problem, RrtConnect, RrtConnectOptions, Termination};
+///
+/// let bias = LineBias::default();
+/// assert_eq!((bias.probability, bias.spread), (0.9, 1.5));
+/// // A wall across the line, with a gap above it.
+/// let space = JointSpace::new(vec![-1.0; 2], vec![1.0; 2])?;
+/// let problem = Problem::new(space, vec![-0.8, 0.0], vec![0.8, 0.0])?;
+/// let mut wall = |q: &[f64]| q[0].abs() > 0.05 || q[1] > 0.6;
+/// let options = RrtConnectOptions { line_bias: Some(bias), ..Default::default() };
+/// let mut planner = RrtConnect::new(options)?;
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+/// let path = planner.solve(&problem, &mut wall, &mut rng, &mut Termination::iterations(10_000))?;
+/// let fine = path.resample(0.01)?;
+/// assert!(fine.waypoints().all(|q| wall(q)));
+/// # Ok::<(), reach_planning::PlanError>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineBias {
-    /// Share of the samples drawn near the line, in [0, 1] (default 0.8).
+    /// Share of the samples drawn near the line, in [0, 1] (default 0.9).
     pub probability: f64,
     /// Largest offset along each joint (rad, or m) of a sample from its point of the line
     /// (default 1.5).
@@ -84,7 +99,7 @@ pub struct LineBias {
 impl Default for LineBias {
     fn default() -> Self {
         Self {
-            probability: 0.8,
+            probability: 0.9,
             spread: 1.5,
         }
     }
