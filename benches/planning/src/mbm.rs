@@ -333,6 +333,27 @@ impl StateValidityChecker for PlanningChecker {
     }
 }
 
+/// The runs' line bias: [`LineBias::default`], or none (uniform samples) with
+/// `MBM_NO_LINE_BIAS` set.
+pub fn line_bias() -> Option<LineBias> {
+    match std::env::var_os("MBM_NO_LINE_BIAS") {
+        Some(_) => None,
+        None => Some(LineBias::default()),
+    }
+}
+
+/// How the runs sample, for the output's header and its JSON `sampling`.
+pub fn sampling_text() -> String {
+    match line_bias() {
+        Some(b) => format!(
+            "{:.0} % of samples within {} rad a joint of the start-goal line, the rest uniform",
+            b.probability * 100.0,
+            b.spread
+        ),
+        None => "uniform samples".into(),
+    }
+}
+
 /// The planner of the MBM runs: RRT-Connect with edges at VAMP's resolution, whose
 /// straight-line answer counts only if it is also free at [`DENSE_RESOLUTION`] (VAMP's 32
 /// states per radian pass 48 MBM lines that a dense check rejects); if it is not, trees are
@@ -365,12 +386,9 @@ impl MbmPlanner {
         let mut options = RrtConnectOptions {
             simplify: false,
             range,
-            line_bias: Some(LineBias::default()),
+            line_bias: line_bias(),
             ..Default::default()
         };
-        if std::env::var_os("MBM_NO_LINE_BIAS").is_some() {
-            options.line_bias = None;
-        }
         if std::env::var_os("MBM_NO_DD").is_some() {
             options.dynamic_domain = None;
         }

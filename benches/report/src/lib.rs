@@ -486,9 +486,13 @@ fn mbm_row(mbm: &Json) -> Result<Row> {
     );
     Ok(Row::new(
         &format!(
-            "`planning_benchmark --queries mbm/queries --limits vamp --batch --seeds {}`: MotionBenchMaker's {} Panda problems, RRT-Connect; robot: {}; limits: {}",
+            "`planning_benchmark --queries mbm/queries --limits vamp --batch --seeds {}`: MotionBenchMaker's {} Panda problems, RRT-Connect{}; robot: {}; limits: {}",
             mbm.num("seeds")?,
             mbm.num("queries")?,
+            match mbm.text("sampling") {
+                Ok(s) => format!(" ({s})"),
+                Err(_) => String::new(),
+            },
             robot_text(mbm)?,
             mbm.text("limits").unwrap_or_else(|_| "the robot's".into()),
         ),

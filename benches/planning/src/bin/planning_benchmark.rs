@@ -819,6 +819,7 @@ fn run_folder(args: &Args) -> Result<(), String> {
         "queries": files.len(),
         "seeds": opts.seeds,
         "robot": robot,
+        "sampling": mbm::sampling_text(),
         "padding_m": opts.padding,
         "limits": limits,
         "states_per_rad": states,
@@ -848,9 +849,10 @@ fn run_folder(args: &Args) -> Result<(), String> {
         return Ok(());
     }
     println!(
-        "{} problems, {} seeds each, rrt-connect, one thread; edges at {states} states/rad, straight lines          and simplified paths densely at {} rad",
+        "{} problems, {} seeds each, rrt-connect ({}), one thread; edges at {states} states/rad, straight lines and simplified paths densely at {} rad",
         files.len(),
         opts.seeds,
+        mbm::sampling_text(),
         mbm::DENSE_RESOLUTION
     );
     println!("robot: {robot}");
