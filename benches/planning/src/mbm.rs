@@ -29,8 +29,12 @@ use std::time::{Duration, Instant};
 /// medians 1.74 / 2.37 / 1.70 / 2.58 / 16.9 / 24.1 ms.
 pub const DEFAULT_RANGE: f64 = 1.0;
 
-/// Radius (rad) around the start and goal of the exact confirmation by default ([`PlanningChecker`]).
-pub const DEFAULT_CONFIRM_RADIUS: f64 = 0.5;
+/// Radius (rad) around the start and goal of the exact confirmation by default
+/// ([`PlanningChecker`]). With samples near the start-goal line, many blocked steps end near
+/// a goal the spheres reject, and nearly every one is truly blocked: at 0.3 rad the MBM median
+/// was 3 to 5 % shorter than at 0.5 (two interleaved runs of each, 2026-12-22), every problem
+/// still solved, with the built-in model and from the description files alike.
+pub const DEFAULT_CONFIRM_RADIUS: f64 = 0.3;
 
 /// Shortest length (rad) a random shortcut must save to be checked
 /// ([`Simplifier::with_min_gain`]). On all 699 problems x 3 seeds, minimum gains 0 / 0.005 /
