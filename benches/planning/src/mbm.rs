@@ -17,8 +17,8 @@ use crate::{QueryFile, invalid_edges, l2, mean, median, quantile};
 use rand::SeedableRng;
 use reach_collision::{ParryChecker, RobotChecker, SphereChecker};
 use reach_planning::{
-    BatchBudget, DiscreteMotionValidator, JointSpace, Path, Planner, Problem, RrtConnect,
-    LineBias, RrtConnectOptions, Simplifier, StateValidityChecker, Termination, solve_batch_each,
+    BatchBudget, DiscreteMotionValidator, JointSpace, LineBias, Path, Planner, Problem, RrtConnect,
+    RrtConnectOptions, Simplifier, StateValidityChecker, Termination, solve_batch_each,
 };
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
