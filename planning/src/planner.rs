@@ -135,6 +135,19 @@ pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<(), PlanE
     }
 }
 
+/// Checks that a tolerance or spread is finite and non-negative.
+pub(crate) fn check_non_negative(name: &'static str, value: f64) -> Result<(), PlanError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(PlanError::InvalidParameter {
+            name,
+            value,
+            expected: "finite and >= 0",
+        })
+    }
+}
+
 /// Checks that a probability lies in [0, 1].
 pub(crate) fn check_probability(name: &'static str, value: f64) -> Result<(), PlanError> {
     if (0.0..=1.0).contains(&value) {

@@ -219,13 +219,7 @@ impl GoalTolerance {
     /// ```
     pub fn new(center: Vec<f64>, tolerance: f64) -> Result<Self, PlanError> {
         crate::space::check_finite("goal centre", &center)?;
-        if !(tolerance.is_finite() && tolerance >= 0.0) {
-            return Err(PlanError::InvalidParameter {
-                name: "tolerance",
-                value: tolerance,
-                expected: "finite and >= 0",
-            });
-        }
+        crate::planner::check_non_negative("tolerance", tolerance)?;
         Ok(Self { center, tolerance })
     }
 

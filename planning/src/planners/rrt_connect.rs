@@ -2,7 +2,9 @@
 
 use rand::Rng;
 
-use crate::planner::{Search, check_positive, steer, straight};
+use crate::planner::{
+    Search, check_non_negative, check_positive, check_probability, steer, straight,
+};
 use crate::tree::Tree;
 use crate::{
     DiscreteMotionValidator, Goal, JointSpace, MotionValidator, Path, PlanError, Planner, Problem,
@@ -154,20 +156,8 @@ pub(crate) fn check_options(options: &RrtConnectOptions) -> Result<(), PlanError
         }
     }
     if let Some(bias) = options.line_bias {
-        if !(0.0..=1.0).contains(&bias.probability) {
-            return Err(PlanError::InvalidParameter {
-                name: "line_bias.probability",
-                value: bias.probability,
-                expected: "in [0, 1]",
-            });
-        }
-        if !(bias.spread.is_finite() && bias.spread >= 0.0) {
-            return Err(PlanError::InvalidParameter {
-                name: "line_bias.spread",
-                value: bias.spread,
-                expected: "finite and non-negative",
-            });
-        }
+        check_probability("line_bias.probability", bias.probability)?;
+        check_non_negative("line_bias.spread", bias.spread)?;
     }
     Ok(())
 }
